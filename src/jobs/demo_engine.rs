@@ -173,6 +173,7 @@ impl PlanEngine for DemoEngine {
                 saving: Some(0.2),
             },
             trajectory,
+            artifacts: Vec::new(),
         })
     }
 }

@@ -79,6 +79,17 @@ pub struct PlanOutput {
     /// Body of `GET /v1/jobs/{id}/history`.
     pub history: serde_json::Value,
     pub energy: EnergySummary,
+    /// Further files kept with the result (plots, exports), served by name.
+    pub artifacts: Vec<Artifact>,
+}
+
+/// A named file stored with a result, e.g. `top-view.svg` (`image/svg+xml`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Artifact {
+    /// Unique per job; `[a-z0-9._-]+`.
+    pub name: String,
+    pub media_type: String,
+    pub body: Vec<u8>,
 }
 
 /// Where a job is, as shown by `GET /v1/jobs/{id}` and its event stream.

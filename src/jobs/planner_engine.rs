@@ -237,6 +237,7 @@ impl PlanEngine for PlannerEngine {
             trajectory: trajectory(&plan),
             history,
             energy,
+            artifacts: Vec::new(),
         })
     }
 }

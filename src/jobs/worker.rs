@@ -151,6 +151,9 @@ impl Worker {
                 Err(StoreError::NonFinite(what)) => {
                     format!("the planner produced a non-finite number: {what}")
                 }
+                Err(StoreError::Invalid(what)) => {
+                    format!("the planner produced an invalid result: {what}")
+                }
                 Err(e) => return Err(e),
             },
             Ok(Ok(Err(PlanFailure::Cancelled))) => match reason {

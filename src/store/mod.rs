@@ -29,6 +29,9 @@ pub enum StoreError {
     /// A value that would be stored is NaN/∞ (it would become `null`).
     #[error("refusing to store a non-finite number: {0}")]
     NonFinite(String),
+    /// A value that would be stored breaks a rule of the schema.
+    #[error("refusing to store an invalid value: {0}")]
+    Invalid(String),
     /// A stored row cannot be decoded.
     #[error("corrupt row in {table}: {detail}")]
     Corrupt { table: &'static str, detail: String },

@@ -3,7 +3,7 @@
 use super::*;
 use crate::jobs::JobId;
 use crate::jobs::demo_engine::{DemoEngine, straight_line_trajectory};
-use crate::jobs::engine::{EnergySummary, JobLimits, PlanEngine, PlanOutput};
+use crate::jobs::engine::{Artifact, EnergySummary, JobLimits, PlanEngine, PlanOutput};
 use std::time::Duration;
 
 async fn store() -> (Store, tempfile::TempDir) {
@@ -49,6 +49,11 @@ fn output() -> PlanOutput {
             benchmark_j: None,
             saving: None,
         },
+        artifacts: vec![Artifact {
+            name: "note.txt".into(),
+            media_type: "text/plain".into(),
+            body: b"kept with the result".to_vec(),
+        }],
     }
 }
 
@@ -91,6 +96,9 @@ async fn a_worker_whose_job_was_requeued_cannot_write_its_result() {
         store.trajectory(id).await.unwrap().unwrap().table,
         output().trajectory
     );
+    let note = store.artifact(id, "note.txt").await.unwrap().unwrap();
+    assert_eq!(note, output().artifacts[0]);
+    assert!(store.artifact(id, "other.txt").await.unwrap().is_none());
 }
 
 #[tokio::test]

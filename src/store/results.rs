@@ -4,7 +4,7 @@
 use super::queue::Lease;
 use super::{Store, StoreError, StoreResult, now_text};
 use crate::jobs::JobId;
-use crate::jobs::engine::{EnergySummary, PlanOutput, Progress};
+use crate::jobs::engine::{Artifact, EnergySummary, PlanOutput, Progress};
 use crate::jobs::trajectory::TrajectoryTable;
 use flate2::Compression;
 use flate2::read::GzDecoder;
@@ -47,10 +47,33 @@ fn check_energy(e: &EnergySummary) -> StoreResult<()> {
     Ok(())
 }
 
+fn check_artifact_names(artifacts: &[Artifact]) -> StoreResult<()> {
+    for (i, a) in artifacts.iter().enumerate() {
+        let well_formed = !a.name.is_empty()
+            && a.name.len() <= 64
+            && a.name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b"._-".contains(&b));
+        if !well_formed || artifacts[..i].iter().any(|b| b.name == a.name) {
+            return Err(StoreError::Invalid(format!(
+                "artifacts[{i}].name = {:?}: must be unique, 1 to 64 of [a-z0-9._-]",
+                a.name
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut enc = GzEncoder::new(Vec::with_capacity(bytes.len() / 4), Compression::fast());
     enc.write_all(bytes).expect("writing to memory");
     enc.finish().expect("writing to memory")
+}
+
+fn gunzip(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    GzDecoder::new(bytes).read_to_end(&mut out)?;
+    Ok(out)
 }
 
 fn corrupt(table: &'static str, detail: impl std::fmt::Display) -> StoreError {
@@ -74,6 +97,7 @@ impl Store {
             .validate()
             .map_err(|e| StoreError::NonFinite(format!("trajectory: {e}")))?;
         check_energy(&output.energy)?;
+        check_artifact_names(&output.artifacts)?;
         let table = serde_json::to_vec(&output.trajectory).expect("a table serialises");
         let table_gzip = gzip(&table);
         let now = now_text();
@@ -138,8 +162,38 @@ impl Store {
         .bind(&id)
         .execute(&mut *tx)
         .await?;
+        for a in &output.artifacts {
+            sqlx::query(
+                "INSERT INTO artifacts (job_id, name, media_type, body_gzip) VALUES (?, ?, ?, ?)",
+            )
+            .bind(&id)
+            .bind(&a.name)
+            .bind(&a.media_type)
+            .bind(gzip(&a.body))
+            .execute(&mut *tx)
+            .await?;
+        }
         tx.commit().await?;
         Ok(true)
+    }
+
+    /// A named artifact of a succeeded job, decompressed.
+    pub async fn artifact(&self, id: JobId, name: &str) -> StoreResult<Option<Artifact>> {
+        let row: Option<(String, Vec<u8>)> = sqlx::query_as(
+            "SELECT media_type, body_gzip FROM artifacts WHERE job_id = ? AND name = ?",
+        )
+        .bind(id.to_string())
+        .bind(name)
+        .fetch_optional(&self.readers)
+        .await?;
+        let Some((media_type, body_gzip)) = row else {
+            return Ok(None);
+        };
+        Ok(Some(Artifact {
+            name: name.to_string(),
+            media_type,
+            body: gunzip(&body_gzip).map_err(|e| corrupt("artifacts", e))?,
+        }))
     }
 
     /// The plan of a succeeded job.
@@ -183,10 +237,7 @@ impl Store {
         let Some((sample_count, duration_s, table_gzip)) = row else {
             return Ok(None);
         };
-        let mut json = Vec::new();
-        GzDecoder::new(table_gzip.as_slice())
-            .read_to_end(&mut json)
-            .map_err(|e| corrupt("trajectories", e))?;
+        let json = gunzip(&table_gzip).map_err(|e| corrupt("trajectories", e))?;
         let table = serde_json::from_slice(&json).map_err(|e| corrupt("trajectories", e))?;
         Ok(Some(StoredTrajectory {
             table,

@@ -121,6 +121,7 @@ impl PlanEngine for TestEngine {
                 saving: Some(0.5),
             },
             trajectory,
+            artifacts: Vec::new(),
         })
     }
 }
