@@ -58,7 +58,11 @@ impl Application {
         let store = Store::open(&config.database_url, config.db_readers)
             .await
             .with_context(|| format!("opening {}", config.database_url))?;
-        let (requeued, failed) = store.recover_running(false, config.max_attempts).await?;
+        // One process per SQLite file: whatever it left running is dead. On a shared
+        // PostgreSQL database only expired leases are (other replicas' jobs are alive).
+        let (requeued, failed) = store
+            .recover_running(store.is_shared(), config.max_attempts)
+            .await?;
         if requeued + failed > 0 {
             tracing::warn!(
                 requeued,

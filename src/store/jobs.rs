@@ -1,11 +1,12 @@
 //! The `jobs` table: submission (with idempotency and queue capacity), lookup, listing and
 //! cancellation. The queue side (claim, lease, results) is in `queue.rs`.
 
+use super::backend::BeginWrite;
 use super::{Store, StoreError, StoreResult, now_text};
 use crate::jobs::JobId;
 use crate::jobs::engine::Progress;
 use serde::{Deserialize, Serialize};
-use sqlx::{QueryBuilder, Sqlite, SqliteExecutor};
+use sqlx::QueryBuilder;
 
 /// Life-cycle state of a job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -172,135 +173,157 @@ pub enum CancelOutcome {
     AlreadyFinished(JobRecord),
 }
 
-pub(super) async fn fetch_job(
-    db: impl SqliteExecutor<'_>,
-    id: JobId,
-) -> StoreResult<Option<JobRecord>> {
-    let sql = sqlx::AssertSqlSafe(format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"));
-    let row: Option<JobRow> = sqlx::query_as(sql)
-        .bind(id.to_string())
-        .fetch_optional(db)
-        .await?;
-    row.map(JobRecord::try_from).transpose()
+/// `StoreResult<Option<JobRecord>>` of job `$id` read through executor `$db`, the row locked
+/// with `$lock` (a [`super::Dialect`] clause, or "").
+macro_rules! fetch_job {
+    ($db:expr, $id:expr, $lock:expr) => {{
+        let sql = format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1{}", $lock);
+        let row: Option<JobRow> = sqlx::query_as(sqlx::AssertSqlSafe(sql))
+            .bind($id.to_string())
+            .fetch_optional($db)
+            .await?;
+        row.map(JobRecord::try_from).transpose()
+    }};
 }
 
 impl Store {
     /// Insert a job unless its idempotency key is known or `capacity` jobs are queued.
+    /// (On PostgreSQL two replicas may race on one idempotency key: the loser's insert hits
+    /// the unique index and is retried once, which then replays or reports the conflict. The
+    /// capacity is a soft limit there: concurrent submissions may pass it by a few.)
     pub async fn submit_job(&self, job: NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
-        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
-        if let Some(key) = &job.idempotency_key {
-            let known: Option<(String, String)> =
-                sqlx::query_as("SELECT id, body_hash FROM jobs WHERE idempotency_key = ?")
-                    .bind(key)
-                    .fetch_optional(&mut *tx)
-                    .await?;
-            if let Some((id, hash)) = known {
-                let id: JobId = id.parse().map_err(corrupt)?;
-                let record = fetch_job(&mut *tx, id).await?.ok_or_else(|| corrupt(id))?;
-                if record.owner != job.owner {
-                    return Ok(SubmitOutcome::KeyOfAnotherOwner);
-                }
-                if hash != job.body_hash {
-                    return Ok(SubmitOutcome::KeyConflict { existing: id });
-                }
-                return Ok(SubmitOutcome::Replayed(record));
+        match self.try_submit_job(&job, capacity).await {
+            Err(StoreError::Database(sqlx::Error::Database(e)))
+                if e.is_unique_violation() && job.idempotency_key.is_some() =>
+            {
+                self.try_submit_job(&job, capacity).await
             }
+            other => other,
         }
-        let depth: i64 = sqlx::query_scalar("SELECT count(*) FROM jobs WHERE state = 'queued'")
-            .fetch_one(&mut *tx)
+    }
+
+    async fn try_submit_job(&self, job: &NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
+        on_writer!(self, |db, dialect| {
+            let mut tx = db.begin_write().await?;
+            if let Some(key) = &job.idempotency_key {
+                let known: Option<(String, String)> =
+                    sqlx::query_as("SELECT id, body_hash FROM jobs WHERE idempotency_key = $1")
+                        .bind(key)
+                        .fetch_optional(&mut *tx)
+                        .await?;
+                if let Some((id, hash)) = known {
+                    let id: JobId = id.parse().map_err(corrupt)?;
+                    let record = fetch_job!(&mut *tx, id, "")?.ok_or_else(|| corrupt(id))?;
+                    if record.owner != job.owner {
+                        return Ok(SubmitOutcome::KeyOfAnotherOwner);
+                    }
+                    if hash != job.body_hash {
+                        return Ok(SubmitOutcome::KeyConflict { existing: id });
+                    }
+                    return Ok(SubmitOutcome::Replayed(record));
+                }
+            }
+            let depth: i64 = sqlx::query_scalar("SELECT count(*) FROM jobs WHERE state = 'queued'")
+                .fetch_one(&mut *tx)
+                .await?;
+            if depth as u64 >= capacity {
+                return Ok(SubmitOutcome::QueueFull {
+                    depth: depth as u64,
+                });
+            }
+            let now = now_text();
+            sqlx::query(
+                "INSERT INTO jobs (id, document, seed, planner, idempotency_key, body_hash, \
+                 state, created_at, updated_at, owner) \
+                 VALUES ($1, $2, $3, $4, $5, $6, 'queued', $7, $7, $8)",
+            )
+            .bind(job.id.to_string())
+            .bind(job.document.to_string())
+            // u64 seeds are stored bit for bit in the signed 64-bit integer column.
+            .bind(job.seed as i64)
+            .bind(&job.planner)
+            .bind(&job.idempotency_key)
+            .bind(&job.body_hash)
+            .bind(&now)
+            .bind(&job.owner)
+            .execute(&mut *tx)
             .await?;
-        if depth as u64 >= capacity {
-            return Ok(SubmitOutcome::QueueFull {
-                depth: depth as u64,
-            });
-        }
-        let now = now_text();
-        sqlx::query(
-            "INSERT INTO jobs (id, document, seed, planner, idempotency_key, body_hash, state, \
-             created_at, updated_at, owner) VALUES (?, ?, ?, ?, ?, ?, 'queued', ?, ?, ?)",
-        )
-        .bind(job.id.to_string())
-        .bind(job.document.to_string())
-        .bind(job.seed as i64)
-        .bind(&job.planner)
-        .bind(&job.idempotency_key)
-        .bind(&job.body_hash)
-        .bind(&now)
-        .bind(&now)
-        .bind(&job.owner)
-        .execute(&mut *tx)
-        .await?;
-        let record = fetch_job(&mut *tx, job.id)
-            .await?
-            .ok_or_else(|| corrupt(job.id))?;
-        tx.commit().await?;
-        Ok(SubmitOutcome::Created(record))
+            let record = fetch_job!(&mut *tx, job.id, "")?.ok_or_else(|| corrupt(job.id))?;
+            tx.commit().await?;
+            Ok(SubmitOutcome::Created(record))
+        })
     }
 
     pub async fn job(&self, id: JobId) -> StoreResult<Option<JobRecord>> {
-        fetch_job(&self.readers, id).await
+        on_reader!(self, |db| fetch_job!(db, id, ""))
     }
 
     /// The stored canonical document of a job.
     pub async fn job_document(&self, id: JobId) -> StoreResult<Option<serde_json::Value>> {
-        let text: Option<String> = sqlx::query_scalar("SELECT document FROM jobs WHERE id = ?")
-            .bind(id.to_string())
-            .fetch_optional(&self.readers)
-            .await?;
+        let text: Option<String> = on_reader!(self, |db| {
+            sqlx::query_scalar("SELECT document FROM jobs WHERE id = $1")
+                .bind(id.to_string())
+                .fetch_optional(db)
+                .await?
+        });
         text.map(|t| serde_json::from_str(&t).map_err(corrupt))
             .transpose()
     }
 
     /// Up to `filter.limit` jobs, newest first.
     pub async fn list_jobs(&self, filter: &JobFilter) -> StoreResult<Vec<JobRecord>> {
-        let mut q: QueryBuilder<Sqlite> =
-            QueryBuilder::new(format!("SELECT {JOB_COLUMNS} FROM jobs WHERE 1 = 1"));
-        if let Some(state) = filter.state {
-            q.push(" AND state = ").push_bind(state.as_str());
-        }
-        if let Some(after) = &filter.created_after {
-            q.push(" AND created_at > ").push_bind(after.clone());
-        }
-        if let Some(before) = &filter.created_before {
-            q.push(" AND created_at < ").push_bind(before.clone());
-        }
-        if let Some(owner) = &filter.owner {
-            q.push(" AND owner = ").push_bind(owner.clone());
-        }
-        if let Some(id) = filter.before_id {
-            q.push(" AND id < ").push_bind(id.to_string());
-        }
-        q.push(" ORDER BY id DESC LIMIT ")
-            .push_bind(i64::from(filter.limit));
-        let rows: Vec<JobRow> = q.build_query_as().fetch_all(&self.readers).await?;
+        let rows: Vec<JobRow> = on_reader!(self, |db| {
+            let mut q = QueryBuilder::new(format!("SELECT {JOB_COLUMNS} FROM jobs WHERE 1 = 1"));
+            if let Some(state) = filter.state {
+                q.push(" AND state = ").push_bind(state.as_str());
+            }
+            if let Some(after) = &filter.created_after {
+                q.push(" AND created_at > ").push_bind(after.clone());
+            }
+            if let Some(before) = &filter.created_before {
+                q.push(" AND created_at < ").push_bind(before.clone());
+            }
+            if let Some(owner) = &filter.owner {
+                q.push(" AND owner = ").push_bind(owner.clone());
+            }
+            if let Some(id) = filter.before_id {
+                q.push(" AND id < ").push_bind(id.to_string());
+            }
+            q.push(" ORDER BY id DESC LIMIT ")
+                .push_bind(i64::from(filter.limit));
+            q.build_query_as().fetch_all(db).await?
+        });
         rows.into_iter().map(JobRecord::try_from).collect()
     }
 
     /// Cancel a queued job now, or flag a running one for its worker.
     pub async fn request_cancel(&self, id: JobId) -> StoreResult<CancelOutcome> {
-        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
-        let Some(record) = fetch_job(&mut *tx, id).await? else {
-            return Ok(CancelOutcome::NotFound);
-        };
-        let now = now_text();
-        let sql = match record.state {
-            JobState::Queued => {
-                "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, \
-                 failure_reason = 'cancelled by request', finished_at = ?1, updated_at = ?1 \
-                 WHERE id = ?2"
-            }
-            JobState::Running => {
-                "UPDATE jobs SET cancel_requested = 1, updated_at = ?1 WHERE id = ?2"
-            }
-            _ => return Ok(CancelOutcome::AlreadyFinished(record)),
-        };
-        sqlx::query(sql)
-            .bind(&now)
-            .bind(id.to_string())
-            .execute(&mut *tx)
-            .await?;
-        let updated = fetch_job(&mut *tx, id).await?.ok_or_else(|| corrupt(id))?;
-        tx.commit().await?;
+        let (record, updated) = on_writer!(self, |db, dialect| {
+            let mut tx = db.begin_write().await?;
+            let Some(record) = fetch_job!(&mut *tx, id, dialect.for_update())? else {
+                return Ok(CancelOutcome::NotFound);
+            };
+            let now = now_text();
+            let sql = match record.state {
+                JobState::Queued => {
+                    "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, \
+                     failure_reason = 'cancelled by request', finished_at = $1, \
+                     updated_at = $1 WHERE id = $2"
+                }
+                JobState::Running => {
+                    "UPDATE jobs SET cancel_requested = TRUE, updated_at = $1 WHERE id = $2"
+                }
+                _ => return Ok(CancelOutcome::AlreadyFinished(record)),
+            };
+            sqlx::query(sql)
+                .bind(&now)
+                .bind(id.to_string())
+                .execute(&mut *tx)
+                .await?;
+            let updated = fetch_job!(&mut *tx, id, "")?.ok_or_else(|| corrupt(id))?;
+            tx.commit().await?;
+            (record, updated)
+        });
         Ok(match record.state {
             JobState::Queued => CancelOutcome::Cancelled(updated),
             _ => CancelOutcome::Requested(updated),

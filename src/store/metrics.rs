@@ -44,10 +44,11 @@ type AggregateRow = (
 impl Store {
     /// Number of jobs in each state (every state listed, zeros included).
     pub async fn jobs_by_state(&self) -> StoreResult<Vec<(JobState, u64)>> {
-        let rows: Vec<(String, i64)> =
+        let rows: Vec<(String, i64)> = on_reader!(self, |db| {
             sqlx::query_as("SELECT state, count(*) FROM jobs GROUP BY state")
-                .fetch_all(&self.readers)
-                .await?;
+                .fetch_all(db)
+                .await?
+        });
         Ok(JobState::ALL
             .into_iter()
             .map(|s| {
@@ -59,26 +60,31 @@ impl Store {
 
     /// Jobs waiting to be claimed.
     pub async fn queue_depth(&self) -> StoreResult<u64> {
-        let n: i64 = sqlx::query_scalar("SELECT count(*) FROM jobs WHERE state = 'queued'")
-            .fetch_one(&self.readers)
-            .await?;
+        let n: i64 = on_reader!(self, |db| {
+            sqlx::query_scalar("SELECT count(*) FROM jobs WHERE state = 'queued'")
+                .fetch_one(db)
+                .await?
+        });
         Ok(n as u64)
     }
 
     /// Aggregate the `energy_dashboard` view over `window`.
     pub async fn energy_aggregate(&self, window: &EnergyWindow) -> StoreResult<EnergyAggregate> {
-        let row: AggregateRow = sqlx::query_as(
-            "SELECT count(*), coalesce(sum(total_j), 0.0), avg(total_j), \
+        let row: AggregateRow = on_reader!(self, |db| {
+            sqlx::query_as(
+                "SELECT count(*), coalesce(sum(total_j), 0.0), avg(total_j), \
                  coalesce(sum(arm_j), 0.0), coalesce(sum(platform_j), 0.0), count(saving), \
                  avg(saving), avg(planning_s) FROM energy_dashboard \
-                 WHERE (?1 IS NULL OR finished_at >= ?1) AND (?2 IS NULL OR finished_at < ?2) \
-                 AND (?3 IS NULL OR planner = ?3)",
-        )
-        .bind(&window.from)
-        .bind(&window.to)
-        .bind(&window.planner)
-        .fetch_one(&self.readers)
-        .await?;
+                 WHERE ($1 IS NULL OR finished_at >= $1) \
+                 AND ($2 IS NULL OR finished_at < $2) \
+                 AND ($3 IS NULL OR planner = $3)",
+            )
+            .bind(&window.from)
+            .bind(&window.to)
+            .bind(&window.planner)
+            .fetch_one(db)
+            .await?
+        });
         let (jobs, total, mean, arm, platform, with_benchmark, saving, planning) = row;
         Ok(EnergyAggregate {
             jobs: jobs as u64,

@@ -1,22 +1,34 @@
-//! Durable storage in SQLite through sqlx: WAL, `synchronous=FULL` (a 202 is a promise), a busy
-//! timeout and foreign keys; one writer connection (SQLite has one writer anyway) and a pool of
-//! readers. Every write transaction that reads first starts with `BEGIN IMMEDIATE` so it takes
-//! the write lock up front instead of failing with SQLITE_BUSY half-way.
+//! Durable storage through sqlx, on one of two backends behind the same [`Store`] methods and
+//! the same SQL (placeholders `$n`, which both drivers accept):
+//!
+//! * **SQLite** (the embedded default, `sqlite://path`): WAL, `synchronous=FULL` (a 202 is a
+//!   promise), a busy timeout and foreign keys; one writer connection (SQLite has one writer
+//!   anyway) and a pool of readers. Every write transaction that reads first starts with
+//!   `BEGIN IMMEDIATE` so it takes the write lock up front instead of failing with SQLITE_BUSY
+//!   half-way. One process per file: start-up recovery re-queues every job left running.
+//! * **PostgreSQL** (`postgres://…`): one pool shared by several replicas. Claims lock the
+//!   oldest queued row with `FOR UPDATE SKIP LOCKED`, so replicas never wait for each other nor
+//!   take the same job; a crashed replica's jobs are rescued once their lease expires, and
+//!   start-up recovery touches only expired leases (other replicas' jobs are alive).
+//!
+//! Migrations live in `migrations/sqlite` and `migrations/postgres` with the same versions.
 
+#[macro_use]
+mod backend;
 mod jobs;
 mod metrics;
 mod queue;
 mod results;
+#[doc(hidden)]
+pub mod test_db;
 
+pub use backend::Dialect;
 pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};
 pub use metrics::{EnergyAggregate, EnergyWindow};
 pub use queue::{ClaimedJob, HeartbeatOutcome, Lease};
 pub use results::StoredTrajectory;
 
-use sqlx::sqlite::{
-    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
-};
-use std::str::FromStr;
+use backend::Backend;
 use std::time::Duration;
 
 /// Errors of the storage layer.
@@ -42,65 +54,43 @@ pub type StoreResult<T> = Result<T, StoreError>;
 /// Handle on the database; cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Store {
-    writer: SqlitePool,
-    readers: SqlitePool,
+    backend: Backend,
 }
 
 /// How long a connection waits for the write lock before SQLITE_BUSY.
 pub const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
 
 impl Store {
-    /// Open (creating if missing) the database at `url` (`sqlite://path` or `sqlite::memory:`
-    /// is not supported: readers and the writer must share a file) and run the migrations.
-    pub async fn open(url: &str, readers: u32) -> StoreResult<Self> {
-        let options = SqliteConnectOptions::from_str(url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Full)
-            .busy_timeout(BUSY_TIMEOUT)
-            .foreign_keys(true);
-        let writer = SqlitePoolOptions::new()
-            .max_connections(1)
-            .min_connections(1)
-            .acquire_timeout(Duration::from_secs(30))
-            .connect_with(options.clone())
-            .await?;
-        sqlx::migrate!("./migrations").run(&writer).await?;
-        let readers = SqlitePoolOptions::new()
-            .max_connections(readers.max(1))
-            .acquire_timeout(Duration::from_secs(30))
-            .connect_with(options.read_only(true))
-            .await?;
-        Ok(Self { writer, readers })
+    /// Open the database at `url` and run its migrations: `sqlite://path` (created if missing;
+    /// `sqlite::memory:` is not supported: readers and the writer must share a file) or
+    /// `postgres://…` / `postgresql://…` (the database must exist). `connections` sizes the
+    /// reader pool (SQLite) or the whole pool (PostgreSQL, plus two for writes).
+    pub async fn open(url: &str, connections: u32) -> StoreResult<Self> {
+        Ok(Self {
+            backend: Backend::open(url, connections).await?,
+        })
     }
 
-    /// Close both pools (waits for connections in use to be returned).
+    /// Which backend this store runs on.
+    pub fn dialect(&self) -> Dialect {
+        self.backend.dialect()
+    }
+
+    /// True when several processes may share this database (PostgreSQL): jobs left running
+    /// may belong to a live replica, so only expired leases are recovered.
+    pub fn is_shared(&self) -> bool {
+        self.dialect() == Dialect::Postgres
+    }
+
+    /// Close the pools (waits for connections in use to be returned).
     pub async fn close(&self) {
-        self.writer.close().await;
-        self.readers.close().await;
+        self.backend.close().await;
     }
 
-    /// Read a pragma through the writer (used by tests to check the connection settings).
+    /// Read a SQLite pragma through the writer (used by tests to check the connection
+    /// settings); an error on PostgreSQL.
     pub async fn pragma(&self, name: &str) -> StoreResult<String> {
-        let allowed = [
-            "journal_mode",
-            "synchronous",
-            "foreign_keys",
-            "busy_timeout",
-        ];
-        if !allowed.contains(&name) {
-            return Err(StoreError::Corrupt {
-                table: "pragma",
-                detail: format!("pragma {name} is not readable here"),
-            });
-        }
-        use sqlx::Row;
-        let sql = sqlx::AssertSqlSafe(format!("PRAGMA {name}"));
-        let row = sqlx::query(sql).fetch_one(&self.writer).await?;
-        if let Ok(text) = row.try_get::<String, _>(0) {
-            return Ok(text);
-        }
-        Ok(row.try_get::<i64, _>(0)?.to_string())
+        self.backend.pragma(name).await
     }
 }
 

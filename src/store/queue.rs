@@ -2,7 +2,9 @@
 //! and a new attempt number, keeps the lease alive with heartbeats, and ends the job. Every
 //! write after the claim is guarded by `WHERE id = ? AND attempts = ? AND state = 'running'
 //! AND lease_owner = ?`, so a worker whose lease was taken over cannot touch the job.
+//! On PostgreSQL the claim skips rows locked by another replica's concurrent claim.
 
+use super::backend::BeginWrite;
 use super::jobs::JobState;
 use super::{Store, StoreResult, now_text, time_text};
 use crate::jobs::JobId;
@@ -50,17 +52,22 @@ impl Store {
         lease: Duration,
     ) -> StoreResult<Option<ClaimedJob>> {
         let now = now_text();
-        let row: Option<(String, i64, String, i64, String)> = sqlx::query_as(
-            "UPDATE jobs SET state = 'running', attempts = attempts + 1, lease_owner = ?1, \
-             lease_expires_at = ?2, heartbeat_at = ?3, started_at = ?3, updated_at = ?3 \
-             WHERE id = (SELECT id FROM jobs WHERE state = 'queued' ORDER BY id LIMIT 1) \
-             RETURNING id, attempts, document, seed, planner",
-        )
-        .bind(owner)
-        .bind(expiry(lease))
-        .bind(&now)
-        .fetch_optional(&self.writer)
-        .await?;
+        let expires = expiry(lease);
+        let row: Option<(String, i64, String, i64, String)> = on_writer!(self, |db, dialect| {
+            let sql = format!(
+                "UPDATE jobs SET state = 'running', attempts = attempts + 1, lease_owner = $1, \
+                 lease_expires_at = $2, heartbeat_at = $3, started_at = $3, updated_at = $3 \
+                 WHERE state = 'queued' AND id = (SELECT id FROM jobs WHERE state = 'queued' \
+                 ORDER BY id LIMIT 1{}) RETURNING id, attempts, document, seed, planner",
+                dialect.skip_locked()
+            );
+            sqlx::query_as(sqlx::AssertSqlSafe(sql))
+                .bind(owner)
+                .bind(&expires)
+                .bind(&now)
+                .fetch_optional(db)
+                .await?
+        });
         let Some((id, attempts, document, seed, planner)) = row else {
             return Ok(None);
         };
@@ -91,20 +98,23 @@ impl Store {
             None => None,
         };
         let now = now_text();
-        let flag: Option<bool> = sqlx::query_scalar(
-            "UPDATE jobs SET lease_expires_at = ?1, heartbeat_at = ?2, updated_at = ?2, \
-             progress = coalesce(?3, progress) \
-             WHERE id = ?4 AND attempts = ?5 AND state = 'running' AND lease_owner = ?6 \
-             RETURNING cancel_requested",
-        )
-        .bind(expiry(duration))
-        .bind(&now)
-        .bind(progress)
-        .bind(lease.id.to_string())
-        .bind(i64::from(lease.attempt))
-        .bind(lease.owner)
-        .fetch_optional(&self.writer)
-        .await?;
+        let expires = expiry(duration);
+        let flag: Option<bool> = on_writer!(self, |db, dialect| {
+            sqlx::query_scalar(
+                "UPDATE jobs SET lease_expires_at = $1, heartbeat_at = $2, updated_at = $2, \
+                 progress = coalesce($3, progress) \
+                 WHERE id = $4 AND attempts = $5 AND state = 'running' AND lease_owner = $6 \
+                 RETURNING cancel_requested",
+            )
+            .bind(&expires)
+            .bind(&now)
+            .bind(&progress)
+            .bind(lease.id.to_string())
+            .bind(i64::from(lease.attempt))
+            .bind(lease.owner)
+            .fetch_optional(db)
+            .await?
+        });
         Ok(match flag {
             Some(cancel_requested) => HeartbeatOutcome::Owned { cancel_requested },
             None => HeartbeatOutcome::Lost,
@@ -120,36 +130,43 @@ impl Store {
     ) -> StoreResult<bool> {
         debug_assert!(matches!(state, JobState::Failed | JobState::Cancelled));
         let now = now_text();
-        let done = sqlx::query(
-            "UPDATE jobs SET state = ?1, failure_reason = ?2, finished_at = ?3, updated_at = ?3, \
-             lease_owner = NULL, lease_expires_at = NULL \
-             WHERE id = ?4 AND attempts = ?5 AND state = 'running' AND lease_owner = ?6",
-        )
-        .bind(state.as_str())
-        .bind(reason)
-        .bind(&now)
-        .bind(lease.id.to_string())
-        .bind(i64::from(lease.attempt))
-        .bind(lease.owner)
-        .execute(&self.writer)
-        .await?;
-        Ok(done.rows_affected() == 1)
+        let done = on_writer!(self, |db, dialect| {
+            sqlx::query(
+                "UPDATE jobs SET state = $1, failure_reason = $2, finished_at = $3, \
+                 updated_at = $3, lease_owner = NULL, lease_expires_at = NULL \
+                 WHERE id = $4 AND attempts = $5 AND state = 'running' AND lease_owner = $6",
+            )
+            .bind(state.as_str())
+            .bind(reason)
+            .bind(&now)
+            .bind(lease.id.to_string())
+            .bind(i64::from(lease.attempt))
+            .bind(lease.owner)
+            .execute(db)
+            .await?
+            .rows_affected()
+        });
+        Ok(done == 1)
     }
 
     /// Put an owned job back in the queue (shutdown checkpoint); false if no longer owned.
     pub async fn requeue(&self, lease: Lease<'_>) -> StoreResult<bool> {
-        let done = sqlx::query(
-            "UPDATE jobs SET state = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
-             updated_at = ?1 WHERE id = ?2 AND attempts = ?3 AND state = 'running' \
-             AND lease_owner = ?4",
-        )
-        .bind(now_text())
-        .bind(lease.id.to_string())
-        .bind(i64::from(lease.attempt))
-        .bind(lease.owner)
-        .execute(&self.writer)
-        .await?;
-        Ok(done.rows_affected() == 1)
+        let now = now_text();
+        let done = on_writer!(self, |db, dialect| {
+            sqlx::query(
+                "UPDATE jobs SET state = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
+                 updated_at = $1 WHERE id = $2 AND attempts = $3 AND state = 'running' \
+                 AND lease_owner = $4",
+            )
+            .bind(&now)
+            .bind(lease.id.to_string())
+            .bind(i64::from(lease.attempt))
+            .bind(lease.owner)
+            .execute(db)
+            .await?
+            .rows_affected()
+        });
+        Ok(done == 1)
     }
 
     /// Re-queue jobs left `running` — all of them at start-up (`only_expired = false`), or
@@ -162,31 +179,36 @@ impl Store {
     ) -> StoreResult<(u64, u64)> {
         let now = now_text();
         let scope = if only_expired {
-            "state = 'running' AND lease_expires_at < ?1"
+            "state = 'running' AND lease_expires_at < $1"
         } else {
-            "state = 'running' AND ?1 = ?1"
+            "state = 'running' AND $1 = $1"
         };
-        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
-        let failed = sqlx::query(sqlx::AssertSqlSafe(format!(
-            "UPDATE jobs SET state = 'failed', finished_at = ?1, updated_at = ?1, \
+        let fail = format!(
+            "UPDATE jobs SET state = 'failed', finished_at = $1, updated_at = $1, \
              lease_owner = NULL, lease_expires_at = NULL, failure_reason = \
              'abandoned after ' || attempts || ' attempts that did not finish' \
-             WHERE {scope} AND attempts >= ?2"
-        )))
-        .bind(&now)
-        .bind(i64::from(max_attempts))
-        .execute(&mut *tx)
-        .await?
-        .rows_affected();
-        let requeued = sqlx::query(sqlx::AssertSqlSafe(format!(
-            "UPDATE jobs SET state = 'queued', updated_at = ?1, lease_owner = NULL, \
+             WHERE {scope} AND attempts >= $2"
+        );
+        let requeue = format!(
+            "UPDATE jobs SET state = 'queued', updated_at = $1, lease_owner = NULL, \
              lease_expires_at = NULL WHERE {scope}"
-        )))
-        .bind(&now)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected();
-        tx.commit().await?;
+        );
+        let (requeued, failed) = on_writer!(self, |db, dialect| {
+            let mut tx = db.begin_write().await?;
+            let failed = sqlx::query(sqlx::AssertSqlSafe(fail))
+                .bind(&now)
+                .bind(i64::from(max_attempts))
+                .execute(&mut *tx)
+                .await?
+                .rows_affected();
+            let requeued = sqlx::query(sqlx::AssertSqlSafe(requeue))
+                .bind(&now)
+                .execute(&mut *tx)
+                .await?
+                .rows_affected();
+            tx.commit().await?;
+            (requeued, failed)
+        });
         Ok((requeued, failed))
     }
 }

@@ -6,11 +6,43 @@ use crate::jobs::demo_engine::{DemoEngine, straight_line_trajectory};
 use crate::jobs::engine::{Artifact, EnergySummary, JobLimits, PlanEngine, PlanOutput};
 use std::time::Duration;
 
-async fn store() -> (Store, tempfile::TempDir) {
-    let dir = tempfile::tempdir().unwrap();
-    let url = format!("sqlite://{}", dir.path().join("q.db").display());
-    (Store::open(&url, 2).await.unwrap(), dir)
+use test_db::TestDatabase;
+
+/// Each test runs on a fresh SQLite file and on a fresh PostgreSQL database.
+macro_rules! on_both_backends {
+    ($($name:ident),* $(,)?) => {
+        mod sqlite {
+            $(#[tokio::test]
+            async fn $name() {
+                let db = super::TestDatabase::sqlite();
+                let store = super::Store::open(db.url(), 2).await.unwrap();
+                super::$name(&store).await;
+                store.close().await;
+            })*
+        }
+        mod postgres {
+            $(#[tokio::test]
+            async fn $name() {
+                let db = super::TestDatabase::postgres().await;
+                let store = super::Store::open(db.url(), 2).await.unwrap();
+                super::$name(&store).await;
+                store.close().await;
+            })*
+        }
+    };
 }
+
+on_both_backends!(
+    a_worker_whose_job_was_requeued_cannot_write_its_result,
+    expired_leases_are_recovered_and_jobs_crashing_too_often_fail,
+    non_finite_results_are_refused_before_anything_is_written,
+    the_energy_dashboard_view_aggregates_succeeded_jobs,
+    a_cancel_of_a_queued_job_ends_it_and_of_a_running_one_flags_it,
+    idempotency_keys_replay_the_same_body_and_refuse_another,
+    listing_filters_by_state_and_owner_newest_first,
+    seeds_are_stored_bit_for_bit,
+    concurrent_claimers_never_take_the_same_job,
+);
 
 async fn queue_one(store: &Store) -> JobId {
     let engine = DemoEngine::new(JobLimits {
@@ -31,7 +63,7 @@ async fn queue_one(store: &Store) -> JobId {
     };
     let id = job.id;
     assert!(matches!(
-        store.submit_job(job, 10).await.unwrap(),
+        store.submit_job(job, 100).await.unwrap(),
         SubmitOutcome::Created(_)
     ));
     id
@@ -57,10 +89,8 @@ fn output() -> PlanOutput {
     }
 }
 
-#[tokio::test]
-async fn a_worker_whose_job_was_requeued_cannot_write_its_result() {
-    let (store, _dir) = store().await;
-    let id = queue_one(&store).await;
+async fn a_worker_whose_job_was_requeued_cannot_write_its_result(store: &Store) {
+    let id = queue_one(store).await;
     let lease = Duration::from_secs(30);
     let first = store.claim_next("a", lease).await.unwrap().unwrap();
     assert_eq!((first.id, first.attempt, first.seed), (id, 1, u64::MAX));
@@ -101,10 +131,8 @@ async fn a_worker_whose_job_was_requeued_cannot_write_its_result() {
     assert!(store.artifact(id, "other.txt").await.unwrap().is_none());
 }
 
-#[tokio::test]
-async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail() {
-    let (store, _dir) = store().await;
-    let id = queue_one(&store).await;
+async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail(store: &Store) {
+    let id = queue_one(store).await;
     let short = Duration::from_millis(1);
     store.claim_next("a", short).await.unwrap().unwrap();
     tokio::time::sleep(Duration::from_millis(20)).await;
@@ -120,10 +148,8 @@ async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail() {
     );
 }
 
-#[tokio::test]
-async fn non_finite_results_are_refused_before_anything_is_written() {
-    let (store, _dir) = store().await;
-    let id = queue_one(&store).await;
+async fn non_finite_results_are_refused_before_anything_is_written(store: &Store) {
+    let id = queue_one(store).await;
     let claim = store
         .claim_next("a", Duration::from_secs(30))
         .await
@@ -147,11 +173,9 @@ async fn non_finite_results_are_refused_before_anything_is_written() {
     );
 }
 
-#[tokio::test]
-async fn the_energy_dashboard_view_aggregates_succeeded_jobs() {
-    let (store, _dir) = store().await;
+async fn the_energy_dashboard_view_aggregates_succeeded_jobs(store: &Store) {
     for owner in ["a", "b"] {
-        let id = queue_one(&store).await;
+        let id = queue_one(store).await;
         let claim = store
             .claim_next(owner, Duration::from_secs(30))
             .await
@@ -177,4 +201,189 @@ async fn the_energy_dashboard_view_aggregates_succeeded_jobs() {
         ..EnergyWindow::default()
     };
     assert_eq!(store.energy_aggregate(&demo).await.unwrap().jobs, 0);
+}
+
+fn new_job(key: Option<&str>, body_hash: &str, owner: Option<&str>) -> NewJob {
+    NewJob {
+        id: JobId::new(),
+        document: serde_json::json!({"tasks": [{"x_m": 1.0, "y_m": 0.0}]}),
+        seed: 7,
+        planner: "demo".into(),
+        idempotency_key: key.map(str::to_string),
+        body_hash: body_hash.into(),
+        owner: owner.map(str::to_string),
+    }
+}
+
+async fn a_cancel_of_a_queued_job_ends_it_and_of_a_running_one_flags_it(store: &Store) {
+    let queued = queue_one(store).await;
+    let running = queue_one(store).await;
+    // The oldest job is claimed first: cancel the second while it waits, after claiming.
+    let claim = store
+        .claim_next("a", Duration::from_secs(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(claim.id, queued);
+    let CancelOutcome::Requested(r) = store.request_cancel(queued).await.unwrap() else {
+        panic!("a running job is flagged");
+    };
+    assert!(r.cancel_requested);
+    assert_eq!(r.state, JobState::Running);
+    let lease = Lease {
+        id: queued,
+        attempt: 1,
+        owner: "a",
+    };
+    assert_eq!(
+        store
+            .heartbeat(lease, Duration::from_secs(30), None)
+            .await
+            .unwrap(),
+        HeartbeatOutcome::Owned {
+            cancel_requested: true
+        }
+    );
+    let CancelOutcome::Cancelled(c) = store.request_cancel(running).await.unwrap() else {
+        panic!("a queued job is cancelled at once");
+    };
+    assert_eq!(c.state, JobState::Cancelled);
+    assert!(matches!(
+        store.request_cancel(running).await.unwrap(),
+        CancelOutcome::AlreadyFinished(_)
+    ));
+    assert_eq!(
+        store.request_cancel(JobId::new()).await.unwrap(),
+        CancelOutcome::NotFound
+    );
+    assert!(
+        store
+            .claim_next("a", Duration::from_secs(30))
+            .await
+            .unwrap()
+            .is_none()
+    );
+}
+
+async fn idempotency_keys_replay_the_same_body_and_refuse_another(store: &Store) {
+    let first = new_job(Some("k-1"), "h1", Some("alice"));
+    let SubmitOutcome::Created(created) = store.submit_job(first.clone(), 10).await.unwrap() else {
+        panic!("created");
+    };
+    let again = new_job(Some("k-1"), "h1", Some("alice"));
+    assert_eq!(
+        store.submit_job(again, 10).await.unwrap(),
+        SubmitOutcome::Replayed(created.clone())
+    );
+    let other_body = new_job(Some("k-1"), "h2", Some("alice"));
+    assert_eq!(
+        store.submit_job(other_body, 10).await.unwrap(),
+        SubmitOutcome::KeyConflict { existing: first.id }
+    );
+    let other_owner = new_job(Some("k-1"), "h1", Some("bob"));
+    assert_eq!(
+        store.submit_job(other_owner, 10).await.unwrap(),
+        SubmitOutcome::KeyOfAnotherOwner
+    );
+    assert_eq!(
+        store
+            .submit_job(new_job(None, "h3", None), 1)
+            .await
+            .unwrap(),
+        SubmitOutcome::QueueFull { depth: 1 }
+    );
+    assert_eq!(store.queue_depth().await.unwrap(), 1);
+}
+
+async fn listing_filters_by_state_and_owner_newest_first(store: &Store) {
+    let mut ids = Vec::new();
+    for owner in ["alice", "bob", "alice"] {
+        let job = new_job(None, "h", Some(owner));
+        ids.push(job.id);
+        store.submit_job(job, 10).await.unwrap();
+    }
+    store.request_cancel(ids[0]).await.unwrap();
+    let all = store
+        .list_jobs(&JobFilter {
+            limit: 10,
+            ..JobFilter::default()
+        })
+        .await
+        .unwrap();
+    let listed: Vec<JobId> = all.iter().map(|r| r.id).collect();
+    assert_eq!(listed, vec![ids[2], ids[1], ids[0]]);
+    let alice_queued = store
+        .list_jobs(&JobFilter {
+            state: Some(JobState::Queued),
+            owner: Some("alice".into()),
+            limit: 10,
+            ..JobFilter::default()
+        })
+        .await
+        .unwrap();
+    assert_eq!(alice_queued.len(), 1);
+    assert_eq!(alice_queued[0].id, ids[2]);
+    let page = store
+        .list_jobs(&JobFilter {
+            before_id: Some(ids[2]),
+            limit: 1,
+            ..JobFilter::default()
+        })
+        .await
+        .unwrap();
+    assert_eq!(page.len(), 1);
+    assert_eq!(page[0].id, ids[1]);
+    let by_state = store.jobs_by_state().await.unwrap();
+    assert!(by_state.contains(&(JobState::Queued, 2)));
+    assert!(by_state.contains(&(JobState::Cancelled, 1)));
+    assert!(by_state.contains(&(JobState::Failed, 0)));
+}
+
+async fn seeds_are_stored_bit_for_bit(store: &Store) {
+    for seed in [0, 1, i64::MAX as u64, 1 << 63, u64::MAX] {
+        let mut job = new_job(None, "h", None);
+        job.seed = seed;
+        let id = job.id;
+        store.submit_job(job, 100).await.unwrap();
+        assert_eq!(store.job(id).await.unwrap().unwrap().seed, seed);
+    }
+}
+
+async fn concurrent_claimers_never_take_the_same_job(store: &Store) {
+    let mut ids = Vec::new();
+    for _ in 0..24 {
+        ids.push(queue_one(store).await);
+    }
+    // Four claimers, as four replicas would, each claiming until the queue is empty.
+    let claimers = (0..4).map(|k| {
+        let store = store.clone();
+        tokio::spawn(async move {
+            let owner = format!("replica-{k}");
+            let mut mine = Vec::new();
+            while let Some(claim) = store
+                .claim_next(&owner, Duration::from_secs(30))
+                .await
+                .unwrap()
+            {
+                let lease = Lease {
+                    id: claim.id,
+                    attempt: claim.attempt,
+                    owner: &owner,
+                };
+                assert!(store.complete(lease, &output(), 0.1).await.unwrap());
+                mine.push(claim.id);
+            }
+            mine
+        })
+    });
+    let mut claimed = Vec::new();
+    for c in claimers.collect::<Vec<_>>() {
+        claimed.extend(c.await.unwrap());
+    }
+    claimed.sort();
+    ids.sort();
+    assert_eq!(claimed, ids, "every job claimed exactly once");
+    for id in ids {
+        assert_eq!(store.job(id).await.unwrap().unwrap().attempts, 1);
+    }
 }

@@ -1,6 +1,7 @@
 //! Results of succeeded jobs: plan, trajectory (gzip-compressed JSON), convergence history
 //! and energy metrics, written in one transaction together with the state change.
 
+use super::backend::BeginWrite;
 use super::queue::Lease;
 use super::{Store, StoreError, StoreResult, now_text};
 use crate::jobs::JobId;
@@ -102,90 +103,95 @@ impl Store {
         let table_gzip = gzip(&table);
         let now = now_text();
         let id = lease.id.to_string();
-        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
-        let owned = sqlx::query(
-            "UPDATE jobs SET state = 'succeeded', finished_at = ?1, updated_at = ?1, \
-             lease_owner = NULL, lease_expires_at = NULL, failure_reason = NULL \
-             WHERE id = ?2 AND attempts = ?3 AND state = 'running' AND lease_owner = ?4",
-        )
-        .bind(&now)
-        .bind(&id)
-        .bind(i64::from(lease.attempt))
-        .bind(lease.owner)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
-            == 1;
-        if !owned {
-            tx.rollback().await?;
-            return Ok(false);
-        }
-        sqlx::query("INSERT INTO results (job_id, plan, created_at) VALUES (?, ?, ?)")
-            .bind(&id)
-            .bind(output.plan.to_string())
-            .bind(&now)
-            .execute(&mut *tx)
-            .await?;
-        sqlx::query(
-            "INSERT INTO trajectories (job_id, sample_count, duration_s, table_gzip) \
-             VALUES (?, ?, ?, ?)",
-        )
-        .bind(&id)
-        .bind(output.trajectory.samples.len() as i64)
-        .bind(output.trajectory.duration_s())
-        .bind(table_gzip)
-        .execute(&mut *tx)
-        .await?;
-        sqlx::query("INSERT INTO histories (job_id, history) VALUES (?, ?)")
-            .bind(&id)
-            .bind(output.history.to_string())
-            .execute(&mut *tx)
-            .await?;
         let e = &output.energy;
-        sqlx::query(
-            "INSERT INTO energy_metrics (job_id, finished_at, planner, total_j, arm_j, \
-             platform_j, benchmark_j, saving, duration_s) \
-             SELECT ?, ?, planner, ?, ?, ?, ?, ?, ? FROM jobs WHERE id = ?",
-        )
-        .bind(&id)
-        .bind(&now)
-        .bind(e.total_j)
-        .bind(e.arm_j)
-        .bind(e.platform_j)
-        .bind(e.benchmark_j)
-        .bind(e.saving)
-        .bind(if planning_s.is_finite() {
+        let planning_s = if planning_s.is_finite() {
             planning_s
         } else {
             0.0
-        })
-        .bind(&id)
-        .execute(&mut *tx)
-        .await?;
-        for a in &output.artifacts {
+        };
+        on_writer!(self, |db, dialect| {
+            let mut tx = db.begin_write().await?;
+            let owned = sqlx::query(
+                "UPDATE jobs SET state = 'succeeded', finished_at = $1, updated_at = $1, \
+                 lease_owner = NULL, lease_expires_at = NULL, failure_reason = NULL \
+                 WHERE id = $2 AND attempts = $3 AND state = 'running' AND lease_owner = $4",
+            )
+            .bind(&now)
+            .bind(&id)
+            .bind(i64::from(lease.attempt))
+            .bind(lease.owner)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected()
+                == 1;
+            if !owned {
+                tx.rollback().await?;
+                return Ok(false);
+            }
+            sqlx::query("INSERT INTO results (job_id, plan, created_at) VALUES ($1, $2, $3)")
+                .bind(&id)
+                .bind(output.plan.to_string())
+                .bind(&now)
+                .execute(&mut *tx)
+                .await?;
             sqlx::query(
-                "INSERT INTO artifacts (job_id, name, media_type, body_gzip) VALUES (?, ?, ?, ?)",
+                "INSERT INTO trajectories (job_id, sample_count, duration_s, table_gzip) \
+                 VALUES ($1, $2, $3, $4)",
             )
             .bind(&id)
-            .bind(&a.name)
-            .bind(&a.media_type)
-            .bind(gzip(&a.body))
+            .bind(output.trajectory.samples.len() as i64)
+            .bind(output.trajectory.duration_s())
+            .bind(&table_gzip)
             .execute(&mut *tx)
             .await?;
-        }
-        tx.commit().await?;
+            sqlx::query("INSERT INTO histories (job_id, history) VALUES ($1, $2)")
+                .bind(&id)
+                .bind(output.history.to_string())
+                .execute(&mut *tx)
+                .await?;
+            sqlx::query(
+                "INSERT INTO energy_metrics (job_id, finished_at, planner, total_j, arm_j, \
+                 platform_j, benchmark_j, saving, duration_s) \
+                 SELECT $1, $2, planner, $3, $4, $5, $6, $7, $8 FROM jobs WHERE id = $1",
+            )
+            .bind(&id)
+            .bind(&now)
+            .bind(e.total_j)
+            .bind(e.arm_j)
+            .bind(e.platform_j)
+            .bind(e.benchmark_j)
+            .bind(e.saving)
+            .bind(planning_s)
+            .execute(&mut *tx)
+            .await?;
+            for a in &output.artifacts {
+                sqlx::query(
+                    "INSERT INTO artifacts (job_id, name, media_type, body_gzip) \
+                     VALUES ($1, $2, $3, $4)",
+                )
+                .bind(&id)
+                .bind(&a.name)
+                .bind(&a.media_type)
+                .bind(gzip(&a.body))
+                .execute(&mut *tx)
+                .await?;
+            }
+            tx.commit().await?;
+        });
         Ok(true)
     }
 
     /// A named artifact of a succeeded job, decompressed.
     pub async fn artifact(&self, id: JobId, name: &str) -> StoreResult<Option<Artifact>> {
-        let row: Option<(String, Vec<u8>)> = sqlx::query_as(
-            "SELECT media_type, body_gzip FROM artifacts WHERE job_id = ? AND name = ?",
-        )
-        .bind(id.to_string())
-        .bind(name)
-        .fetch_optional(&self.readers)
-        .await?;
+        let row: Option<(String, Vec<u8>)> = on_reader!(self, |db| {
+            sqlx::query_as(
+                "SELECT media_type, body_gzip FROM artifacts WHERE job_id = $1 AND name = $2",
+            )
+            .bind(id.to_string())
+            .bind(name)
+            .fetch_optional(db)
+            .await?
+        });
         let Some((media_type, body_gzip)) = row else {
             return Ok(None);
         };
@@ -198,14 +204,14 @@ impl Store {
 
     /// The plan of a succeeded job.
     pub async fn plan(&self, id: JobId) -> StoreResult<Option<serde_json::Value>> {
-        self.json_column("SELECT plan FROM results WHERE job_id = ?", "results", id)
+        self.json_column("SELECT plan FROM results WHERE job_id = $1", "results", id)
             .await
     }
 
     /// The convergence history of a succeeded job.
     pub async fn history(&self, id: JobId) -> StoreResult<Option<serde_json::Value>> {
         self.json_column(
-            "SELECT history FROM histories WHERE job_id = ?",
+            "SELECT history FROM histories WHERE job_id = $1",
             "histories",
             id,
         )
@@ -218,22 +224,26 @@ impl Store {
         table: &'static str,
         id: JobId,
     ) -> StoreResult<Option<serde_json::Value>> {
-        let text: Option<String> = sqlx::query_scalar(sql)
-            .bind(id.to_string())
-            .fetch_optional(&self.readers)
-            .await?;
+        let text: Option<String> = on_reader!(self, |db| {
+            sqlx::query_scalar(sql)
+                .bind(id.to_string())
+                .fetch_optional(db)
+                .await?
+        });
         text.map(|t| serde_json::from_str(&t).map_err(|e| corrupt(table, e)))
             .transpose()
     }
 
     /// The trajectory of a succeeded job, decompressed.
     pub async fn trajectory(&self, id: JobId) -> StoreResult<Option<StoredTrajectory>> {
-        let row: Option<(i64, f64, Vec<u8>)> = sqlx::query_as(
-            "SELECT sample_count, duration_s, table_gzip FROM trajectories WHERE job_id = ?",
-        )
-        .bind(id.to_string())
-        .fetch_optional(&self.readers)
-        .await?;
+        let row: Option<(i64, f64, Vec<u8>)> = on_reader!(self, |db| {
+            sqlx::query_as(
+                "SELECT sample_count, duration_s, table_gzip FROM trajectories WHERE job_id = $1",
+            )
+            .bind(id.to_string())
+            .fetch_optional(db)
+            .await?
+        });
         let Some((sample_count, duration_s, table_gzip)) = row else {
             return Ok(None);
         };

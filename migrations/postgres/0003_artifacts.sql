@@ -1,0 +1,10 @@
+-- Files kept with a succeeded job's result (plots, exports), served by name; gzip-compressed.
+CREATE TABLE artifacts (
+    job_id      TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    name        TEXT NOT NULL,
+    media_type  TEXT NOT NULL,
+    body_gzip   BYTEA NOT NULL,
+    PRIMARY KEY (job_id, name)
+);
+-- Claims take the oldest queued job; expired leases are found by the reaper.
+CREATE INDEX jobs_running_lease ON jobs (lease_expires_at) WHERE state = 'running';
