@@ -2,86 +2,16 @@
 //! SIGKILL mid-run, restart, and every job finishes exactly once; SIGTERM drains and exits
 //! well within 25 s.
 
+mod common;
+
+use common::process::{ServerProcess, job_state as state_of};
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-struct Server {
-    child: Child,
-    base: String,
-    log: std::sync::mpsc::Receiver<String>,
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// Start the binary on a free port and wait for its "listening" log line.
-fn start(db: &Path) -> Server {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mmplan"))
-        .args(["serve", "--listen", "127.0.0.1:0", "--worker-threads", "2"])
-        .args([
-            "--concurrent-jobs",
-            "2",
-            "--log-format",
-            "json",
-            "--drain-seconds",
-            "2",
-            // The test polls job states faster than the default per-client rate limit.
-            "--rate-limit-per-minute",
-            "0",
-        ])
-        .arg("--database-url")
-        .arg(format!("sqlite://{}", db.display()))
-        .env("MMPLAN_TEST_ENGINE", "1")
-        .env("RUST_LOG", "info")
-        .stderr(Stdio::piped())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("the mmplan binary starts");
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    let mut server = Server {
-        child,
-        base: String::new(),
-        log: rx,
-    };
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
-        }
-    });
-    let deadline = Instant::now() + Duration::from_secs(30);
-    loop {
-        let line = server
-            .log
-            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-            .expect("the server logs its address");
-        let Ok(entry) = serde_json::from_str::<Value>(&line) else {
-            continue;
-        };
-        if entry["fields"]["message"] == "mmplan service listening" {
-            let address = entry["fields"]["address"].as_str().unwrap().to_owned();
-            server.base = format!("http://{address}");
-            return server;
-        }
-    }
-}
-
-async fn state_of(client: &reqwest::Client, base: &str, id: &str) -> Value {
-    client
-        .get(format!("{base}/v1/jobs/{id}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
+fn start(db: &Path) -> ServerProcess {
+    ServerProcess::start(&format!("sqlite://{}", db.display()), &[])
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -1,9 +1,12 @@
 //! Test harness: `spawn_app` runs the service with the [`engine::TestEngine`] on a loopback
-//! port and its own SQLite file in a temporary directory.
+//! port and its own database: a SQLite file in a temporary directory, or — when
+//! `MMPLAN_TEST_DATABASE=postgres` (as `.ci/test` sets for a second run of the API tests) — a
+//! fresh database on the test PostgreSQL server.
 #![allow(dead_code)]
 
 pub mod auth;
 pub mod engine;
+pub mod process;
 pub mod schema;
 
 use mmplan::app::{Application, ShutdownHandle};
@@ -20,7 +23,7 @@ pub struct TestApp {
     pub database_url: String,
     pub shutdown: ShutdownHandle,
     pub server: tokio::task::JoinHandle<anyhow::Result<()>>,
-    _dir: tempfile::TempDir,
+    _db: mmplan::store::test_db::TestDatabase,
 }
 
 /// The service with one automatic worker.
@@ -56,8 +59,8 @@ pub async fn spawn_app_with_engine(
     make_engine: impl FnOnce(&ServeArgs) -> Arc<dyn mmplan::jobs::engine::PlanEngine>,
     configure: impl FnOnce(&mut ServeArgs),
 ) -> TestApp {
-    let dir = tempfile::tempdir().unwrap();
-    let database_url = format!("sqlite://{}", dir.path().join("mmplan.db").display());
+    let db = test_database().await;
+    let database_url = db.url().to_string();
     let mut config = ServeArgs::with("127.0.0.1:0".parse().unwrap(), database_url.clone());
     config.worker_threads = 1;
     config.concurrent_jobs = Some(1);
@@ -79,7 +82,17 @@ pub async fn spawn_app_with_engine(
         database_url,
         shutdown,
         server,
-        _dir: dir,
+        _db: db,
+    }
+}
+
+/// The database of one test app: SQLite unless `MMPLAN_TEST_DATABASE=postgres`.
+pub async fn test_database() -> mmplan::store::test_db::TestDatabase {
+    use mmplan::store::test_db::TestDatabase;
+    match std::env::var("MMPLAN_TEST_DATABASE").as_deref() {
+        Ok("postgres") => TestDatabase::postgres().await,
+        Ok("sqlite") | Err(_) => TestDatabase::sqlite(),
+        Ok(other) => panic!("MMPLAN_TEST_DATABASE={other}: expected sqlite or postgres"),
     }
 }
 
