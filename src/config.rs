@@ -28,14 +28,24 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+fn database_url(s: &str) -> Result<String, String> {
+    let known = ["sqlite:", "postgres://", "postgresql://"];
+    if known.iter().any(|p| s.starts_with(p)) {
+        Ok(s.to_string())
+    } else {
+        Err("must start with sqlite: (embedded file), postgres:// or postgresql://".to_string())
+    }
+}
+
 /// Options of `mmplan serve`.
 #[derive(Debug, Clone, Args)]
 pub struct ServeArgs {
     /// Address to listen on (port 0 picks a free port).
     #[arg(long, env = "MMPLAN_LISTEN", default_value = "127.0.0.1:8080")]
     pub listen: SocketAddr,
-    /// SQLite database, created if missing.
-    #[arg(long, env = "DATABASE_URL", default_value = "sqlite://mmplan.db")]
+    /// Database: `sqlite://PATH` (embedded, created if missing, one process per file) or
+    /// `postgres://USER:PASSWORD@HOST/DB` (shared by several replicas; the database must exist).
+    #[arg(long, env = "DATABASE_URL", default_value = "sqlite://mmplan.db", value_parser = database_url)]
     pub database_url: String,
     /// Threads of the rayon pool that runs planning jobs (0: one per core).
     #[arg(long, env = "MMPLAN_WORKER_THREADS", default_value_t = 0)]
@@ -64,7 +74,7 @@ pub struct ServeArgs {
     /// Seconds running jobs get to finish on SIGTERM before they are re-queued.
     #[arg(long = "drain-seconds", env = "MMPLAN_DRAIN_SECONDS", default_value = "15", value_parser = positive_seconds)]
     pub drain_s: f64,
-    /// Connections of the database reader pool.
+    /// Connections of the database reader pool (SQLite), or of the pool minus two (PostgreSQL).
     #[arg(long, env = "MMPLAN_DB_READERS", default_value_t = 4)]
     pub db_readers: u32,
     /// Log format.
@@ -159,4 +169,25 @@ pub fn serve_with_engine(args: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow
         tracing::info!(address = %app.address(), "mmplan service listening");
         app.run_until_stopped().await
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn database_urls_of_both_backends_are_accepted_and_others_name_the_rule() {
+        for ok in [
+            "sqlite://mmplan.db",
+            "sqlite:data/x.db",
+            "postgres://u:p@db:5432/mmplan",
+            "postgresql://db/mmplan?sslmode=require",
+        ] {
+            assert_eq!(database_url(ok).as_deref(), Ok(ok));
+        }
+        for bad in ["mysql://x", "", "mmplan.db"] {
+            let err = database_url(bad).unwrap_err();
+            assert!(err.contains("postgres://"), "{err}");
+        }
+    }
 }
