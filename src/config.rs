@@ -56,6 +56,14 @@ pub struct ServeArgs {
     /// Queued jobs accepted before POST /v1/jobs answers 503.
     #[arg(long, env = "MMPLAN_QUEUE_CAPACITY", default_value_t = 1000)]
     pub queue_capacity: u64,
+    /// Memory for rendered downloads (trajectories, plans, histories, plots), in MiB; results
+    /// are immutable, so each representation is rendered and compressed once (0: no cache).
+    #[arg(
+        long = "download-cache-mb",
+        env = "MMPLAN_DOWNLOAD_CACHE_MB",
+        default_value_t = 256
+    )]
+    pub download_cache_mb: u64,
     /// Largest accepted request body in bytes (larger: 413).
     #[arg(long, env = "MMPLAN_MAX_BODY_BYTES", default_value_t = 1 << 20)]
     pub max_body_bytes: usize,

@@ -6,6 +6,7 @@
 //! (tokens, roles, rate limits) is the middleware of [`auth`].
 
 pub mod auth;
+mod download_cache;
 pub mod error;
 mod events;
 mod jobs;

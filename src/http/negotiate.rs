@@ -1,14 +1,9 @@
 //! Conditional and compressed downloads: a strong ETag per representation (SHA-256 of the
 //! bytes sent, `-gzip` appended for the gzip coding), `If-None-Match` → 304, and gzip when
-//! `Accept-Encoding` allows it.
+//! `Accept-Encoding` allows it. The answers themselves are built by `download_cache::Prepared`.
 
-use axum::body::Body;
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
-use axum::response::Response;
-use flate2::Compression;
-use flate2::write::GzEncoder;
+use axum::http::{HeaderMap, header};
 use sha2::{Digest, Sha256};
-use std::io::Write;
 
 /// Whether `Accept-Encoding` accepts gzip (an explicit `q=0` refuses it).
 pub fn accepts_gzip(headers: &HeaderMap) -> bool {
@@ -55,38 +50,6 @@ pub fn etag(bytes: &[u8], gzip: bool) -> String {
     }
 }
 
-/// A 200 (or 304) answer carrying `body` of `content_type`, negotiated against `headers`.
-pub fn representation(headers: &HeaderMap, content_type: &'static str, body: Vec<u8>) -> Response {
-    let gzip = accepts_gzip(headers);
-    let tag = etag(&body, gzip);
-    let mut builder = Response::builder()
-        .header(
-            header::ETAG,
-            HeaderValue::from_str(&tag).expect("hex is ASCII"),
-        )
-        .header(header::VARY, "Accept, Accept-Encoding")
-        .header(header::CACHE_CONTROL, "no-cache");
-    if none_match(headers, &tag) {
-        return builder
-            .status(StatusCode::NOT_MODIFIED)
-            .body(Body::empty())
-            .expect("a valid response");
-    }
-    builder = builder.header(header::CONTENT_TYPE, content_type);
-    let body = if gzip {
-        builder = builder.header(header::CONTENT_ENCODING, "gzip");
-        let mut enc = GzEncoder::new(Vec::with_capacity(body.len() / 4), Compression::fast());
-        enc.write_all(&body).expect("writing to memory");
-        enc.finish().expect("writing to memory")
-    } else {
-        body
-    };
-    builder
-        .status(StatusCode::OK)
-        .body(Body::from(body))
-        .expect("a valid response")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,7 +57,7 @@ mod tests {
     fn headers(pairs: &[(header::HeaderName, &str)]) -> HeaderMap {
         let mut h = HeaderMap::new();
         for (k, v) in pairs {
-            h.insert(k.clone(), HeaderValue::from_str(v).unwrap());
+            h.insert(k.clone(), axum::http::HeaderValue::from_str(v).unwrap());
         }
         h
     }
@@ -113,15 +76,16 @@ mod tests {
     }
 
     #[test]
-    fn a_matching_etag_gives_304_and_another_gives_the_body() {
+    fn if_none_match_compares_weakly_and_accepts_lists_and_stars() {
         let tag = etag(b"abc", false);
         let h = headers(&[(header::IF_NONE_MATCH, &format!("\"x\", W/{tag}"))]);
-        let r = representation(&h, "text/csv", b"abc".to_vec());
-        assert_eq!(r.status(), StatusCode::NOT_MODIFIED);
-        let h = headers(&[(header::IF_NONE_MATCH, "\"other\"")]);
-        let r = representation(&h, "text/csv", b"abc".to_vec());
-        assert_eq!(r.status(), StatusCode::OK);
-        assert_eq!(r.headers()[header::ETAG], tag.as_str());
+        assert!(none_match(&h, &tag));
+        assert!(!none_match(
+            &headers(&[(header::IF_NONE_MATCH, "\"other\"")]),
+            &tag
+        ));
+        assert!(none_match(&headers(&[(header::IF_NONE_MATCH, "*")]), &tag));
+        assert!(!none_match(&HeaderMap::new(), &tag));
     }
 
     #[test]

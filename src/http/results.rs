@@ -3,7 +3,6 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::negotiate::representation;
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
 use crate::jobs::JobId;
@@ -52,16 +51,17 @@ pub async fn plan(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let id = require_succeeded(&state, &caller, &id).await?;
-    let plan = state
-        .store
-        .plan(id)
-        .await?
-        .ok_or_else(|| missing(id, "plan"))?;
-    Ok(representation(
-        &headers,
-        "application/json",
-        plan.to_string().into_bytes(),
-    ))
+    let prepared = state
+        .downloads
+        .get_or_render(id, "plan.json", "application/json", async {
+            let plan = state.store.plan(id).await?;
+            Ok(plan
+                .ok_or_else(|| missing(id, "plan"))?
+                .to_string()
+                .into_bytes())
+        })
+        .await?;
+    Ok(prepared.respond(&headers))
 }
 
 /// `GET /v1/jobs/{id}/history`.
@@ -72,16 +72,17 @@ pub async fn history(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let id = require_succeeded(&state, &caller, &id).await?;
-    let history = state
-        .store
-        .history(id)
-        .await?
-        .ok_or_else(|| missing(id, "history"))?;
-    Ok(representation(
-        &headers,
-        "application/json",
-        history.to_string().into_bytes(),
-    ))
+    let prepared = state
+        .downloads
+        .get_or_render(id, "history.json", "application/json", async {
+            let history = state.store.history(id).await?;
+            Ok(history
+                .ok_or_else(|| missing(id, "history"))?
+                .to_string()
+                .into_bytes())
+        })
+        .await?;
+    Ok(prepared.respond(&headers))
 }
 
 #[derive(Debug, Deserialize)]
@@ -141,13 +142,18 @@ pub async fn trajectory(
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let id = require_succeeded(&state, &caller, &id).await?;
     let format = choose_format(&query, &headers)?;
-    let stored = state
-        .store
-        .trajectory(id)
-        .await?
-        .ok_or_else(|| missing(id, "trajectory"))?;
-    let body = tokio::task::spawn_blocking(move || render(&stored.table, format))
-        .await
-        .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))?;
-    Ok(representation(&headers, format.content_type(), body))
+    let prepared = state
+        .downloads
+        .get_or_render(id, format.cache_name(), format.content_type(), async {
+            let stored = state
+                .store
+                .trajectory(id)
+                .await?
+                .ok_or_else(|| missing(id, "trajectory"))?;
+            tokio::task::spawn_blocking(move || render(&stored.table, format))
+                .await
+                .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))
+        })
+        .await?;
+    Ok(prepared.respond(&headers))
 }

@@ -1,5 +1,6 @@
 //! Shared state of the HTTP handlers.
 
+use super::download_cache::DownloadCache;
 use crate::auth::{AuthConfig, RateLimiter};
 use crate::config::ServeArgs;
 use crate::jobs::engine::PlanEngine;
@@ -28,6 +29,8 @@ pub struct Shared {
     /// Access control as resolved from the configuration (token digests only).
     pub auth: AuthConfig,
     pub limiter: RateLimiter,
+    /// Rendered downloads of succeeded jobs.
+    pub downloads: DownloadCache,
 }
 
 impl AppState {
@@ -40,6 +43,7 @@ impl AppState {
         metrics: PrometheusHandle,
         auth: AuthConfig,
     ) -> Self {
+        let downloads = DownloadCache::new(config.download_cache_mb.saturating_mul(1 << 20));
         Self(Arc::new(Shared {
             store,
             engine,
@@ -50,6 +54,7 @@ impl AppState {
             config,
             metrics,
             limiter: RateLimiter::new(auth.rate_limit),
+            downloads,
             auth,
         }))
     }

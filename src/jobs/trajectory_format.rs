@@ -23,6 +23,15 @@ impl TrajectoryFormat {
         }
     }
 
+    /// Name of the rendering in caches: `trajectory.json`, `trajectory.csv`, `trajectory.ros`.
+    pub fn cache_name(self) -> &'static str {
+        match self {
+            Self::Json => "trajectory.json",
+            Self::Csv => "trajectory.csv",
+            Self::Ros => "trajectory.ros",
+        }
+    }
+
     /// The `?format=` names: `json`, `csv`, `ros`.
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
