@@ -112,6 +112,27 @@ paths = {
                     **NOT_MODIFIED, **problems(400, 404, 406, 409)}}},
   "/v1/jobs/{id}/history": {"get": {"summary": "Convergence histories per stage and segment", "operationId": "getHistory", "parameters": [ID, *COND],
       "responses": download("Convergence histories", ref("History"))}},
+  "/v1/jobs/{id}/plots/{name}": {"get": {"summary": "An SVG plot of a succeeded job, rendered when it was planned", "operationId": "getPlot",
+      "description": "top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. "
+                     "energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). "
+                     "convergence.svg: optimizer jobs only (a benchmark job answers 404). A plot that could not be drawn answers 404 "
+                     "with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.",
+      "parameters": [ID, {"name": "name", "in": "path", "required": True, "schema": {"enum": ["top-view.svg", "energy.svg", "convergence.svg"]}}, *COND],
+      "responses": {"200": {"description": "The plot", "headers": ETAG, "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
+                    **NOT_MODIFIED, **problems(400, 404, 409)}}},
+  "/v1/jobs/{id}/vda5050": {"get": {"summary": "The plan as a VDA 5050 2.0.0 order", "operationId": "getVda5050Order",
+      "description": "Generated per request: a fresh headerId and timestamp, orderId = the job id, orderUpdateId 0. A node at the start and "
+                     "after every platform move, an edge per platform move with its path as a NURBS within allowedDeviationXY, arm motions "
+                     "as HARD-blocking actions (mmplan.armTrajectory) and the timed platform motion as edge actions (mmplan.platformTrajectory). "
+                     "Not cacheable (Cache-Control: no-store). An unknown parameter or a non-number is 400; a value breaking its rule 422 "
+                     "with errors[].field naming the parameter.",
+      "parameters": [ID, {"name": "Accept-Encoding", "in": "header", "schema": {"type": "string"}, "description": "gzip is honoured"},
+                     q("manufacturer", "VDA 5050 manufacturer, 1-128 characters (default mmplan)"),
+                     q("serialNumber", "VDA 5050 serialNumber, 1-128 of A-Z a-z 0-9 _ . : - (default mm-1)"),
+                     q("mapId", "mapId of every node, 1-128 characters (default workspace: the job's world frame)"),
+                     q("allowedDeviationXY", "Largest distance of an edge's NURBS from the planned path [m], 0.0001..1 (default 0.01)", {"type": "number"}),
+                     q("allowedDeviationTheta", "allowedDeviationTheta of every node [rad], (0, pi] (default 0.01)", {"type": "number"})],
+      "responses": {"200": json_body("The order", ref("Vda5050Order")), **problems(400, 404, 409, 422)}}},
   "/v1/metrics/energy": {"get": {"summary": "Energy aggregates over a time window", "operationId": "energyMetrics",
       "parameters": [q("from", "RFC 3339, inclusive"), q("to", "RFC 3339, exclusive"), q("planner", "Only this planner")],
       "responses": {"200": json_body("Aggregates over succeeded jobs (also as SQL view energy_dashboard)", ref("EnergyMetrics")), **problems(400)}}},
@@ -120,13 +141,16 @@ paths = {
       "responses": {"200": json_body("Ready", ref("Health")), **problems(503)}}},
   "/metrics": {"get": {"summary": "Prometheus metrics", "operationId": "metrics",
       "responses": {"200": {"description": "Prometheus text format", "content": {"text/plain": {"schema": {"type": "string"}}}}}}},
+  "/": {"get": {"summary": "The dashboard: recent jobs, fleet energy, a job's plots and downloads", "operationId": "dashboard",
+      "responses": {"200": {"description": "One self-contained HTML page (inline CSS and JS, Content-Security-Policy); its own requests send the bearer token typed into it",
+                            "content": {"text/html": {"schema": {"type": "string"}}}}}}},
 }
 
 # Writes need a submit or admin token, fleet-wide reads a read or admin token (403 otherwise);
 # every other /v1 read takes any token, and a submit token sees only its own jobs (404 for others).
 for path, ops in paths.items():
     for method, op in ops.items():
-        if path in ("/livez", "/readyz", "/metrics"): public(op)
+        if path in ("/livez", "/readyz", "/metrics", "/"): public(op)
         else: secured(op, forbidden=(method == "post" or path == "/v1/metrics/energy"))
 
 AUTH_TEXT = ("Access control: bearer tokens (`Authorization: Bearer <token>`), each with a role: `submit` (submit and cancel jobs, "
@@ -154,6 +178,12 @@ doc = {"openapi": "3.1.0",
     "TrajectorySample": sample,
     "RosTrajectory": obj({"arm": ref("JointTrajectory"), "platform": ref("JointTrajectory")}),
     "JointTrajectory": joint_trajectory, "JointTrajectoryPoint": point, "RosDuration": duration,
+    "Vda5050Order": {"type": "object", "description": "VDA 5050 2.0.0 order (json_schemas/order.schema of the standard)",
+                     "required": ["headerId", "timestamp", "version", "manufacturer", "serialNumber", "orderId", "orderUpdateId", "nodes", "edges"],
+                     "properties": {"headerId": {"type": "integer", "minimum": 0}, "timestamp": {"type": "string"}, "version": {"const": "2.0.0"},
+                                    "manufacturer": {"type": "string"}, "serialNumber": {"type": "string"}, "orderId": {"type": "string"},
+                                    "orderUpdateId": {"type": "integer", "minimum": 0}, "nodes": arr({"type": "object"}), "edges": arr({"type": "object"})},
+                     "additionalProperties": False},
     "EnergyMetrics": energy, "Problem": problem, "FieldError": field_error,
     "Health": obj({"status": {"enum": ["ok", "ready"]}})}}}
 

@@ -205,7 +205,7 @@ fn every_api_operation_documents_the_bearer_scheme_and_its_refusals() {
     assert_eq!(doc["security"][0]["bearerAuth"], json!([]));
     for (method, path) in mmplan::http::route_table() {
         let op = &doc["paths"][path][method.to_lowercase()];
-        let public = ["/livez", "/readyz", "/metrics"].contains(&path);
+        let public = mmplan::http::auth::PUBLIC_PATHS.contains(&path);
         if public {
             assert_eq!(op["security"], json!([]), "{method} {path} is public");
             continue;

@@ -4,7 +4,7 @@
 //! answers 404, as if it did not exist, so ids of other clients' jobs are not disclosed).
 //!
 //! `/livez`, `/readyz` and `/metrics` are public: no token, no rate limit (probes and
-//! scrapers). The token itself is never logged or stored: only its SHA-256 is compared, and
+//! scrapers); so is the dashboard page `/` (static HTML: its own requests carry a token). The token itself is never logged or stored: only its SHA-256 is compared, and
 //! log lines name the token by its configured name.
 
 use super::AppState;
@@ -32,7 +32,7 @@ pub enum Access {
 }
 
 /// Paths answered without a token.
-pub const PUBLIC_PATHS: [&str; 3] = ["/livez", "/readyz", "/metrics"];
+pub const PUBLIC_PATHS: [&str; 4] = ["/livez", "/readyz", "/metrics", "/"];
 
 /// What `method path` needs (`path` is the matched route template; None for a path no route
 /// serves, which needs a valid token before it gets its 404).
@@ -178,7 +178,7 @@ mod tests {
         for (method, path) in super::super::route_table() {
             let method = Method::from_bytes(method.as_bytes()).unwrap();
             let expected = match (method.as_str(), path) {
-                (_, "/livez" | "/readyz" | "/metrics") => Access::Public,
+                (_, "/livez" | "/readyz" | "/metrics" | "/") => Access::Public,
                 ("GET", "/v1/metrics/energy") => Access::Fleet,
                 ("GET", _) => Access::Read,
                 _ => Access::Write,

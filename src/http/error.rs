@@ -25,6 +25,9 @@ pub enum ApiError {
     IdempotencyConflict { existing: JobId },
     #[error("{0}")]
     NotFound(String),
+    /// A plot of a succeeded job that could not be drawn (404 with the reason).
+    #[error("{0}")]
+    PlotNotRendered(String),
     /// No usable bearer token (401 with `WWW-Authenticate: Bearer`).
     #[error("{detail}")]
     Unauthorized { detail: String, invalid_token: bool },
@@ -65,7 +68,7 @@ impl ApiError {
             Self::Validation(_) | Self::IdempotencyConflict { .. } => {
                 StatusCode::UNPROCESSABLE_ENTITY
             }
-            Self::NotFound(_) => StatusCode::NOT_FOUND,
+            Self::NotFound(_) | Self::PlotNotRendered(_) => StatusCode::NOT_FOUND,
             Self::Unauthorized { .. } => StatusCode::UNAUTHORIZED,
             Self::Forbidden(_) => StatusCode::FORBIDDEN,
             Self::RateLimited { .. } => StatusCode::TOO_MANY_REQUESTS,
@@ -86,6 +89,7 @@ impl ApiError {
             Self::Validation(_) => "urn:mmplan:problem:validation-error",
             Self::IdempotencyConflict { .. } => "urn:mmplan:problem:idempotency-key-reused",
             Self::Conflict(_) => "urn:mmplan:problem:state-conflict",
+            Self::PlotNotRendered(_) => "urn:mmplan:problem:plot-not-rendered",
             Self::QueueFull { .. } => "urn:mmplan:problem:queue-full",
             Self::Unavailable(_) => "urn:mmplan:problem:shutting-down",
             Self::Unauthorized { .. } => "urn:mmplan:problem:unauthorized",

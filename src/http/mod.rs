@@ -1,4 +1,4 @@
-//! The HTTP API (axum 0.8): routes under `/v1` plus health and metrics. Every route is
+//! The HTTP API (axum 0.8): routes under `/v1` plus health, metrics and the dashboard (`/`). Every route is
 //! registered through [`routes`], which also yields the route table that the OpenAPI test
 //! compares with `openapi/openapi.json`. Every error answer is `application/problem+json`:
 //! handlers return [`ApiError`], and a middleware turns any other error response (from axum
@@ -6,6 +6,7 @@
 //! (tokens, roles, rate limits) is the middleware of [`auth`].
 
 pub mod auth;
+mod dashboard;
 pub mod error;
 mod events;
 mod jobs;
@@ -13,9 +14,11 @@ pub mod metrics;
 mod negotiate;
 mod ops;
 mod pagination;
+mod plots;
 mod resource;
 mod results;
 mod state;
+mod vda5050;
 
 pub use error::{ApiError, PROBLEM_JSON};
 pub use state::AppState;
@@ -65,10 +68,13 @@ fn routes() -> Routes {
         .add("GET", "/v1/jobs/{id}/plan", results::plan)
         .add("GET", "/v1/jobs/{id}/trajectory", results::trajectory)
         .add("GET", "/v1/jobs/{id}/history", results::history)
+        .add("GET", "/v1/jobs/{id}/plots/{name}", plots::plot)
+        .add("GET", "/v1/jobs/{id}/vda5050", vda5050::order)
         .add("GET", "/v1/metrics/energy", ops::energy)
         .add("GET", "/livez", ops::livez)
         .add("GET", "/readyz", ops::readyz)
         .add("GET", "/metrics", metrics::prometheus)
+        .add("GET", "/", dashboard::page)
 }
 
 /// Every (method, path template) the router serves.

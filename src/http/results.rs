@@ -1,5 +1,6 @@
 //! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout) and
-//! `/history`, each with ETag/304 and gzip.
+//! `/history`, each with ETag/304 and gzip (plots and the VDA 5050 order: [`super::plots`],
+//! [`super::vda5050`]).
 
 use super::AppState;
 use super::error::ApiError;
@@ -8,23 +9,24 @@ use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
 use crate::jobs::JobId;
 use crate::jobs::trajectory_format::{ROS_MEDIA_TYPE, TrajectoryFormat, render};
-use crate::store::JobState;
+use crate::store::{JobRecord, JobState};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderMap, header};
 use axum::response::Response;
 use serde::Deserialize;
 
-/// 404 for an unknown job (or one `caller` may not see), 409 unless it succeeded.
-async fn require_succeeded(
+/// The record of job `raw`: 404 for an unknown job (or one `caller` may not see), 409 unless
+/// it succeeded.
+pub(super) async fn require_succeeded(
     state: &AppState,
     caller: &Caller,
     raw: &str,
-) -> Result<JobId, ApiError> {
+) -> Result<JobRecord, ApiError> {
     let id = parse_id(raw)?;
     let record = visible_job(state, caller, id).await?;
     match record.state {
-        JobState::Succeeded => Ok(id),
+        JobState::Succeeded => Ok(record),
         JobState::Failed | JobState::Cancelled => Err(ApiError::Conflict(format!(
             "job {id} {} and has no result: {}",
             record.state.as_str(),
@@ -40,7 +42,7 @@ async fn require_succeeded(
     }
 }
 
-fn missing(id: JobId, what: &str) -> ApiError {
+pub(super) fn missing(id: JobId, what: &str) -> ApiError {
     ApiError::Internal(format!("succeeded job {id} has no stored {what}"))
 }
 
@@ -51,7 +53,7 @@ pub async fn plan(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?;
+    let id = require_succeeded(&state, &caller, &id).await?.id;
     let plan = state
         .store
         .plan(id)
@@ -71,7 +73,7 @@ pub async fn history(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?;
+    let id = require_succeeded(&state, &caller, &id).await?.id;
     let history = state
         .store
         .history(id)
@@ -139,7 +141,7 @@ pub async fn trajectory(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let id = require_succeeded(&state, &caller, &id).await?;
+    let id = require_succeeded(&state, &caller, &id).await?.id;
     let format = choose_format(&query, &headers)?;
     let stored = state
         .store

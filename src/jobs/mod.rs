@@ -1,6 +1,7 @@
 //! Planning jobs: the [`engine::PlanEngine`] seam, the trajectory table and its renderings,
 //! job ids, and the worker pool that runs queued jobs on rayon.
 
+pub mod artifacts;
 pub mod demo_engine;
 pub mod dispatch;
 pub mod engine;

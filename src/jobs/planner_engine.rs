@@ -1,7 +1,9 @@
 //! The real engine behind the service: job documents validated into [`crate::job::Job`],
 //! planned by the benchmark planner (5.1) or the two-stage optimizer (Chapter 4), with
-//! progress and cooperative cancellation bridged to the service's [`PlanContext`].
+//! progress and cooperative cancellation bridged to the service's [`PlanContext`], and the
+//! plots and plan model of every plan rendered as [`super::artifacts`] on the same thread.
 
+use super::artifacts::{PlanFiles, artifacts};
 use super::engine::{
     EnergySummary, EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, PlanOutput,
     Progress, ValidatedJob,
@@ -189,8 +191,8 @@ impl PlanEngine for PlannerEngine {
             stage: "planning".into(),
             ..Progress::default()
         });
-        let (plan, history) = match job.planner().kind() {
-            PlannerKind::Benchmark => (plan_benchmark(&job).map_err(failure)?, Value::Null),
+        let (plan, optimized) = match job.planner().kind() {
+            PlannerKind::Benchmark => (plan_benchmark(&job).map_err(failure)?, None),
             PlannerKind::Optimized => {
                 let token = crate::optimize::CancelToken::new();
                 let bridge = Bridge { ctx, token: &token };
@@ -199,9 +201,7 @@ impl PlanEngine for PlannerEngine {
                     progress: Some(&bridge),
                 };
                 let out = plan_optimized(&job, control).map_err(failure)?;
-                let history = serde_json::to_value(&out.history)
-                    .map_err(|e| PlanFailure::Internal(e.to_string()))?;
-                (out.plan, history)
+                (out.plan, Some((out.history, out.benchmark)))
             }
         };
         if ctx.cancelled() {
@@ -212,10 +212,11 @@ impl PlanEngine for PlannerEngine {
                 reason: plan.feasibility.describe(),
             });
         }
-        let history = if history.is_null() {
-            serde_json::json!({"stage1": [], "segments": []})
-        } else {
-            history
+        let history = match &optimized {
+            Some((history, _)) => {
+                serde_json::to_value(history).map_err(|e| PlanFailure::Internal(e.to_string()))?
+            }
+            None => serde_json::json!({"stage1": [], "segments": []}),
         };
         if !all_finite(&history) {
             return Err(PlanFailure::Internal(
@@ -232,12 +233,19 @@ impl PlanEngine for PlannerEngine {
                 .and_then(|o| o.benchmark_energy_j),
             saving: plan.optimization.as_ref().and_then(|o| o.saving),
         };
+        let plan_json = plan_resource(&plan)?;
+        let artifacts = artifacts(&PlanFiles {
+            job: &job,
+            plan: &plan,
+            benchmark: optimized.as_ref().and_then(|(_, b)| b.as_ref()),
+            history: optimized.as_ref().map(|(h, _)| h),
+        })?;
         Ok(PlanOutput {
-            plan: plan_resource(&plan)?,
+            plan: plan_json,
             trajectory: trajectory(&plan),
             history,
             energy,
-            artifacts: Vec::new(),
+            artifacts,
         })
     }
 }

@@ -64,6 +64,9 @@ pub struct PlanControl<'a> {
 pub struct OptimizedPlan {
     pub plan: Plan,
     pub history: ConvergenceHistory,
+    /// The benchmark plan of the same job that the saving is measured against (`None` when
+    /// the benchmark planner found no feasible plan).
+    pub benchmark: Option<Plan>,
 }
 
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
@@ -318,10 +321,8 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         histories.push(h);
     }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
-    let benchmark = plan_benchmark(job)
-        .ok()
-        .filter(|b| b.feasible)
-        .map(|b| b.energy.total_j());
+    let benchmark_plan = plan_benchmark(job).ok().filter(|b| b.feasible);
+    let benchmark = benchmark_plan.as_ref().map(|b| b.energy.total_j());
     let total = plan.energy.total_j();
     plan.optimization = Some(OptimizationReport {
         initial: job.planner().initial(),
@@ -344,6 +345,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
             stage1: stage1.history,
             segments: histories,
         },
+        benchmark: benchmark_plan,
     })
 }
 
