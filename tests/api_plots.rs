@@ -209,6 +209,9 @@ async fn the_order_has_every_required_field_a_node_per_stop_and_an_edge_per_plat
     assert!(r.headers().get("etag").is_none());
     let order: Value = r.json().await.unwrap();
     vda5050_schema::check_order(&order);
+    let openapi: Value = serde_json::from_str(include_str!("../openapi/openapi.json")).unwrap();
+    let documented = serde_json::json!({ "$ref": "#/components/schemas/Vda5050Order" });
+    common::schema::validate(&order, &documented, &openapi, "$").unwrap();
     assert_eq!(order["orderId"], id.as_str());
     assert_eq!(order["orderUpdateId"], 0);
     assert_eq!(order["version"], "2.0.0");

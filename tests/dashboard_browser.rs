@@ -6,6 +6,7 @@
 
 mod common;
 
+use common::auth::{READER, spawn_app_with_tokens};
 use common::{TestApp, spawn_planner_app};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -57,9 +58,12 @@ async fn chromium(url: &str, extra: &[String]) -> String {
     String::from_utf8(output.stdout).expect("the DOM is UTF-8")
 }
 
-async fn finished_job(app: &TestApp) -> String {
+/// Case 1 planned with `kind` (the optimizer with a small budget) to success.
+async fn finished_job(app: &TestApp, kind: &str) -> String {
     let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
-    let doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    doc["planner"]["kind"] = kind.into();
+    doc["planner"]["max_iterations"] = 10.into();
     let id = app.submit_ok(&doc).await;
     let end = app.wait_for_end(&id, Duration::from_secs(120)).await;
     assert_eq!(end["state"], "succeeded", "{end}");
@@ -86,30 +90,34 @@ fn screenshot_path() -> PathBuf {
 async fn headless_chromium_shows_the_job_list_and_a_plot_and_saves_a_screenshot() {
     chromium_present();
     let app = spawn_planner_app(|_| {}).await;
-    let id = finished_job(&app).await;
+    let benchmark = finished_job(&app, "benchmark").await;
+    let id = finished_job(&app, "optimized").await;
     let url = app.url("/");
 
     let dom = chromium(&url, &["--dump-dom".to_string()]).await;
-    let row = tag_with(&dom, &format!("data-job-id=\"{id}\""))
-        .unwrap_or_else(|| panic!("no row of job {id} in the DOM:\n{dom}"));
-    assert!(
-        row.starts_with("<tr") && row.contains("data-state=\"succeeded\""),
-        "{row}"
-    );
-    let plot = tag_with(&dom, "data-plot=\"top-view.svg\"")
-        .unwrap_or_else(|| panic!("no top-view plot in the DOM:\n{dom}"));
-    assert!(plot.starts_with("<img"), "{plot}");
-    assert!(
-        plot.contains("data-loaded=\"true\""),
-        "the plot did not load: {plot}"
-    );
-    assert!(plot.contains("src=\"blob:"), "{plot}");
-    let energy = tag_with(&dom, "data-plot=\"energy.svg\"").expect("an energy plot");
-    assert!(energy.contains("data-loaded=\"true\""), "{energy}");
+    for job in [&benchmark, &id] {
+        let row = tag_with(&dom, &format!("data-job-id=\"{job}\""))
+            .unwrap_or_else(|| panic!("no row of job {job} in the DOM:\n{dom}"));
+        assert!(
+            row.starts_with("<tr") && row.contains("data-state=\"succeeded\""),
+            "{row}"
+        );
+    }
+    // The newest succeeded job is shown with its plots, each loaded into its <img>.
     assert!(
         dom.contains(&format!("Job {id}")),
         "the job's page is shown"
     );
+    for name in ["top-view.svg", "energy.svg", "convergence.svg"] {
+        let plot = tag_with(&dom, &format!("data-plot=\"{name}\""))
+            .unwrap_or_else(|| panic!("no {name} plot in the DOM:\n{dom}"));
+        assert!(plot.starts_with("<img"), "{plot}");
+        assert!(
+            plot.contains("data-loaded=\"true\""),
+            "{name} did not load: {plot}"
+        );
+        assert!(plot.contains("src=\"blob:"), "{plot}");
+    }
     assert!(
         dom.contains("succeeded jobs"),
         "the fleet metrics are shown"
@@ -135,4 +143,34 @@ async fn headless_chromium_shows_the_job_list_and_a_plot_and_saves_a_screenshot(
         "a {} byte screenshot is too small to show the page",
         bytes.len()
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_is_public_with_access_control_on_and_allows_only_its_own_code() {
+    let app = spawn_app_with_tokens(&[READER], |_| {}).await;
+    let r = app.client.get(app.url("/")).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "text/html; charset=utf-8");
+    let csp = r.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    assert!(csp.starts_with("default-src 'none'"), "{csp}");
+    assert!(
+        csp.contains("script-src 'sha256-") && !csp.contains("unsafe-inline"),
+        "{csp}"
+    );
+    let page = r.text().await.unwrap();
+    assert!(page.contains("Authorization") && page.contains("sessionStorage"));
+    // What the page fetches still needs the token.
+    assert_eq!(
+        app.client
+            .get(app.url("/v1/jobs"))
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        401
+    );
+    assert_eq!(app.get_as(&READER, "/v1/jobs").await.status(), 200);
 }

@@ -153,6 +153,24 @@ async fn responses_validate_against_the_documented_schemas() {
             format!("/v1/jobs/{id}/trajectory?format=xml"),
         ),
         ("/v1/jobs/{id}/events", format!("/v1/jobs/{id}/events")),
+        (
+            "/v1/jobs/{id}/plots/{name}",
+            format!("/v1/jobs/{id}/plots/top-view.svg"),
+        ),
+        (
+            "/v1/jobs/{id}/plots/{name}",
+            format!("/v1/jobs/{id}/plots/nope.svg"),
+        ),
+        ("/v1/jobs/{id}/vda5050", format!("/v1/jobs/{id}/vda5050")),
+        (
+            "/v1/jobs/{id}/vda5050",
+            format!("/v1/jobs/{id}/vda5050?mapId=%20"),
+        ),
+        (
+            "/v1/jobs/{id}/vda5050",
+            format!("/v1/jobs/{id}/vda5050?map=x"),
+        ),
+        ("/", "/".to_owned()),
         ("/v1/metrics/energy", "/v1/metrics/energy".to_owned()),
         ("/v1/metrics/energy", "/v1/metrics/energy?to=x".to_owned()),
         ("/livez", "/livez".to_owned()),
