@@ -125,6 +125,37 @@ impl DownloadCache {
             .map_err(|e: Arc<String>| ApiError::Internal(e.to_string()))
     }
 
+    /// Like [`Self::get_or_render`] for a representation that may not exist: `body` gives
+    /// `None` when it does not, which is answered `None` and not cached.
+    pub async fn get_if_present<F>(
+        &self,
+        id: JobId,
+        name: &'static str,
+        content_type: &'static str,
+        body: F,
+    ) -> Result<Option<Arc<Prepared>>, ApiError>
+    where
+        F: Future<Output = Result<Option<Vec<u8>>, ApiError>>,
+    {
+        let present = std::sync::atomic::AtomicBool::new(true);
+        let found = self
+            .get_or_render(id, name, content_type, async {
+                match body.await? {
+                    Some(bytes) => Ok(bytes),
+                    None => {
+                        present.store(false, std::sync::atomic::Ordering::SeqCst);
+                        Err(ApiError::NotFound(String::new()))
+                    }
+                }
+            })
+            .await;
+        match found {
+            Ok(prepared) => Ok(Some(prepared)),
+            Err(_) if !present.load(std::sync::atomic::Ordering::SeqCst) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+
     /// Entries held now (for tests and metrics; moka counts lazily).
     pub async fn entry_count(&self) -> u64 {
         self.cache.run_pending_tasks().await;
