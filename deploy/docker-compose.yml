@@ -1,13 +1,16 @@
 # Local setups of mmplan (docs/deploy.md). Run from the repository root:
 #
-#   PostgreSQL (default services: mmplan + postgres). NOT USABLE YET: the binary refuses a
-#   postgres:// DATABASE_URL until the PostgreSQL store of issue 6 lands.
+#   PostgreSQL (default services: mmplan + postgres). The postgres service creates the
+#   database mmplan owned by the role mmplan; mmplan migrates it at start-up.
 #     docker compose -f deploy/docker-compose.yml up --build
 #
 #   SQLite, one node (profile "sqlite"; naming the service starts only it):
 #     docker compose -f deploy/docker-compose.yml --profile sqlite up --build mmplan-sqlite
 #
-# Both publish on the host's loopback only: the API has no access control yet.
+# Both publish on the host's loopback only. Inside the container mmplan listens on 0.0.0.0, so
+# it needs a token: MMPLAN_TOKENS holds the local-development token `mmplan-local-token`
+# (role admin), e.g. curl -H 'Authorization: Bearer mmplan-local-token' localhost:8080/v1/jobs.
+# Replace it (`mmplan token hash`) before publishing the port anywhere else.
 name: mmplan
 
 services:
@@ -37,8 +40,11 @@ services:
       postgres:
         condition: service_healthy
     environment:
-      DATABASE_URL: postgres://mmplan:mmplan-local@postgres:5432/mmplan
+      # mmplan has no PostgreSQL TLS: sslmode=disable (the compose network is local).
+      DATABASE_URL: postgres://mmplan:mmplan-local@postgres:5432/mmplan?sslmode=disable
       MMPLAN_LOG_FORMAT: json
+      # Local development only: the sha256 of `mmplan-local-token`.
+      MMPLAN_TOKENS: local:admin:bc4b1d1437444ec7de796b1efc51a4aa343dd6f9498320c0b861024208bce319
     ports:
       - "127.0.0.1:8080:8080"
     # Longer than MMPLAN_DRAIN_SECONDS (15 s): running jobs drain before the SIGKILL.
@@ -54,6 +60,7 @@ services:
     environment:
       DATABASE_URL: sqlite:///var/lib/mmplan/mmplan.db
       MMPLAN_LOG_FORMAT: json
+      MMPLAN_TOKENS: local:admin:bc4b1d1437444ec7de796b1efc51a4aa343dd6f9498320c0b861024208bce319
     volumes:
       - mmplan-data:/var/lib/mmplan
     ports:

@@ -71,6 +71,8 @@ spec:
             periodSeconds: 10
             timeoutSeconds: 3
             failureThreshold: 3
+          # /livez does not touch the database: a PostgreSQL outage makes every replica unready
+          # (/readyz queries the database) without restarting them.
           readinessProbe:
             httpGet:
               path: /readyz
@@ -79,7 +81,8 @@ spec:
             timeoutSeconds: 3
             failureThreshold: 2
           startupProbe:
-            # Migrations run before the port opens.
+            # Connecting to PostgreSQL and the migrations (one replica migrates, the others wait
+            # for its advisory lock) happen before the port opens: up to 60 s here.
             httpGet:
               path: /livez
               port: http

@@ -1,7 +1,9 @@
-# Several replicas sharing one PostgreSQL database: `kubectl apply -k
-# deploy/kubernetes/multi-replica-postgres`. NOT USABLE YET: `mmplan serve` stores jobs in
-# SQLite only and refuses a postgres:// DATABASE_URL until the PostgreSQL store of issue 6 lands
-# (see docs/deploy.md). The PostgreSQL server itself is not part of these manifests.
+# Several replicas sharing one PostgreSQL database and its job queue: `kubectl apply -k
+# deploy/kubernetes/multi-replica-postgres`. The PostgreSQL server is not part of these
+# manifests; it needs an existing database, a role that owns it (the migrations create the
+# tables at start-up, under an advisory lock, so replicas may start together) and
+# max_connections above replicas × (MMPLAN_DB_READERS + 2), plus one pod's worth while a
+# rolling update surges (docs/deploy.md, "PostgreSQL").
 apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
 resources:

@@ -1,4 +1,5 @@
-# Cluster-internal; the API has no access control yet (see secret.yaml).
+# Cluster-internal; API requests need a bearer token (MMPLAN_TOKENS in secret.yaml), the probe
+# and metrics paths do not.
 apiVersion: v1
 kind: Service
 metadata:
