@@ -24,6 +24,8 @@ mod compose;
 mod dockerfile;
 #[path = "deploy_manifests/kubernetes.rs"]
 mod kubernetes;
+#[path = "deploy_manifests/postgres.rs"]
+mod postgres;
 #[path = "deploy_manifests/serving.rs"]
 mod serving;
 #[path = "deploy_manifests/support.rs"]
@@ -32,6 +34,7 @@ mod support;
 use compose::*;
 use dockerfile::*;
 use kubernetes::*;
+use postgres::*;
 use serving::*;
 use support::*;
 
@@ -65,6 +68,37 @@ fn deploy_environments() -> Vec<(String, BTreeMap<String, String>, Vec<String>)>
         ));
     }
     all
+}
+
+/// `env` as the test runs it: the listen address moved to a free loopback port, with access
+/// control on (`MMPLAN_AUTH=required`) when the file's address is not loopback and it leaves
+/// the mode to `auto`, as it would be in the container. The image alone sets no token; it gets
+/// one, as `docker run -e MMPLAN_TOKENS=…` in docs/deploy.md.
+fn on_loopback(place: &str, mut env: BTreeMap<String, String>) -> BTreeMap<String, String> {
+    let (host, _) = split_address(&env["MMPLAN_LISTEN"]);
+    assert_eq!(
+        host, "0.0.0.0",
+        "{place}: a container must listen on every interface"
+    );
+    let loopback = host.parse::<std::net::IpAddr>().unwrap().is_loopback();
+    let auto = env.get("MMPLAN_AUTH").is_none_or(|m| m == "auto");
+    if !loopback && auto {
+        env.insert("MMPLAN_AUTH".into(), "required".into());
+    }
+    let has_tokens = env.contains_key("MMPLAN_TOKENS") || env.contains_key("MMPLAN_TOKENS_FILE");
+    if !has_tokens {
+        assert_eq!(
+            place, "docker/Dockerfile",
+            "{place}: no access token configured"
+        );
+        let digest = "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";
+        env.insert("MMPLAN_TOKENS".into(), format!("me:admin:{digest}"));
+    }
+    env.insert(
+        "MMPLAN_LISTEN".into(),
+        format!("127.0.0.1:{}", free_loopback_port()),
+    );
+    env
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -183,29 +217,41 @@ fn probes_are_the_health_endpoints_of_the_router() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_starts_with_each_deploy_environment_and_answers_every_probe_with_200() {
     let client = reqwest::Client::new();
-    for (place, mut env, probe_paths) in deploy_environments() {
+    for (place, env, probe_paths) in deploy_environments() {
         let dir = tempfile::tempdir().unwrap();
-        // Only the address and the database file are swapped for loopback and a temporary
-        // directory; every other variable is the deploy file's own. The PostgreSQL variants run
-        // against SQLite here: the binary has no PostgreSQL store yet (docs/deploy.md).
-        let (host, _) = split_address(&env["MMPLAN_LISTEN"]);
-        assert_eq!(
-            host, "0.0.0.0",
-            "{place}: a container must listen on every interface"
-        );
-        let listen = format!("127.0.0.1:{}", free_loopback_port());
-        env.insert("MMPLAN_LISTEN".into(), listen.clone());
-        let database = dir.path().join("mmplan.db");
-        env.insert(
-            "DATABASE_URL".into(),
-            format!("sqlite://{}", database.display()),
-        );
+        // Only the address and the database are swapped for loopback and a throw-away
+        // database; every other variable is the deploy file's own. A `postgres://` URL keeps
+        // its scheme, password and query and gets a fresh database on the local server, owned
+        // by a fresh role that is no superuser (what docs/deploy.md asks of the server).
+        let mut env = on_loopback(&place, env);
+        let listen = env["MMPLAN_LISTEN"].clone();
+        let file_url = env["DATABASE_URL"].clone();
+        let sqlite_file = dir.path().join("mmplan.db");
+        let pg_database = if is_postgres(&file_url) {
+            let database = deploy_database(&file_url).await;
+            env.insert("DATABASE_URL".into(), database.url.clone());
+            Some(database)
+        } else {
+            assert!(file_url.starts_with("sqlite:"), "{place}: {file_url}");
+            env.insert(
+                "DATABASE_URL".into(),
+                format!("sqlite://{}", sqlite_file.display()),
+            );
+            None
+        };
         let served = serve(&place, &env, dir.path()).await;
         for path in &probe_paths {
             let url = format!("http://{}{path}", served.address);
             let status = client.get(&url).send().await.unwrap().status();
             assert_eq!(status, 200, "{place}: GET {path}");
         }
+        let status = client
+            .get(format!("http://{}/v1/jobs", served.address))
+            .send()
+            .await
+            .unwrap()
+            .status();
+        assert_eq!(status, 401, "{place}: the API needs a token");
         assert!(
             healthcheck(&listen).success(),
             "{place}: the health check fails"
@@ -215,13 +261,79 @@ async fn the_binary_starts_with_each_deploy_environment_and_answers_every_probe_
             healthcheck(&wildcard).success(),
             "{place}: 0.0.0.0 is probed on loopback"
         );
-        assert!(database.exists(), "{place}: the database was not created");
+        match &pg_database {
+            Some(database) => {
+                let (versions, owner) = migrated(&database.url).await;
+                assert_eq!(
+                    versions,
+                    postgres_migration_versions(),
+                    "{place}: migrations"
+                );
+                assert_eq!(owner, database.role, "{place}: the role created the tables");
+            }
+            None => assert!(
+                sqlite_file.exists(),
+                "{place}: the database was not created"
+            ),
+        }
         drop(served);
         assert!(
             !healthcheck(&listen).success(),
             "{place}: healthy without a server"
         );
     }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_multi_replica_variants_replicas_start_together_on_one_fresh_postgres_database() {
+    let variant = variant("multi-replica-postgres");
+    let replicas = variant.deployment()["spec"]["replicas"].as_u64().unwrap();
+    let file_env = variant.env();
+    let database = deploy_database(&file_env["DATABASE_URL"]).await;
+    let dirs: Vec<_> = (0..replicas)
+        .map(|_| tempfile::tempdir().unwrap())
+        .collect();
+    let envs: Vec<_> = dirs
+        .iter()
+        .map(|_| {
+            let mut env = on_loopback(&variant.name, file_env.clone());
+            env.insert("DATABASE_URL".into(), database.url.clone());
+            env
+        })
+        .collect();
+    // All at once: the migrations run under the migrator's advisory lock, once.
+    let served = futures_util::future::join_all(
+        envs.iter()
+            .zip(&dirs)
+            .map(|(env, dir)| serve(&variant.name, env, dir.path())),
+    )
+    .await;
+    let client = reqwest::Client::new();
+    for replica in &served {
+        let url = format!("http://{}/readyz", replica.address);
+        let status = client.get(&url).send().await.unwrap().status();
+        assert_eq!(status, 200, "{}: replica {}", variant.name, replica.address);
+    }
+    let (versions, owner) = migrated(&database.url).await;
+    assert_eq!(versions, postgres_migration_versions());
+    assert_eq!(owner, database.role);
+    drop(served);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn without_postgres_tls_in_the_binary_sslmode_require_stops_it_at_start_up() {
+    // docs/deploy.md says connections are plaintext and `sslmode=require` fails; once a TLS
+    // feature of sqlx is enabled this test fails (the local server has ssl on), so that the
+    // page and the Secret's comment are updated.
+    let variant = variant("multi-replica-postgres");
+    let mut env = on_loopback(&variant.name, variant.env());
+    let database = deploy_database(&env["DATABASE_URL"]).await;
+    let url = database.url.split('?').next().unwrap().to_owned() + "?sslmode=require";
+    env.insert("DATABASE_URL".into(), url);
+    let dir = tempfile::tempdir().unwrap();
+    let (status, log) = serve_exit(&variant.name, &env, dir.path()).await;
+    assert!(!status.success(), "{log}");
+    assert!(log.contains("built without TLS support"), "{log}");
 }
 
 #[test]
@@ -581,6 +693,16 @@ fn the_multi_replica_variant_takes_postgres_from_a_secret_and_has_a_disruption_b
     assert!(!variant.volumes().values().any(persistent), "a PVC volume");
     let database_url = &variant.env()["DATABASE_URL"];
     assert!(database_url.starts_with("postgres://"), "{database_url}");
+    // How long a dead replica's jobs wait is a decision of the deployment, not a default.
+    let config_keys: BTreeSet<String> = variant
+        .of_kind("ConfigMap")
+        .iter()
+        .flat_map(|c| string_map(&c["data"], "data").into_keys())
+        .collect();
+    assert!(
+        config_keys.contains("MMPLAN_LEASE_SECONDS"),
+        "MMPLAN_LEASE_SECONDS set explicitly"
+    );
     let env = variant.container()["env"].as_array().unwrap();
     let from_secret = env
         .iter()

@@ -28,18 +28,23 @@ pub fn free_loopback_port() -> u16 {
         .port()
 }
 
-/// Start `mmplan serve` with exactly `env` (nothing inherited) and wait until /livez answers.
-pub async fn serve(place: &str, env: &BTreeMap<String, String>, dir: &Path) -> Served {
-    let log = dir.join("serve.log");
-    let child = Command::new(env!("CARGO_BIN_EXE_mmplan"))
+/// `mmplan serve` with exactly `env` (nothing inherited), its stderr in `log`.
+fn spawn(env: &BTreeMap<String, String>, log: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_mmplan"))
         .arg("serve")
         .env_clear()
         .envs(env)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).unwrap())
+        .stderr(std::fs::File::create(log).unwrap())
         .spawn()
-        .expect("mmplan serve starts");
+        .expect("mmplan serve starts")
+}
+
+/// Start `mmplan serve` with exactly `env` (nothing inherited) and wait until /livez answers.
+pub async fn serve(place: &str, env: &BTreeMap<String, String>, dir: &Path) -> Served {
+    let log = dir.join("serve.log");
+    let child = spawn(env, &log);
     let mut served = Served {
         child,
         address: env["MMPLAN_LISTEN"].clone(),
@@ -71,4 +76,33 @@ pub fn healthcheck(listen: &str) -> std::process::ExitStatus {
         .stderr(Stdio::null())
         .status()
         .expect("bash runs the health check")
+}
+
+/// Run `mmplan serve` with exactly `env`, expecting it to exit within 60 s: its status and
+/// stderr.
+pub async fn serve_exit(
+    place: &str,
+    env: &BTreeMap<String, String>,
+    dir: &Path,
+) -> (std::process::ExitStatus, String) {
+    let log = dir.join("serve.log");
+    let mut served = Served {
+        child: spawn(env, &log),
+        address: env["MMPLAN_LISTEN"].clone(),
+        log,
+    };
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(status) = served.child.try_wait().unwrap() {
+            return (
+                status,
+                std::fs::read_to_string(&served.log).unwrap_or_default(),
+            );
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{place}: mmplan serve did not exit"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 }
