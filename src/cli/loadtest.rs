@@ -7,6 +7,7 @@
 //! build (`cargo build --release && ./target/release/mmplan loadtest`).
 
 mod api;
+mod fsync_probe;
 mod open_loop;
 mod report;
 mod scenarios;
@@ -149,6 +150,8 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         worker_threads: args.worker_threads,
         queue_capacity: posts as u64 + 100,
     };
+    // Before any load: the disk's sync latency, the floor under a durable POST.
+    let fsync = fsync_probe::probe(&std::env::temp_dir(), 200).map_err(LoadError::Io)?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -159,6 +162,15 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     let outcome = runtime.block_on(run_scenarios(server.base_url(), &settings));
     let stopped = server.stop();
     let mut report = outcome?;
+    report.notes.push(format!(
+        "disk: sync of a 4 kB append in {} (where the database is) p50 {:.2} ms, p99 {:.2} ms, \
+         max {:.2} ms over {} samples: the floor under each POST (one WAL sync per commit)",
+        std::env::temp_dir().display(),
+        fsync.p50_ms,
+        fsync.p99_ms,
+        fsync.max_ms,
+        fsync.samples
+    ));
     report.notes.push(format!(
         "service: `mmplan serve --queue-capacity {} --worker-threads {}`, {stopped}",
         options.queue_capacity, options.worker_threads

@@ -4,6 +4,7 @@
 //! same `sqlx::query(..)` text serves both. [`BeginWrite::begin_write`] opens a write
 //! transaction the backend's way (`BEGIN IMMEDIATE` on SQLite).
 
+use super::group_commit::GroupCommit;
 use super::{BUSY_TIMEOUT, StoreError, StoreResult};
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{
@@ -43,6 +44,7 @@ pub(super) enum Backend {
     Sqlite {
         writer: SqlitePool,
         readers: SqlitePool,
+        group: GroupCommit,
     },
     Postgres {
         pool: PgPool,
@@ -144,7 +146,20 @@ impl Backend {
             .acquire_timeout(Duration::from_secs(30))
             .connect_with(options.read_only(true))
             .await?;
-        Ok(Backend::Sqlite { writer, readers })
+        let group = GroupCommit::start(writer.clone());
+        Ok(Backend::Sqlite {
+            writer,
+            readers,
+            group,
+        })
+    }
+
+    /// The group-commit task of submissions (SQLite only).
+    pub(super) fn group_commit(&self) -> Option<&GroupCommit> {
+        match self {
+            Backend::Sqlite { group, .. } => Some(group),
+            Backend::Postgres { .. } => None,
+        }
     }
 
     pub(super) fn dialect(&self) -> Dialect {
@@ -156,7 +171,9 @@ impl Backend {
 
     pub(super) async fn close(&self) {
         match self {
-            Backend::Sqlite { writer, readers } => {
+            Backend::Sqlite {
+                writer, readers, ..
+            } => {
                 writer.close().await;
                 readers.close().await;
             }

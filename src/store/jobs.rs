@@ -186,34 +186,23 @@ macro_rules! fetch_job {
     }};
 }
 
-impl Store {
-    /// Insert a job unless its idempotency key is known or `capacity` jobs are queued.
-    /// (On PostgreSQL two replicas may race on one idempotency key: the loser's insert hits
-    /// the unique index and is retried once, which then replays or reports the conflict. The
-    /// capacity is a soft limit there: concurrent submissions may pass it by a few.)
-    pub async fn submit_job(&self, job: NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
-        match self.try_submit_job(&job, capacity).await {
-            Err(StoreError::Database(sqlx::Error::Database(e)))
-                if e.is_unique_violation() && job.idempotency_key.is_some() =>
-            {
-                self.try_submit_job(&job, capacity).await
-            }
-            other => other,
-        }
-    }
-
-    async fn try_submit_job(&self, job: &NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
-        on_writer!(self, |db, dialect| {
-            let mut tx = db.begin_write().await?;
+/// `StoreResult<SubmitOutcome>` of submitting `$job` (a `&NewJob`) with queue capacity
+/// `$capacity` inside the open write transaction `$tx`: an idempotent replay or conflict, a
+/// full queue, or the insert. Shared by single submissions and group commits.
+macro_rules! submit_in_tx {
+    ($tx:ident, $job:expr, $capacity:expr) => {{
+        let job: &NewJob = $job;
+        let capacity: u64 = $capacity;
+        let outcome: StoreResult<SubmitOutcome> = async {
             if let Some(key) = &job.idempotency_key {
                 let known: Option<(String, String)> =
                     sqlx::query_as("SELECT id, body_hash FROM jobs WHERE idempotency_key = $1")
                         .bind(key)
-                        .fetch_optional(&mut *tx)
+                        .fetch_optional(&mut *$tx)
                         .await?;
                 if let Some((id, hash)) = known {
                     let id: JobId = id.parse().map_err(corrupt)?;
-                    let record = fetch_job!(&mut *tx, id, "")?.ok_or_else(|| corrupt(id))?;
+                    let record = fetch_job!(&mut *$tx, id, "")?.ok_or_else(|| corrupt(id))?;
                     if record.owner != job.owner {
                         return Ok(SubmitOutcome::KeyOfAnotherOwner);
                     }
@@ -224,7 +213,7 @@ impl Store {
                 }
             }
             let depth: i64 = sqlx::query_scalar("SELECT count(*) FROM jobs WHERE state = 'queued'")
-                .fetch_one(&mut *tx)
+                .fetch_one(&mut *$tx)
                 .await?;
             if depth as u64 >= capacity {
                 return Ok(SubmitOutcome::QueueFull {
@@ -246,11 +235,42 @@ impl Store {
             .bind(&job.body_hash)
             .bind(&now)
             .bind(&job.owner)
-            .execute(&mut *tx)
+            .execute(&mut *$tx)
             .await?;
-            let record = fetch_job!(&mut *tx, job.id, "")?.ok_or_else(|| corrupt(job.id))?;
-            tx.commit().await?;
+            let record = fetch_job!(&mut *$tx, job.id, "")?.ok_or_else(|| corrupt(job.id))?;
             Ok(SubmitOutcome::Created(record))
+        }
+        .await;
+        outcome
+    }};
+}
+
+impl Store {
+    /// Insert a job unless its idempotency key is known or `capacity` jobs are queued.
+    /// (On PostgreSQL two replicas may race on one idempotency key: the loser's insert hits
+    /// the unique index and is retried once, which then replays or reports the conflict. The
+    /// capacity is a soft limit there: concurrent submissions may pass it by a few.)
+    pub async fn submit_job(&self, job: NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
+        match self.try_submit_job(&job, capacity).await {
+            Err(StoreError::Database(sqlx::Error::Database(e)))
+                if e.is_unique_violation() && job.idempotency_key.is_some() =>
+            {
+                self.try_submit_job(&job, capacity).await
+            }
+            other => other,
+        }
+    }
+
+    async fn try_submit_job(&self, job: &NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
+        if let Some(group) = self.backend.group_commit() {
+            // SQLite: submissions arriving together share one transaction and one sync.
+            return group.submit(job.clone(), capacity).await;
+        }
+        on_writer!(self, |db, dialect| {
+            let mut tx = db.begin_write().await?;
+            let outcome = submit_in_tx!(tx, job, capacity)?;
+            tx.commit().await?;
+            Ok(outcome)
         })
     }
 
@@ -329,4 +349,20 @@ impl Store {
             _ => CancelOutcome::Requested(updated),
         })
     }
+}
+
+/// Submit `batch` (job, queue capacity) in one SQLite write transaction: one sync for all.
+/// Jobs are handled in order, so a later job sees the earlier ones (idempotency keys, depth).
+/// Any error rolls the whole batch back.
+pub(super) async fn commit_batch(
+    writer: &sqlx::SqlitePool,
+    batch: &[(&NewJob, u64)],
+) -> StoreResult<Vec<SubmitOutcome>> {
+    let mut tx = writer.begin_write().await?;
+    let mut outcomes = Vec::with_capacity(batch.len());
+    for (job, capacity) in batch {
+        outcomes.push(submit_in_tx!(tx, job, *capacity)?);
+    }
+    tx.commit().await?;
+    Ok(outcomes)
 }

@@ -15,7 +15,9 @@
 
 #[macro_use]
 mod backend;
+#[macro_use]
 mod jobs;
+mod group_commit;
 mod metrics;
 mod queue;
 mod results;

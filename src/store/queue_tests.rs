@@ -42,6 +42,8 @@ on_both_backends!(
     listing_filters_by_state_and_owner_newest_first,
     seeds_are_stored_bit_for_bit,
     concurrent_claimers_never_take_the_same_job,
+    concurrent_submissions_with_shared_idempotency_keys_create_each_job_once,
+    a_failing_submission_does_not_fail_the_others_submitted_with_it,
 );
 
 async fn queue_one(store: &Store) -> JobId {
@@ -386,4 +388,93 @@ async fn concurrent_claimers_never_take_the_same_job(store: &Store) {
     for id in ids {
         assert_eq!(store.job(id).await.unwrap().unwrap().attempts, 1);
     }
+}
+
+async fn concurrent_submissions_with_shared_idempotency_keys_create_each_job_once(store: &Store) {
+    // 40 submissions at once: 10 keys, 4 identical bodies each (retries of one client).
+    let tasks: Vec<_> = (0..40)
+        .map(|i| {
+            let store = store.clone();
+            tokio::spawn(async move {
+                let key = format!("key-{}", i % 10);
+                let outcome = store
+                    .submit_job(new_job(Some(&key), "same body", None), 1000)
+                    .await
+                    .unwrap();
+                (key, outcome)
+            })
+        })
+        .collect();
+    let mut created = std::collections::BTreeMap::new();
+    let mut replayed = Vec::new();
+    for t in tasks {
+        match t.await.unwrap() {
+            (key, SubmitOutcome::Created(r)) => assert!(created.insert(key, r.id).is_none()),
+            (key, SubmitOutcome::Replayed(r)) => replayed.push((key, r.id)),
+            (_, other) => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(created.len(), 10, "one job per key");
+    assert_eq!(replayed.len(), 30);
+    for (key, id) in replayed {
+        assert_eq!(created[&key], id, "a replay returns the job of its key");
+    }
+    assert_eq!(store.queue_depth().await.unwrap(), 10);
+}
+
+#[tokio::test]
+async fn on_sqlite_concurrent_submissions_share_commits_and_respect_the_capacity_exactly() {
+    let db = TestDatabase::sqlite();
+    let store = Store::open(db.url(), 2).await.unwrap();
+    let tasks: Vec<_> = (0..30)
+        .map(|_| {
+            let store = store.clone();
+            tokio::spawn(async move { store.submit_job(new_job(None, "h", None), 20).await })
+        })
+        .collect();
+    let mut created = 0;
+    let mut full = 0;
+    for t in tasks {
+        match t.await.unwrap().unwrap() {
+            SubmitOutcome::Created(_) => created += 1,
+            SubmitOutcome::QueueFull { depth } => {
+                assert_eq!(depth, 20);
+                full += 1
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!((created, full), (20, 10));
+    assert_eq!(store.queue_depth().await.unwrap(), 20);
+    store.close().await;
+}
+
+async fn a_failing_submission_does_not_fail_the_others_submitted_with_it(store: &Store) {
+    let first = new_job(None, "h", None);
+    store.submit_job(first.clone(), 100).await.unwrap();
+    // The same id again breaks the primary key; it is sent amid five good submissions.
+    let mut jobs: Vec<NewJob> = (0..5).map(|_| new_job(None, "h", None)).collect();
+    jobs.insert(2, first.clone());
+    let tasks: Vec<_> = jobs
+        .into_iter()
+        .map(|job| {
+            let store = store.clone();
+            tokio::spawn(async move { (job.id, store.submit_job(job, 100).await) })
+        })
+        .collect();
+    for t in tasks {
+        let (id, outcome) = t.await.unwrap();
+        if id == first.id {
+            assert!(
+                matches!(outcome, Err(StoreError::Database(_))),
+                "{outcome:?}"
+            );
+        } else {
+            assert!(
+                matches!(outcome, Ok(SubmitOutcome::Created(_))),
+                "{outcome:?}"
+            );
+        }
+    }
+    assert_eq!(store.queue_depth().await.unwrap(), 6);
 }
