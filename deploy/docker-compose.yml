@@ -40,7 +40,7 @@ services:
       postgres:
         condition: service_healthy
     environment:
-      # mmplan has no PostgreSQL TLS: sslmode=disable (the compose network is local).
+      # sslmode=disable: the compose network is local (see docs/deploy.md for TLS).
       DATABASE_URL: postgres://mmplan:mmplan-local@postgres:5432/mmplan?sslmode=disable
       MMPLAN_LOG_FORMAT: json
       # Local development only: the sha256 of `mmplan-local-token`.

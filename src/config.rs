@@ -50,6 +50,10 @@ pub struct ServeArgs {
     /// Threads of the rayon pool that runs planning jobs (0: one per core).
     #[arg(long, env = "MMPLAN_WORKER_THREADS", default_value_t = 0)]
     pub worker_threads: usize,
+    /// Nice value (0–19) of the planning threads: planning is batch work and yields the cores
+    /// to the HTTP side (request latency) when both want them; 0 keeps normal priority.
+    #[arg(long, env = "MMPLAN_PLANNER_NICE", default_value_t = 10, value_parser = clap::value_parser!(u8).range(0..=19))]
+    pub planner_nice: u8,
     /// Jobs planned at the same time (default: the number of worker threads).
     #[arg(long, env = "MMPLAN_CONCURRENT_JOBS")]
     pub concurrent_jobs: Option<usize>,

@@ -321,19 +321,47 @@ async fn the_multi_replica_variants_replicas_start_together_on_one_fresh_postgre
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn without_postgres_tls_in_the_binary_sslmode_require_stops_it_at_start_up() {
-    // docs/deploy.md says connections are plaintext and `sslmode=require` fails; once a TLS
-    // feature of sqlx is enabled this test fails (the local server has ssl on), so that the
-    // page and the Secret's comment are updated.
+async fn with_sslmode_require_the_binary_talks_to_postgres_over_tls() {
+    // The local server has ssl on (a self-signed certificate): `require` encrypts without
+    // verifying the certificate; verify-ca / verify-full need the server's CA in the trust store.
     let variant = variant("multi-replica-postgres");
     let mut env = on_loopback(&variant.name, variant.env());
     let database = deploy_database(&env["DATABASE_URL"]).await;
     let url = database.url.split('?').next().unwrap().to_owned() + "?sslmode=require";
     env.insert("DATABASE_URL".into(), url);
     let dir = tempfile::tempdir().unwrap();
-    let (status, log) = serve_exit(&variant.name, &env, dir.path()).await;
-    assert!(!status.success(), "{log}");
-    assert!(log.contains("built without TLS support"), "{log}");
+    let served = serve(&variant.name, &env, dir.path()).await;
+    let status = reqwest::get(format!("http://{}/readyz", served.address))
+        .await
+        .unwrap()
+        .status();
+    assert_eq!(status, 200);
+    let admin = sqlx::PgPool::connect(&mmplan::store::test_db::admin_url())
+        .await
+        .unwrap();
+    let encrypted: Vec<bool> = sqlx::query_scalar(
+        "SELECT s.ssl FROM pg_stat_ssl s JOIN pg_stat_activity a ON a.pid = s.pid \
+         WHERE a.application_name = 'mmplan' AND a.datname = $1",
+    )
+    .bind(
+        database
+            .url
+            .split('?')
+            .next()
+            .unwrap()
+            .rsplit('/')
+            .next()
+            .unwrap(),
+    )
+    .fetch_all(&admin)
+    .await
+    .unwrap();
+    assert!(!encrypted.is_empty(), "the service holds connections");
+    assert!(
+        encrypted.iter().all(|&e| e),
+        "every connection is TLS: {encrypted:?}"
+    );
+    drop(served);
 }
 
 #[test]

@@ -6,7 +6,7 @@
 use crate::jobs::JobId;
 use crate::jobs::engine::{CancelReason, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use crate::jobs::progress::RunningJobs;
-use crate::store::{HeartbeatOutcome, JobState, Lease, Store, StoreError};
+use crate::store::{EncodedResult, HeartbeatOutcome, JobState, Lease, Store, StoreError};
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -58,6 +58,21 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 impl Worker {
+    /// Encode the output on a blocking thread (compression of megabytes), then store it.
+    async fn encode_and_complete(
+        &self,
+        lease: Lease<'_>,
+        output: crate::jobs::engine::PlanOutput,
+        elapsed_s: f64,
+    ) -> Result<bool, StoreError> {
+        let encoded = tokio::task::spawn_blocking(move || EncodedResult::encode(&output))
+            .await
+            .map_err(|e| StoreError::Invalid(format!("encoding task: {e}")))??;
+        self.store
+            .complete_encoded(lease, &encoded, elapsed_s)
+            .await
+    }
+
     /// Claim the oldest queued job and run it to its end; `Idle` when none is queued.
     pub async fn process_next_job(&self) -> Result<JobOutcome, StoreError> {
         let Some(claim) = self
@@ -145,7 +160,7 @@ impl Worker {
             return Ok(JobOutcome::Lost(id));
         }
         let failure = match result {
-            Ok(Ok(Ok(output))) => match self.store.complete(lease, &output, elapsed_s).await {
+            Ok(Ok(Ok(output))) => match self.encode_and_complete(lease, output, elapsed_s).await {
                 Ok(true) => return Ok(JobOutcome::Succeeded(id)),
                 Ok(false) => return Ok(JobOutcome::Lost(id)),
                 Err(StoreError::NonFinite(what)) => {

@@ -28,7 +28,7 @@ pub use backend::Dialect;
 pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};
 pub use metrics::{EnergyAggregate, EnergyWindow};
 pub use queue::{ClaimedJob, HeartbeatOutcome, Lease};
-pub use results::StoredTrajectory;
+pub use results::{EncodedResult, StoredTrajectory};
 
 use backend::Backend;
 use std::time::Duration;

@@ -84,15 +84,24 @@ fn corrupt(table: &'static str, detail: impl std::fmt::Display) -> StoreError {
     }
 }
 
-impl Store {
-    /// Store the output of an owned job and mark it succeeded, atomically; false (and nothing
-    /// written) when the job is no longer owned by this lease. Non-finite numbers are refused.
-    pub async fn complete(
-        &self,
-        lease: Lease<'_>,
-        output: &PlanOutput,
-        planning_s: f64,
-    ) -> StoreResult<bool> {
+/// A job's output checked and encoded for storage: every number finite, artifact names valid,
+/// the trajectory and artifacts gzip-compressed. That is CPU work (a plan's trajectory is
+/// megabytes of JSON), so the worker does it on a blocking thread, not on the async runtime.
+#[derive(Debug, Clone)]
+pub struct EncodedResult {
+    plan: String,
+    history: String,
+    energy: EnergySummary,
+    sample_count: i64,
+    duration_s: f64,
+    table_gzip: Vec<u8>,
+    /// (name, media type, gzip body)
+    artifacts: Vec<(String, String, Vec<u8>)>,
+}
+
+impl EncodedResult {
+    /// Check and encode `output`; NaN/∞ anywhere is refused (it would be stored as `null`).
+    pub fn encode(output: &PlanOutput) -> StoreResult<Self> {
         output
             .trajectory
             .validate()
@@ -100,7 +109,42 @@ impl Store {
         check_energy(&output.energy)?;
         check_artifact_names(&output.artifacts)?;
         let table = serde_json::to_vec(&output.trajectory).expect("a table serialises");
-        let table_gzip = gzip(&table);
+        Ok(EncodedResult {
+            plan: output.plan.to_string(),
+            history: output.history.to_string(),
+            energy: output.energy,
+            sample_count: output.trajectory.samples.len() as i64,
+            duration_s: output.trajectory.duration_s(),
+            table_gzip: gzip(&table),
+            artifacts: output
+                .artifacts
+                .iter()
+                .map(|a| (a.name.clone(), a.media_type.clone(), gzip(&a.body)))
+                .collect(),
+        })
+    }
+}
+
+impl Store {
+    /// [`EncodedResult::encode`] on the calling thread, then [`Store::complete_encoded`].
+    pub async fn complete(
+        &self,
+        lease: Lease<'_>,
+        output: &PlanOutput,
+        planning_s: f64,
+    ) -> StoreResult<bool> {
+        let encoded = EncodedResult::encode(output)?;
+        self.complete_encoded(lease, &encoded, planning_s).await
+    }
+
+    /// Store the encoded output of an owned job and mark it succeeded, atomically; false (and
+    /// nothing written) when the job is no longer owned by this lease.
+    pub async fn complete_encoded(
+        &self,
+        lease: Lease<'_>,
+        output: &EncodedResult,
+        planning_s: f64,
+    ) -> StoreResult<bool> {
         let now = now_text();
         let id = lease.id.to_string();
         let e = &output.energy;
@@ -130,7 +174,7 @@ impl Store {
             }
             sqlx::query("INSERT INTO results (job_id, plan, created_at) VALUES ($1, $2, $3)")
                 .bind(&id)
-                .bind(output.plan.to_string())
+                .bind(&output.plan)
                 .bind(&now)
                 .execute(&mut *tx)
                 .await?;
@@ -139,14 +183,14 @@ impl Store {
                  VALUES ($1, $2, $3, $4)",
             )
             .bind(&id)
-            .bind(output.trajectory.samples.len() as i64)
-            .bind(output.trajectory.duration_s())
-            .bind(&table_gzip)
+            .bind(output.sample_count)
+            .bind(output.duration_s)
+            .bind(&output.table_gzip)
             .execute(&mut *tx)
             .await?;
             sqlx::query("INSERT INTO histories (job_id, history) VALUES ($1, $2)")
                 .bind(&id)
-                .bind(output.history.to_string())
+                .bind(&output.history)
                 .execute(&mut *tx)
                 .await?;
             sqlx::query(
@@ -164,15 +208,15 @@ impl Store {
             .bind(planning_s)
             .execute(&mut *tx)
             .await?;
-            for a in &output.artifacts {
+            for (name, media_type, body_gzip) in &output.artifacts {
                 sqlx::query(
                     "INSERT INTO artifacts (job_id, name, media_type, body_gzip) \
                      VALUES ($1, $2, $3, $4)",
                 )
                 .bind(&id)
-                .bind(&a.name)
-                .bind(&a.media_type)
-                .bind(gzip(&a.body))
+                .bind(name)
+                .bind(media_type)
+                .bind(body_gzip)
                 .execute(&mut *tx)
                 .await?;
             }
