@@ -7,7 +7,7 @@
 
 pub mod auth;
 mod dashboard;
-mod download_cache;
+pub mod download_cache;
 pub mod error;
 mod events;
 mod jobs;

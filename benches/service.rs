@@ -1,0 +1,51 @@
+//! Benchmarks of the work behind the service's hot requests: `cargo bench --bench service`.
+//! * `validate_case4`: `POST /v1/jobs` validation of thesis case 4 (parse, rules, reach and
+//!   start-collision checks), which runs on a blocking thread per submission;
+//! * `encode_result_case4`: checking and gzip-compressing a case 4 benchmark result for storage
+//!   (once per finished job, on a blocking thread);
+//! * `prepare_trajectory_json_case4`: rendering, hashing and compressing the JSON download
+//!   (once per job and format; later downloads come from the cache).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use mmplan::jobs::engine::{JobLimits, PlanContext, PlanEngine};
+use mmplan::jobs::planner_engine::PlannerEngine;
+use mmplan::jobs::trajectory_format::{TrajectoryFormat, render};
+use mmplan::store::EncodedResult;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn benches(c: &mut Criterion) {
+    let limits = JobLimits {
+        max_tasks: 50,
+        time_budget: Duration::from_secs(60),
+    };
+    let engine = PlannerEngine::new(limits);
+    let text = std::fs::read_to_string("examples/thesis-case4.json").expect("example job");
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["planner"]["kind"] = "benchmark".into();
+    let body = serde_json::to_vec(&doc).unwrap();
+
+    c.bench_function("validate_case4", |b| {
+        b.iter(|| engine.validate(black_box(&body)).map(|v| v.seed))
+    });
+
+    let job = engine.validate(&body).expect("case 4 is valid");
+    let output = engine
+        .plan(&job, &PlanContext::detached(limits.time_budget))
+        .expect("case 4 plans");
+    let mut group = c.benchmark_group("per_result");
+    group.sample_size(20);
+    group.bench_function("encode_result_case4", |b| {
+        b.iter(|| EncodedResult::encode(black_box(&output)).map(|_| ()))
+    });
+    group.bench_function("prepare_trajectory_json_case4", |b| {
+        b.iter(|| {
+            let body = render(black_box(&output.trajectory), TrajectoryFormat::Json);
+            mmplan::http::download_cache::Prepared::new("application/json", body).weight()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(service, benches);
+criterion_main!(service);
