@@ -23,6 +23,7 @@ RUN mkdir -p src benches \
  && touch src/lib.rs \
  && echo 'fn main() {}' > benches/model.rs \
  && echo 'fn main() {}' > benches/optimizer.rs \
+ && echo 'fn main() {}' > benches/service.rs \
  && cargo build --release --locked \
  && rm -rf src benches \
     target/release/mmplan target/release/deps/mmplan-* target/release/deps/libmmplan-* \

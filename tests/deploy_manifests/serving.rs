@@ -77,32 +77,3 @@ pub fn healthcheck(listen: &str) -> std::process::ExitStatus {
         .status()
         .expect("bash runs the health check")
 }
-
-/// Run `mmplan serve` with exactly `env`, expecting it to exit within 60 s: its status and
-/// stderr.
-pub async fn serve_exit(
-    place: &str,
-    env: &BTreeMap<String, String>,
-    dir: &Path,
-) -> (std::process::ExitStatus, String) {
-    let log = dir.join("serve.log");
-    let mut served = Served {
-        child: spawn(env, &log),
-        address: env["MMPLAN_LISTEN"].clone(),
-        log,
-    };
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        if let Some(status) = served.child.try_wait().unwrap() {
-            return (
-                status,
-                std::fs::read_to_string(&served.log).unwrap_or_default(),
-            );
-        }
-        assert!(
-            Instant::now() < deadline,
-            "{place}: mmplan serve did not exit"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-}
