@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::process::{ServerProcess, job_state as state_of};
+use common::process::{ServerProcess, get_json, job_state as state_of};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;
@@ -64,14 +64,7 @@ async fn after_a_sigkill_mid_run_a_restart_finishes_every_job_exactly_once() {
         first["attempts"], 2,
         "the interrupted job ran again: {first}"
     );
-    let energy: Value = client
-        .get(format!("{}/v1/metrics/energy", server.base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let energy = get_json(&client, &format!("{}/v1/metrics/energy", server.base)).await;
     assert_eq!(energy["jobs"], 5, "one result per job: {energy}");
     server.child.kill().unwrap();
     server.child.wait().unwrap();

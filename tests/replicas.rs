@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::process::{ServerProcess, job_state};
+use common::process::{ServerProcess, get_json, job_state};
 use mmplan::store::test_db::TestDatabase;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -163,14 +163,7 @@ async fn jobs_spread_over_three_replicas_survive_a_sigkill_and_finish_exactly_on
         finishers >= 2,
         "jobs were spread over the replicas: {logs:?}"
     );
-    let energy: Value = client
-        .get(format!("{}/v1/metrics/energy", replicas[2].base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let energy = get_json(&client, &format!("{}/v1/metrics/energy", replicas[2].base)).await;
     assert_eq!(energy["jobs"], 9, "{energy}");
 }
 

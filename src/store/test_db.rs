@@ -76,21 +76,26 @@ impl Drop for TestDatabase {
         let TestDatabase::Postgres { name, .. } = self else {
             return;
         };
-        let sql = format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)");
-        // Drop may run inside a runtime: use a thread of its own with a runtime of its own.
-        let _ = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .expect("a runtime");
-            rt.block_on(async {
-                if let Ok(mut conn) = PgConnection::connect(&admin_url()).await {
-                    let _ = sqlx::query(sqlx::AssertSqlSafe(sql))
-                        .execute(&mut conn)
-                        .await;
-                }
-            });
-        })
-        .join();
+        admin_execute_blocking(format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"));
     }
+}
+
+/// Run `sql` on the maintenance database and wait, from any context (also inside a runtime,
+/// as `Drop` implementations are): a thread with a runtime of its own. Errors are ignored;
+/// used to clean up after tests.
+pub fn admin_execute_blocking(sql: String) {
+    let _ = std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .expect("a runtime");
+        rt.block_on(async {
+            if let Ok(mut conn) = PgConnection::connect(&admin_url()).await {
+                let _ = sqlx::query(sqlx::AssertSqlSafe(sql))
+                    .execute(&mut conn)
+                    .await;
+            }
+        });
+    })
+    .join();
 }

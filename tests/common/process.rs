@@ -105,14 +105,12 @@ impl ServerProcess {
     }
 }
 
+/// `GET {url}` as JSON.
+pub async fn get_json(client: &reqwest::Client, url: &str) -> Value {
+    client.get(url).send().await.unwrap().json().await.unwrap()
+}
+
 /// `GET /v1/jobs/{id}` as JSON.
 pub async fn job_state(client: &reqwest::Client, base: &str, id: &str) -> Value {
-    client
-        .get(format!("{base}/v1/jobs/{id}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
+    get_json(client, &format!("{base}/v1/jobs/{id}")).await
 }

@@ -4,7 +4,7 @@
 //! `mmplan::store::test_db` (127.0.0.1:5432 unless `MMPLAN_TEST_POSTGRES_URL` says otherwise).
 
 use super::support::root;
-use mmplan::store::test_db::{TestDatabase, admin_url};
+use mmplan::store::test_db::{TestDatabase, admin_execute_blocking, admin_url};
 use sqlx::Connection;
 use sqlx::postgres::PgConnection;
 
@@ -22,20 +22,7 @@ struct Role(String);
 
 impl Drop for Role {
     fn drop(&mut self) {
-        let sql = format!("DROP ROLE IF EXISTS {}", self.0);
-        // Drop may run inside a runtime: a thread with a runtime of its own.
-        let _ = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .expect("a runtime");
-            rt.block_on(async {
-                if let Ok(mut conn) = PgConnection::connect(&admin_url()).await {
-                    let _ = admin_execute(&mut conn, sql).await;
-                }
-            });
-        })
-        .join();
+        admin_execute_blocking(format!("DROP ROLE IF EXISTS {}", self.0));
     }
 }
 
