@@ -45,6 +45,18 @@ pub(super) fn missing(id: JobId, what: &str) -> ApiError {
     ApiError::Internal(format!("succeeded job {id} has no stored {what}"))
 }
 
+/// The body of a stored JSON result, or the error for a succeeded job without it.
+fn json_body(
+    id: JobId,
+    what: &str,
+    stored: Option<serde_json::Value>,
+) -> Result<Vec<u8>, ApiError> {
+    Ok(stored
+        .ok_or_else(|| missing(id, what))?
+        .to_string()
+        .into_bytes())
+}
+
 /// `GET /v1/jobs/{id}/plan`.
 pub async fn plan(
     State(state): State<AppState>,
@@ -56,11 +68,7 @@ pub async fn plan(
     let prepared = state
         .downloads
         .get_or_render(id, "plan.json", "application/json", async {
-            let plan = state.store.plan(id).await?;
-            Ok(plan
-                .ok_or_else(|| missing(id, "plan"))?
-                .to_string()
-                .into_bytes())
+            json_body(id, "plan", state.store.plan(id).await?)
         })
         .await?;
     Ok(prepared.respond(&headers))
@@ -77,11 +85,7 @@ pub async fn history(
     let prepared = state
         .downloads
         .get_or_render(id, "history.json", "application/json", async {
-            let history = state.store.history(id).await?;
-            Ok(history
-                .ok_or_else(|| missing(id, "history"))?
-                .to_string()
-                .into_bytes())
+            json_body(id, "history", state.store.history(id).await?)
         })
         .await?;
     Ok(prepared.respond(&headers))
