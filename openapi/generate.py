@@ -45,7 +45,8 @@ def download(desc, schema):
 progress = obj({"stage": {"type": "string"}, "segment": nullable({"type": "integer", "minimum": 1}),
                 "segments": nullable({"type": "integer", "minimum": 1}), "iteration": {"type": "integer", "minimum": 0},
                 "best_cost": nullable(num), "evaluations": {"type": "integer", "minimum": 0}})
-links = obj({k: {"type": "string"} for k in ["self", "events", "cancel", "plan", "trajectory", "history"]})
+links = obj({k: {"type": "string"} for k in ["self", "events", "cancel", "plan", "trajectory", "history",
+                                             "top_view_svg", "energy_svg", "convergence_svg", "vda5050"]})
 job = obj({
     "id": {"type": "string", "format": "uuid"},
     "state": {"enum": ["queued", "running", "succeeded", "failed", "cancelled"]},

@@ -173,6 +173,17 @@ async fn an_optimizer_job_compares_its_energy_with_the_benchmark_and_has_a_conve
     let plan = app.get_json(&format!("/v1/jobs/{id}/plan")).await;
     let top = svg(&app, &format!("/v1/jobs/{id}/plots/top-view.svg")).await;
     assert_eq!(footprints(&top), plan["stops"].as_array().unwrap().len());
+    // Every link of the finished job's resource answers (cancel is a POST).
+    let job = app.get_json(&format!("/v1/jobs/{id}")).await;
+    let links = job["links"].as_object().unwrap();
+    assert_eq!(links.len(), 10, "{links:?}");
+    for (name, href) in links {
+        if name == "cancel" || name == "events" {
+            continue;
+        }
+        let r = get(&app, href.as_str().unwrap()).await;
+        assert_eq!(r.status(), 200, "link {name}: {href}");
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -34,6 +34,10 @@ pub fn job_json(record: &JobRecord, progress: Option<&Progress>) -> Value {
             "plan": format!("/v1/jobs/{id}/plan"),
             "trajectory": format!("/v1/jobs/{id}/trajectory"),
             "history": format!("/v1/jobs/{id}/history"),
+            "top_view_svg": format!("/v1/jobs/{id}/plots/top-view.svg"),
+            "energy_svg": format!("/v1/jobs/{id}/plots/energy.svg"),
+            "convergence_svg": format!("/v1/jobs/{id}/plots/convergence.svg"),
+            "vda5050": format!("/v1/jobs/{id}/vda5050"),
         },
     })
 }
