@@ -133,17 +133,14 @@ fn draw_stage1(area: &Area<'_>, feasible: &[(f64, f64)], penalized: &[f64]) -> R
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(msg)?;
-    chart
-        .configure_mesh()
-        .x_desc("iteration")
-        .x_label_formatter(&iteration_label)
-        .y_desc("best cost (4.17) [m]")
-        .light_line_style(RGBColor(238, 238, 238))
-        .max_light_lines(4)
-        .label_style(style::font(12))
-        .axis_desc_style(style::font(14))
-        .draw()
-        .map_err(msg)?;
+    style::draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .x_label_formatter(&iteration_label)
+            .y_desc("best cost (4.17) [m]"),
+        12,
+    )?;
     chart
         .draw_series(LineSeries::new(
             feasible.to_vec(),
@@ -179,18 +176,15 @@ fn draw_stage2(
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(msg)?;
-    chart
-        .configure_mesh()
-        .x_desc("iteration")
-        .x_label_formatter(&iteration_label)
-        .y_desc("energy / first feasible energy")
-        .y_label_formatter(&|v| format!("{v:.2}"))
-        .light_line_style(RGBColor(238, 238, 238))
-        .max_light_lines(4)
-        .label_style(style::font(12))
-        .axis_desc_style(style::font(14))
-        .draw()
-        .map_err(msg)?;
+    style::draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .x_label_formatter(&iteration_label)
+            .y_desc("energy / first feasible energy")
+            .y_label_formatter(&|v| format!("{v:.2}")),
+        12,
+    )?;
     for (segment, points) in segments {
         let colour = style::kind_colour(segment.kind);
         chart

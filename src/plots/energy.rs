@@ -93,16 +93,13 @@ pub fn energy_over_time(plans: &[(&str, &Plan)]) -> Result<String, PlotError> {
             .y_label_area_size(70)
             .build_cartesian_2d(x_range, y_range)
             .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .x_desc("time [s]")
-            .y_desc("energy [J]")
-            .light_line_style(RGBColor(238, 238, 238))
-            .max_light_lines(4)
-            .label_style(style::font(13))
-            .axis_desc_style(style::font(15))
-            .draw()
-            .map_err(msg)?;
+        style::draw_mesh(
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc("energy [J]"),
+            13,
+        )?;
         for (index, (_, curve)) in curves.iter().enumerate() {
             for (quantity, real) in QUANTITIES.iter().map(|q| q.1).enumerate() {
                 let colour = style::stroke_colour(real, index, quantity);

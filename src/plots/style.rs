@@ -5,6 +5,8 @@
 //! [`apply_dashes`] rewrites that stroke into the real colour plus `stroke-dasharray`.
 
 use crate::trajectory::SegmentKind;
+use plotters::chart::MeshStyle;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -115,6 +117,26 @@ pub fn apply_dashes(svg: &str, lines: &[(usize, usize, RGBColor)]) -> String {
 /// `#RRGGBB`, as plotters' SVG backend writes colours.
 pub fn hex(c: RGBColor) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// Draw a chart's mesh in the plots' common style: light grey grid with at most 4 light lines
+/// per step, tick labels of `label_px` and axis descriptions 2 px larger. `mesh` carries the
+/// plot's own descriptions and formatters.
+pub fn draw_mesh<X, Y, XT, YT, DB>(
+    mesh: &mut MeshStyle<'_, '_, X, Y, DB>,
+    label_px: u32,
+) -> Result<(), String>
+where
+    X: Ranged<ValueType = XT> + ValueFormatter<XT>,
+    Y: Ranged<ValueType = YT> + ValueFormatter<YT>,
+    DB: DrawingBackend,
+{
+    mesh.light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(4)
+        .label_style(font(label_px))
+        .axis_desc_style(font(label_px + 2))
+        .draw()
+        .map_err(super::msg)
 }
 
 #[cfg(test)]

@@ -55,18 +55,15 @@ pub fn top_view(job: &Job, plan: &Plan) -> Result<String, PlotError> {
             .y_label_area_size(Y_LABEL_PX)
             .build_cartesian_2d(x_range, y_range)
             .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .x_label_formatter(&|v| format!("{v:.1}"))
-            .y_label_formatter(&|v| format!("{v:.1}"))
-            .light_line_style(RGBColor(238, 238, 238))
-            .max_light_lines(4)
-            .label_style(style::font(13))
-            .axis_desc_style(style::font(15))
-            .draw()
-            .map_err(msg)?;
+        style::draw_mesh(
+            chart
+                .configure_mesh()
+                .x_desc("x [m]")
+                .y_desc("y [m]")
+                .x_label_formatter(&|v| format!("{v:.1}"))
+                .y_label_formatter(&|v| format!("{v:.1}")),
+            13,
+        )?;
         draw_scene(&mut chart, &scene)?;
         legend::draw(&legend_area, &items)
     })
