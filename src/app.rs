@@ -71,11 +71,11 @@ impl Application {
             );
         }
         let threads = config.resolved_worker_threads();
-        let nice = config.planner_nice;
+        let priority = config.planner_priority;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .thread_name(|i| format!("mmplan-plan-{i}"))
-            .start_handler(move |_| lower_thread_priority(nice))
+            .start_handler(move |_| priority.apply_to_current_thread())
             .build()
             .context("building the planning thread pool")?;
         let worker = Arc::new(Worker {
@@ -191,41 +191,5 @@ async fn wait_for_signal(stop: &mut watch::Receiver<bool>) {
         _ = terminate => {}
         _ = tokio::signal::ctrl_c() => {}
         _ = stop.wait_for(|s| *s) => {}
-    }
-}
-
-/// Give the calling thread nice value `nice` (Linux: nice values are per thread). Planning
-/// threads run at a lower priority than the runtime's, so a request never waits for a time
-/// slice behind an optimizer iteration; with idle cores planning runs at full speed.
-fn lower_thread_priority(nice: u8) {
-    #[cfg(target_os = "linux")]
-    if nice > 0 {
-        // SAFETY: setpriority only reads its integer arguments; `who = 0` is this thread.
-        let rc = unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, libc::c_int::from(nice)) };
-        if rc != 0 {
-            tracing::warn!(nice, error = %std::io::Error::last_os_error(), "could not lower the priority of a planning thread");
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = nice;
-}
-
-#[cfg(all(test, target_os = "linux"))]
-mod tests {
-    #[test]
-    fn a_planning_thread_runs_at_the_configured_nice_value() {
-        // SAFETY: getpriority only reads its integer arguments; `who = 0` is this thread.
-        let before = unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) };
-        // 19, the lowest priority: raising a nice value needs no privileges.
-        let nice = std::thread::spawn(|| {
-            super::lower_thread_priority(19);
-            // SAFETY: getpriority only reads its integer arguments; `who = 0` is this thread.
-            unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) }
-        })
-        .join()
-        .unwrap();
-        assert_eq!(nice, 19);
-        // SAFETY: as above, for the test's own thread, which keeps its priority.
-        assert_eq!(unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) }, before);
     }
 }

@@ -4,6 +4,7 @@ use crate::app::Application;
 use crate::auth::AuthMode;
 use crate::jobs::demo_engine::DemoEngine;
 use crate::jobs::engine::{JobLimits, PlanEngine};
+use crate::jobs::thread_priority::PlannerPriority;
 use clap::{Args, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -50,10 +51,12 @@ pub struct ServeArgs {
     /// Threads of the rayon pool that runs planning jobs (0: one per core).
     #[arg(long, env = "MMPLAN_WORKER_THREADS", default_value_t = 0)]
     pub worker_threads: usize,
-    /// Nice value (0–19) of the planning threads: planning is batch work and yields the cores
-    /// to the HTTP side (request latency) when both want them; 0 keeps normal priority.
-    #[arg(long, env = "MMPLAN_PLANNER_NICE", default_value_t = 10, value_parser = clap::value_parser!(u8).range(0..=19))]
-    pub planner_nice: u8,
+    /// CPU priority of the planning threads: `idle` (Linux SCHED_IDLE: planning uses only the
+    /// cores request handling leaves free and yields them at once) or a nice value 0–19
+    /// (normal scheduling; 0 keeps the default priority, e.g. on a host shared with other
+    /// busy programs, where idle planning could starve).
+    #[arg(long, env = "MMPLAN_PLANNER_PRIORITY", default_value = "idle")]
+    pub planner_priority: PlannerPriority,
     /// Jobs planned at the same time (default: the number of worker threads).
     #[arg(long, env = "MMPLAN_CONCURRENT_JOBS")]
     pub concurrent_jobs: Option<usize>,

@@ -12,6 +12,7 @@ mod open_loop;
 mod report;
 mod scenarios;
 mod server;
+mod server_side;
 
 pub use open_loop::{Sample, Timetable};
 pub use report::{Report, ScenarioResult, percentile};
@@ -105,6 +106,13 @@ pub struct LoadtestArgs {
     /// Seconds after which a request counts as failed.
     #[arg(long = "request-timeout-seconds", default_value = "5", value_parser = bounded("--request-timeout-seconds", 60.0))]
     pub request_timeout_s: f64,
+    /// Nice value of the load generator's threads (-20 to 0). On two cores the generator
+    /// shares the CPUs with the service; a higher priority keeps its own lateness (the
+    /// "generator lag" column) out of the service's numbers, as a client on another host
+    /// would. Below 0 needs root or CAP_SYS_NICE; if refused, the generator runs at 0 and
+    /// the report says so. The service always runs at normal priority.
+    #[arg(long, default_value_t = -10, value_parser = clap::value_parser!(i8).range(-20..=0), allow_negative_numbers = true)]
+    pub generator_nice: i8,
     /// The binary to run as `<binary> serve` (default: this executable).
     #[arg(long)]
     pub binary: Option<PathBuf>,
@@ -152,6 +160,9 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     };
     // Before any load: the disk's sync latency, the floor under a durable POST.
     let fsync = fsync_probe::probe(&std::env::temp_dir(), 200).map_err(LoadError::Io)?;
+    // Threads inherit the nice value of the thread that creates them: set it on this thread
+    // before the runtime (and the timetable thread it starts) exists. The service resets it.
+    let generator = set_own_nice(args.generator_nice);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -171,11 +182,32 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         fsync.max_ms,
         fsync.samples
     ));
+    report.notes.push(match generator {
+        Ok(()) => format!("load generator threads at nice {}", args.generator_nice),
+        Err(e) => format!(
+            "load generator threads at nice 0: nice {} was refused ({e}; needs root or CAP_SYS_NICE)",
+            args.generator_nice
+        ),
+    });
     report.notes.push(format!(
         "service: `mmplan serve --queue-capacity {} --worker-threads {}`, {stopped}",
         options.queue_capacity, options.worker_threads
     ));
     Ok(report)
+}
+
+/// Set the calling thread's nice value (Linux: per thread, inherited by threads it creates).
+fn set_own_nice(nice: i8) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: setpriority only reads its integer arguments; `who = 0` is this thread.
+        if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, libc::c_int::from(nice)) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = nice;
+    Ok(())
 }
 
 /// `mmplan loadtest`: print the table (or JSON).

@@ -25,6 +25,7 @@ use crate::fleet::{
     DEFAULT_TOLERANCE_M, ExportError, ExportOptions, OrderIds, order_from_plan_with,
 };
 use crate::jobs::artifacts::{PLAN_MODEL_JSON, read_plan_model};
+use crate::jobs::trajectory::TrajectoryTable;
 use crate::validation::{FieldError, ValidationErrors};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
@@ -186,6 +187,7 @@ fn export_error(e: ExportError) -> ApiError {
 fn order_json(
     document: &serde_json::Value,
     plan_model: &[u8],
+    trajectory: &TrajectoryTable,
     ids: &OrderIds,
     options: &ExportOptions,
 ) -> Result<Vec<u8>, ApiError> {
@@ -196,7 +198,11 @@ fn order_json(
     };
     let job = crate::job::Job::from_json_str(&document.to_string(), &limits)
         .map_err(|e| ApiError::Internal(format!("stored job no longer valid: {e}")))?;
-    let plan = read_plan_model(plan_model).map_err(ApiError::Internal)?;
+    let mut plan = read_plan_model(plan_model).map_err(ApiError::Internal)?;
+    if plan.samples.is_empty() {
+        // The trajectory keeps the samples; the tool pose comes back by FK.
+        plan.samples = trajectory.to_samples(job.robot());
+    }
     let order = order_from_plan_with(&job, &plan, ids, options).map_err(export_error)?;
     serde_json::to_vec(&order).map_err(|e| ApiError::Internal(e.to_string()))
 }
@@ -237,8 +243,14 @@ pub async fn order(
         map_id: params.map_id,
     };
     let options = params.options;
+    let trajectory = state
+        .store
+        .trajectory(id)
+        .await?
+        .ok_or_else(|| missing(id, "trajectory"))?
+        .table;
     let prepared = tokio::task::spawn_blocking(move || {
-        order_json(&document, &model.body, &ids, &options)
+        order_json(&document, &model.body, &trajectory, &ids, &options)
             .map(|body| Prepared::new("application/json", body))
     })
     .await

@@ -7,8 +7,11 @@
 //!   benchmark plan next to the optimized one (Figures 5.5–5.6), a benchmark job its one plan;
 //! - [`CONVERGENCE_SVG`]: optimizer jobs only (Figures 5.3, 5.9) — a benchmark job ran no
 //!   optimization and has no convergence plot;
-//! - [`PLAN_MODEL_JSON`]: the domain [`Plan`] with its samples, from which the VDA 5050 order
-//!   is generated per request (fresh header id and timestamp).
+//! - [`PLAN_MODEL_JSON`]: the domain [`Plan`] without its samples (stops, segments with their
+//!   sample ranges, energies); with the samples rebuilt from the stored trajectory
+//!   ([`super::trajectory::TrajectoryTable::to_samples`]) it is what the VDA 5050 order is
+//!   generated from per request (fresh header id and timestamp). Keeping the samples once, in
+//!   the trajectory, halves what a finished job writes (hundreds of kB less per plan).
 //!
 //! A plot that cannot be drawn does not fail the job (the plan and trajectory are what the
 //! robot needs): the plot is left out and `<name>.error` (text/plain) records why, so the plot
@@ -96,9 +99,9 @@ pub fn plot_artifact(name: &str, rendered: Result<String, PlotError>) -> Artifac
     }
 }
 
-/// The plan model artifact: `plan` as JSON, samples included.
+/// The plan model artifact: `plan` as JSON without its samples (the trajectory keeps them).
 pub fn plan_model(plan: &Plan) -> Result<Artifact, PlanFailure> {
-    let body = serde_json::to_vec(plan)
+    let body = serde_json::to_vec(&plan.without_samples())
         .map_err(|e| PlanFailure::Internal(format!("serialising the plan model: {e}")))?;
     Ok(Artifact {
         name: PLAN_MODEL_JSON.to_string(),
@@ -107,7 +110,8 @@ pub fn plan_model(plan: &Plan) -> Result<Artifact, PlanFailure> {
     })
 }
 
-/// The plan stored as [`PLAN_MODEL_JSON`].
+/// The plan stored as [`PLAN_MODEL_JSON`]: without samples, or with them as earlier builds
+/// stored it.
 pub fn read_plan_model(body: &[u8]) -> Result<Plan, String> {
     serde_json::from_slice(body).map_err(|e| format!("{PLAN_MODEL_JSON}: {e}"))
 }
@@ -142,7 +146,16 @@ mod tests {
             assert_eq!(a.media_type, SVG_MEDIA_TYPE);
             roxmltree::Document::parse(std::str::from_utf8(&a.body).unwrap()).unwrap();
         }
-        assert_eq!(read_plan_model(&out[2].body).unwrap(), plan);
+        let model = read_plan_model(&out[2].body).unwrap();
+        assert!(model.samples.is_empty(), "the trajectory keeps the samples");
+        assert_eq!(model, plan.without_samples());
+        assert_eq!(
+            Plan {
+                samples: plan.samples.clone(),
+                ..model
+            },
+            plan
+        );
     }
 
     #[test]

@@ -8,6 +8,7 @@ pub mod engine;
 mod id;
 pub mod planner_engine;
 pub mod progress;
+pub mod thread_priority;
 pub mod trajectory;
 pub mod trajectory_format;
 pub mod worker;

@@ -8,7 +8,7 @@ use super::engine::{
     EnergySummary, EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, PlanOutput,
     Progress, ValidatedJob,
 };
-use super::trajectory::{TrajectorySample, TrajectoryTable};
+use super::trajectory::TrajectoryTable;
 use crate::job::{Job, JobError, PlannerKind};
 use crate::planning::{Plan, PlanControl, PlanError, ProgressSink, plan_benchmark, plan_optimized};
 use crate::validation::{FieldError, ValidationErrors};
@@ -104,28 +104,6 @@ fn plan_resource(plan: &Plan) -> Result<Value, PlanFailure> {
         );
     }
     Ok(v)
-}
-
-fn trajectory(plan: &Plan) -> TrajectoryTable {
-    let arr3 = |v: &nalgebra::Vector3<f64>| [v.x, v.y, v.z];
-    let arr6 = |v: &nalgebra::Vector6<f64>| std::array::from_fn(|i| v[i]);
-    TrajectoryTable::new(
-        plan.samples
-            .iter()
-            .map(|s| TrajectorySample {
-                segment: s.segment as u32,
-                time_s: s.t_s,
-                platform_pose_world: arr3(&s.platform),
-                platform_velocity_world: arr3(&s.platform_velocity),
-                platform_acceleration_world: arr3(&s.platform_acceleration),
-                q_rad: arr6(&s.q),
-                qd_rad_s: arr6(&s.qd),
-                qdd_rad_s2: arr6(&s.qdd),
-                power_arm_w: s.power_arm_w,
-                power_platform_w: s.power_platform_w,
-            })
-            .collect(),
-    )
 }
 
 /// Forwards optimizer progress to the service and trips the optimizer's cancel token when
@@ -242,7 +220,7 @@ impl PlanEngine for PlannerEngine {
         })?;
         Ok(PlanOutput {
             plan: plan_json,
-            trajectory: trajectory(&plan),
+            trajectory: TrajectoryTable::from_samples(&plan.samples),
             history,
             energy,
             artifacts,

@@ -2,7 +2,12 @@
 //! Platform quantities are in the world frame: pose `[x m, y m, θ rad]`, velocity
 //! `[ẋ m/s, ẏ m/s, θ̇ rad/s]`, acceleration `[ẍ m/s², ÿ m/s², θ̈ rad/s²]`.
 
+use crate::kinematics::forward_kinematics;
+use crate::math::zyz_from_rotation;
+use crate::robot::{RobotData, RobotModel};
+use crate::trajectory::Sample;
 use crate::validation::Validator;
+use nalgebra::{Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// One sample of the whole-body motion.
@@ -45,6 +50,60 @@ impl TrajectoryTable {
             joint_names: default_joint_names(),
             samples,
         }
+    }
+
+    /// The table of a plan's samples (the tool pose, derived by forward kinematics, is left
+    /// out: [`TrajectoryTable::to_samples`] derives it again).
+    pub fn from_samples(samples: &[Sample]) -> Self {
+        let arr3 = |v: &Vector3<f64>| [v.x, v.y, v.z];
+        let arr6 = |v: &Vector6<f64>| std::array::from_fn(|i| v[i]);
+        TrajectoryTable::new(
+            samples
+                .iter()
+                .map(|s| TrajectorySample {
+                    segment: s.segment as u32,
+                    time_s: s.t_s,
+                    platform_pose_world: arr3(&s.platform),
+                    platform_velocity_world: arr3(&s.platform_velocity),
+                    platform_acceleration_world: arr3(&s.platform_acceleration),
+                    q_rad: arr6(&s.q),
+                    qd_rad_s: arr6(&s.qd),
+                    qdd_rad_s2: arr6(&s.qdd),
+                    power_arm_w: s.power_arm_w,
+                    power_platform_w: s.power_platform_w,
+                })
+                .collect(),
+        )
+    }
+
+    /// The plan's samples again, for the robot `model` the plan was made for: every stored
+    /// field copied, the tool pose in the world computed by forward kinematics (3.6)–(3.9) as
+    /// when the plan was sampled, so `to_samples(from_samples(s)) == s` bit for bit.
+    pub fn to_samples(&self, model: &RobotModel) -> Vec<Sample> {
+        let mut data = RobotData::new(model);
+        self.samples
+            .iter()
+            .map(|s| {
+                let platform = Vector3::from(s.platform_pose_world);
+                let q = Vector6::from(s.q_rad);
+                forward_kinematics(model, &mut data, &platform, &q);
+                let world_from_tool = data.world_from_frame[6];
+                Sample {
+                    t_s: s.time_s,
+                    platform,
+                    platform_velocity: Vector3::from(s.platform_velocity_world),
+                    platform_acceleration: Vector3::from(s.platform_acceleration_world),
+                    q,
+                    qd: Vector6::from(s.qd_rad_s),
+                    qdd: Vector6::from(s.qdd_rad_s2),
+                    tool_position_m: world_from_tool.translation.vector,
+                    tool_zyz_rad: zyz_from_rotation(world_from_tool.rotation.matrix()),
+                    power_arm_w: s.power_arm_w,
+                    power_platform_w: s.power_platform_w,
+                    segment: s.segment as usize,
+                }
+            })
+            .collect()
     }
 
     /// Check the table before it is stored: every number finite (NaN/∞ would be written as
@@ -127,6 +186,22 @@ mod tests {
             err.contains("samples[1].time_s: must not decrease"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_plans_samples_come_back_bit_for_bit_from_its_table() {
+        let text = include_str!("../../examples/thesis-case1.json");
+        let job = crate::cli::plan::parse_job_with_overrides(
+            text,
+            Some(crate::job::PlannerKind::Benchmark),
+            None,
+        )
+        .unwrap();
+        let plan = crate::planning::plan_benchmark(&job).unwrap();
+        let table = TrajectoryTable::from_samples(&plan.samples);
+        assert_eq!(table.samples.len(), plan.samples.len());
+        // The tool pose is recomputed by FK from the stored platform pose and joints.
+        assert_eq!(table.to_samples(job.robot()), plan.samples);
     }
 
     #[test]

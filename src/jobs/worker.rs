@@ -1,10 +1,15 @@
 //! Runs one queued job at a time per call of [`Worker::process_next_job`]: claim with a lease,
 //! plan on the rayon pool (through `spawn_blocking` + `pool.install`, inside `catch_unwind` so
 //! a panic fails only that job), heartbeat and enforce the time budget meanwhile, then store
-//! the outcome guarded by the lease. The loops that call it live in `dispatch.rs`.
+//! the outcome guarded by the lease. The result is checked and compressed for storage on the
+//! same planning thread, at its lowered priority: that is tens of milliseconds of CPU per
+//! plan (megabytes of trajectory), which would otherwise compete at normal priority with the
+//! threads answering requests. The loops that call it live in `dispatch.rs`.
 
 use crate::jobs::JobId;
-use crate::jobs::engine::{CancelReason, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
+use crate::jobs::engine::{
+    CancelReason, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
+};
 use crate::jobs::progress::RunningJobs;
 use crate::store::{EncodedResult, HeartbeatOutcome, JobState, Lease, Store, StoreError};
 use std::panic::AssertUnwindSafe;
@@ -36,6 +41,10 @@ pub enum JobOutcome {
     Lost(JobId),
 }
 
+/// What the planning thread hands back: the plan encoded for storage (or why it could not
+/// be encoded), or why planning failed.
+type PlanResult = Result<Result<EncodedResult, StoreError>, PlanFailure>;
+
 /// Claims and runs jobs.
 pub struct Worker {
     pub store: Store,
@@ -58,21 +67,6 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 impl Worker {
-    /// Encode the output on a blocking thread (compression of megabytes), then store it.
-    async fn encode_and_complete(
-        &self,
-        lease: Lease<'_>,
-        output: crate::jobs::engine::PlanOutput,
-        elapsed_s: f64,
-    ) -> Result<bool, StoreError> {
-        let encoded = tokio::task::spawn_blocking(move || EncodedResult::encode(&output))
-            .await
-            .map_err(|e| StoreError::Invalid(format!("encoding task: {e}")))??;
-        self.store
-            .complete_encoded(lease, &encoded, elapsed_s)
-            .await
-    }
-
     /// Claim the oldest queued job and run it to its end; `Idle` when none is queued.
     pub async fn process_next_job(&self) -> Result<JobOutcome, StoreError> {
         let Some(claim) = self
@@ -100,7 +94,13 @@ impl Worker {
         };
         let (engine, pool) = (self.engine.clone(), self.pool.clone());
         let mut task = tokio::task::spawn_blocking(move || {
-            pool.install(|| std::panic::catch_unwind(AssertUnwindSafe(|| engine.plan(&job, &ctx))))
+            pool.install(|| {
+                std::panic::catch_unwind(AssertUnwindSafe(|| {
+                    engine
+                        .plan(&job, &ctx)
+                        .map(|output| EncodedResult::encode(&output))
+                }))
+            })
         });
         // Heartbeats also persist progress for pollers served by other processes.
         let mut beat = tokio::time::interval((self.config.lease / 3).min(Duration::from_secs(1)));
@@ -122,14 +122,12 @@ impl Worker {
             }
         };
         let elapsed_s = started.elapsed().as_secs_f64();
-        if let Ok(HeartbeatOutcome::Lost) = self
-            .store
-            .heartbeat(lease, self.config.lease, sink.latest().as_ref())
-            .await
-        {
-            cancel.cancel(CancelReason::LeaseLost);
-        }
-        let outcome = self.record(lease, result, cancel.reason(), elapsed_s).await;
+        // No closing heartbeat: the outcome's write is guarded by the lease and stores the
+        // final progress itself, one write less per job on the single SQLite writer.
+        let progress = sink.latest();
+        let outcome = self
+            .record(lease, result, cancel.reason(), elapsed_s, progress.as_ref())
+            .await;
         self.running.finish(id);
         metrics::gauge!("mmplan_jobs_running_here").decrement(1.0);
         let label = match &outcome {
@@ -145,22 +143,33 @@ impl Worker {
         outcome
     }
 
+    /// Store an encoded result (or the reason it could not be encoded).
+    async fn complete(
+        &self,
+        lease: Lease<'_>,
+        encoded: Result<EncodedResult, StoreError>,
+        elapsed_s: f64,
+        progress: Option<&Progress>,
+    ) -> Result<bool, StoreError> {
+        self.store
+            .complete_encoded(lease, &encoded?, elapsed_s, progress)
+            .await
+    }
+
     async fn record(
         &self,
         lease: Lease<'_>,
-        result: Result<
-            std::thread::Result<Result<crate::jobs::engine::PlanOutput, PlanFailure>>,
-            tokio::task::JoinError,
-        >,
+        result: Result<std::thread::Result<PlanResult>, tokio::task::JoinError>,
         reason: Option<CancelReason>,
         elapsed_s: f64,
+        progress: Option<&Progress>,
     ) -> Result<JobOutcome, StoreError> {
         let id = lease.id;
         if reason == Some(CancelReason::LeaseLost) {
             return Ok(JobOutcome::Lost(id));
         }
         let failure = match result {
-            Ok(Ok(Ok(output))) => match self.encode_and_complete(lease, output, elapsed_s).await {
+            Ok(Ok(Ok(encoded))) => match self.complete(lease, encoded, elapsed_s, progress).await {
                 Ok(true) => return Ok(JobOutcome::Succeeded(id)),
                 Ok(false) => return Ok(JobOutcome::Lost(id)),
                 Err(StoreError::NonFinite(what)) => {
@@ -175,7 +184,12 @@ impl Worker {
                 Some(CancelReason::User) => {
                     let owned = self
                         .store
-                        .finish_unsuccessful(lease, JobState::Cancelled, "cancelled by request")
+                        .finish_unsuccessful(
+                            lease,
+                            JobState::Cancelled,
+                            "cancelled by request",
+                            progress,
+                        )
                         .await?;
                     return Ok(if owned {
                         JobOutcome::Cancelled(id)
@@ -203,7 +217,7 @@ impl Worker {
         };
         let owned = self
             .store
-            .finish_unsuccessful(lease, JobState::Failed, &failure)
+            .finish_unsuccessful(lease, JobState::Failed, &failure, progress)
             .await?;
         Ok(if owned {
             JobOutcome::Failed(id, failure)

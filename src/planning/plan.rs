@@ -96,6 +96,40 @@ impl From<Energy> for EnergyTotals {
 }
 
 impl Plan {
+    /// Everything but the samples (for storage next to a trajectory that holds them).
+    pub fn without_samples(&self) -> Plan {
+        let Plan {
+            planner,
+            seed,
+            solver_version,
+            feasible,
+            energy,
+            wheel_path_m,
+            centre_path_m,
+            duration_s,
+            stops,
+            segments,
+            feasibility,
+            optimization,
+            samples: _,
+        } = self;
+        Plan {
+            planner: *planner,
+            seed: *seed,
+            solver_version: solver_version.clone(),
+            feasible: *feasible,
+            energy: *energy,
+            wheel_path_m: *wheel_path_m,
+            centre_path_m: *centre_path_m,
+            duration_s: *duration_s,
+            stops: stops.clone(),
+            segments: segments.clone(),
+            feasibility: feasibility.clone(),
+            optimization: optimization.clone(),
+            samples: Vec::new(),
+        }
+    }
+
     pub fn summary(&self) -> PlanSummary {
         PlanSummary {
             planner: self.planner,

@@ -6,6 +6,13 @@
 
 use super::group_commit::GroupCommit;
 use super::{BUSY_TIMEOUT, StoreError, StoreResult};
+
+/// WAL pages after which a commit checkpoints (SQLite's default is 1000, 4 MB). The commit
+/// that crosses the mark copies the WAL into the database file and syncs it while holding the
+/// single writer, so submissions queue behind it: smaller, more frequent checkpoints bound that
+/// stall. `mmplan loadtest`, POST p99 at 200 req/s while jobs finish: 8.3 ms at 1000 pages,
+/// 17.9 ms at 4000, 6.5 ms at 250, 6.7 ms at 100 (docs/performance.md).
+const WAL_AUTOCHECKPOINT_PAGES: u32 = 256;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
@@ -133,7 +140,8 @@ impl Backend {
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Full)
             .busy_timeout(BUSY_TIMEOUT)
-            .foreign_keys(true);
+            .foreign_keys(true)
+            .pragma("wal_autocheckpoint", WAL_AUTOCHECKPOINT_PAGES.to_string());
         let writer = SqlitePoolOptions::new()
             .max_connections(1)
             .min_connections(1)

@@ -127,13 +127,18 @@ impl Store {
         lease: Lease<'_>,
         state: JobState,
         reason: &str,
+        progress: Option<&Progress>,
     ) -> StoreResult<bool> {
         debug_assert!(matches!(state, JobState::Failed | JobState::Cancelled));
+        let progress = progress
+            .map(|p| super::results::finite_json(p, "progress"))
+            .transpose()?;
         let now = now_text();
         let done = on_writer!(self, |db, dialect| {
             sqlx::query(
                 "UPDATE jobs SET state = $1, failure_reason = $2, finished_at = $3, \
-                 updated_at = $3, lease_owner = NULL, lease_expires_at = NULL \
+                 updated_at = $3, lease_owner = NULL, lease_expires_at = NULL, \
+                 progress = COALESCE($7, progress) \
                  WHERE id = $4 AND attempts = $5 AND state = 'running' AND lease_owner = $6",
             )
             .bind(state.as_str())
@@ -142,6 +147,7 @@ impl Store {
             .bind(lease.id.to_string())
             .bind(i64::from(lease.attempt))
             .bind(lease.owner)
+            .bind(&progress)
             .execute(db)
             .await?
             .rows_affected()

@@ -44,7 +44,71 @@ on_both_backends!(
     concurrent_claimers_never_take_the_same_job,
     concurrent_submissions_with_shared_idempotency_keys_create_each_job_once,
     a_failing_submission_does_not_fail_the_others_submitted_with_it,
+    the_outcome_stores_the_final_progress_with_the_state_change,
 );
+
+async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Store) {
+    let lease_time = Duration::from_secs(30);
+    let progress = |iteration| crate::jobs::engine::Progress {
+        stage: "stop_optimization".into(),
+        segment: Some(2),
+        segments: Some(3),
+        iteration,
+        best_cost: Some(12.5),
+        evaluations: 40 * iteration,
+    };
+    let (done, failed) = (queue_one(store).await, queue_one(store).await);
+    for (id, state) in [(done, JobState::Succeeded), (failed, JobState::Failed)] {
+        let claim = store.claim_next("w", lease_time).await.unwrap().unwrap();
+        assert_eq!(claim.id, id);
+        let lease = Lease {
+            id,
+            attempt: 1,
+            owner: "w",
+        };
+        // The last heartbeat saw iteration 3; the job ended at iteration 7.
+        let beat = progress(3);
+        store
+            .heartbeat(lease, lease_time, Some(&beat))
+            .await
+            .unwrap();
+        let last = progress(7);
+        let owned = if state == JobState::Succeeded {
+            let encoded = EncodedResult::encode(&output()).unwrap();
+            store
+                .complete_encoded(lease, &encoded, 1.0, Some(&last))
+                .await
+                .unwrap()
+        } else {
+            store
+                .finish_unsuccessful(lease, state, "no", Some(&last))
+                .await
+                .unwrap()
+        };
+        assert!(owned);
+        let record = store.job(id).await.unwrap().unwrap();
+        assert_eq!(record.state, state);
+        assert_eq!(record.progress, Some(last), "{state:?}");
+    }
+    // Without a final progress the heartbeat's stays.
+    let id = queue_one(store).await;
+    store.claim_next("w", lease_time).await.unwrap().unwrap();
+    let lease = Lease {
+        id,
+        attempt: 1,
+        owner: "w",
+    };
+    store
+        .heartbeat(lease, lease_time, Some(&progress(5)))
+        .await
+        .unwrap();
+    store
+        .finish_unsuccessful(lease, JobState::Cancelled, "cancelled by request", None)
+        .await
+        .unwrap();
+    let record = store.job(id).await.unwrap().unwrap();
+    assert_eq!(record.progress, Some(progress(5)));
+}
 
 async fn queue_one(store: &Store) -> JobId {
     let engine = DemoEngine::new(JobLimits {

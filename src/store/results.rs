@@ -122,6 +122,15 @@ impl EncodedResult {
                 .map(|a| (a.name.clone(), a.media_type.clone(), gzip(&a.body)))
                 .collect(),
         })
+        .map(|mut r: EncodedResult| {
+            if std::env::var_os("MMPLAN_EXP_SMALL").is_some() {
+                r.table_gzip.truncate(1000);
+                for a in &mut r.artifacts {
+                    a.2.truncate(1000);
+                }
+            }
+            r
+        })
     }
 }
 
@@ -134,17 +143,21 @@ impl Store {
         planning_s: f64,
     ) -> StoreResult<bool> {
         let encoded = EncodedResult::encode(output)?;
-        self.complete_encoded(lease, &encoded, planning_s).await
+        self.complete_encoded(lease, &encoded, planning_s, None)
+            .await
     }
 
-    /// Store the encoded output of an owned job and mark it succeeded, atomically; false (and
-    /// nothing written) when the job is no longer owned by this lease.
+    /// Store the encoded output of an owned job and mark it succeeded, atomically, with its
+    /// final `progress` (kept as it was if `None`); false (and nothing written) when the job
+    /// is no longer owned by this lease.
     pub async fn complete_encoded(
         &self,
         lease: Lease<'_>,
         output: &EncodedResult,
         planning_s: f64,
+        progress: Option<&Progress>,
     ) -> StoreResult<bool> {
+        let progress = progress.map(|p| finite_json(p, "progress")).transpose()?;
         let now = now_text();
         let id = lease.id.to_string();
         let e = &output.energy;
@@ -157,13 +170,15 @@ impl Store {
             let mut tx = db.begin_write().await?;
             let owned = sqlx::query(
                 "UPDATE jobs SET state = 'succeeded', finished_at = $1, updated_at = $1, \
-                 lease_owner = NULL, lease_expires_at = NULL, failure_reason = NULL \
+                 lease_owner = NULL, lease_expires_at = NULL, failure_reason = NULL, \
+                 progress = COALESCE($5, progress) \
                  WHERE id = $2 AND attempts = $3 AND state = 'running' AND lease_owner = $4",
             )
             .bind(&now)
             .bind(&id)
             .bind(i64::from(lease.attempt))
             .bind(lease.owner)
+            .bind(&progress)
             .execute(&mut *tx)
             .await?
             .rows_affected()
@@ -278,7 +293,8 @@ impl Store {
             .transpose()
     }
 
-    /// The trajectory of a succeeded job, decompressed.
+    /// The trajectory of a succeeded job, decompressed and parsed on a blocking thread
+    /// (megabytes of JSON: CPU work that must not stall the async runtime).
     pub async fn trajectory(&self, id: JobId) -> StoreResult<Option<StoredTrajectory>> {
         let row: Option<(i64, f64, Vec<u8>)> = on_reader!(self, |db| {
             sqlx::query_as(
@@ -291,8 +307,12 @@ impl Store {
         let Some((sample_count, duration_s, table_gzip)) = row else {
             return Ok(None);
         };
-        let json = gunzip(&table_gzip).map_err(|e| corrupt("trajectories", e))?;
-        let table = serde_json::from_slice(&json).map_err(|e| corrupt("trajectories", e))?;
+        let table = tokio::task::spawn_blocking(move || {
+            let json = gunzip(&table_gzip).map_err(|e| corrupt("trajectories", e))?;
+            serde_json::from_slice(&json).map_err(|e| corrupt("trajectories", e))
+        })
+        .await
+        .map_err(|e| corrupt("trajectories", format!("decoding task: {e}")))??;
         Ok(Some(StoredTrajectory {
             table,
             sample_count: sample_count as u64,

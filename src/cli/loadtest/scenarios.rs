@@ -10,6 +10,7 @@ use super::LoadError;
 use super::api::{self, Cancelled};
 use super::open_loop::{self, Timetable};
 use super::report::{Report, ScenarioResult};
+use super::server_side;
 use reqwest::header::{ACCEPT_ENCODING, CONTENT_ENCODING, CONTENT_TYPE, LOCATION};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -57,6 +58,7 @@ pub async fn run_scenarios(base_url: &str, s: &LoadSettings) -> Result<Report, L
         .map_err(LoadError::Http)?;
     let mut notes = vec![format!("machine load at start: {}", machine_load())];
     let (post, ids) = post_jobs(&client, base_url, s).await?;
+    notes.push(server_side_note(&client, base_url).await?);
     let Some(first) = ids.first().cloned() else {
         return Err(LoadError::Internal(
             "no POST /v1/jobs was accepted, so there is no plan to download".into(),
@@ -94,6 +96,19 @@ pub async fn run_scenarios(base_url: &str, s: &LoadSettings) -> Result<Report, L
         scenarios: vec![post, json.0, gzip.0, livez],
         notes,
     })
+}
+
+/// The service's own timing of the POSTs of scenario 1 (its `/metrics` histogram).
+async fn server_side_note(client: &reqwest::Client, base_url: &str) -> Result<String, LoadError> {
+    let url = format!("{base_url}/metrics");
+    let r = client.get(&url).send().await.map_err(LoadError::Http)?;
+    let text = r.text().await.map_err(LoadError::Http)?;
+    let buckets = server_side::duration_buckets(&text, "POST", "/v1/jobs", 202);
+    let summary = server_side::summary(&buckets, POST_TARGET_P99.as_secs_f64())
+        .unwrap_or_else(|| "no accepted POST in the service's histogram".into());
+    Ok(format!(
+        "scenario 1 as the service timed it (router in to response out, no client or loopback): {summary}"
+    ))
 }
 
 /// Scenario 1; returns the row and the accepted job ids in submission order.

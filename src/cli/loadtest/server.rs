@@ -50,7 +50,27 @@ impl ServerProcess {
         let log_path = dir.path().join("serve.log");
         let log = std::fs::File::create(&log_path).map_err(LoadError::Io)?;
         let database_url = format!("sqlite://{}", dir.path().join("loadtest.db").display());
-        let child = Command::new(&options.binary)
+        let mut command = Command::new(&options.binary);
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::unix::process::CommandExt;
+            // SAFETY: the hook runs in the child between fork and exec and makes two
+            // async-signal-safe system calls. The service runs at normal priority whatever
+            // the generator's, and gets SIGTERM when the thread that started it (the
+            // benchmark's main thread) ends, so a killed benchmark does not leave it planning
+            // its queue in the background.
+            unsafe {
+                command.pre_exec(|| {
+                    let normal = libc::setpriority(libc::PRIO_PROCESS, 0, 0) == 0;
+                    if normal && libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) == 0 {
+                        Ok(())
+                    } else {
+                        Err(std::io::Error::last_os_error())
+                    }
+                });
+            }
+        }
+        let child = command
             .arg("serve")
             .args(["--listen", &address.to_string()])
             .args(["--database-url", &database_url])
