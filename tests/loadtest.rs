@@ -43,7 +43,8 @@ fn a_tiny_run_measures_every_scenario_without_errors_and_stops_the_service() {
     assert_eq!(
         names,
         [
-            "POST /v1/jobs",
+            "POST /v1/jobs (jobs planned meanwhile)",
+            "POST /v1/jobs (planning paused: ingest only)",
             "GET trajectory (JSON)",
             "GET trajectory (gzip)",
             "GET /livez (2 optimizer jobs running)"
@@ -55,7 +56,27 @@ fn a_tiny_run_measures_every_scenario_without_errors_and_stops_the_service() {
         assert!(row.p50_ms > 0.0 && row.p50_ms <= row.p99_ms && row.p99_ms <= row.max_ms);
     }
     let table = report.render();
-    assert!(table.contains("| POST /v1/jobs | 20 | 10 | 0 |"), "{table}");
+    assert!(
+        table.contains("| POST /v1/jobs (jobs planned meanwhile) | 20 | 10 | 0 |"),
+        "{table}"
+    );
+    // The service's own histogram, once per POST row: all 10 accepted POSTs counted.
+    let server_side: Vec<&String> = report
+        .notes
+        .iter()
+        .filter(|n| {
+            n.contains("as the service timed it") && n.contains(" of 10 answered within 5 ms")
+        })
+        .collect();
+    assert_eq!(server_side.len(), 2, "{:?}", report.notes);
+    assert!(
+        report
+            .notes
+            .iter()
+            .any(|n| n.starts_with("load generator threads at nice")),
+        "{:?}",
+        report.notes
+    );
     assert!(
         report
             .notes

@@ -17,8 +17,8 @@ mod server_side;
 pub use open_loop::{Sample, Timetable};
 pub use report::{Report, ScenarioResult, percentile};
 pub use scenarios::{
-    DOWNLOAD_TARGET_P99, LIVEZ_TARGET_P99, LoadSettings, POST_TARGET_P99, machine_load,
-    run_scenarios,
+    DOWNLOAD_TARGET_P99, LIVEZ_TARGET_P99, LoadSettings, POST_INGEST_ONLY, POST_PLANNING,
+    POST_TARGET_P99, ingest_only, machine_load, run_scenarios,
 };
 pub use server::{ServerOptions, ServerProcess, free_loopback_port};
 
@@ -157,6 +157,7 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         binary,
         worker_threads: args.worker_threads,
         queue_capacity: posts as u64 + 100,
+        concurrent_jobs: None,
     };
     // Before any load: the disk's sync latency, the floor under a durable POST.
     let fsync = fsync_probe::probe(&std::env::temp_dir(), 200).map_err(LoadError::Io)?;
@@ -173,6 +174,18 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     let outcome = runtime.block_on(run_scenarios(server.base_url(), &settings));
     let stopped = server.stop();
     let mut report = outcome?;
+    // Scenario 1 again on a fresh service that plans nothing: the cost of accepting jobs
+    // without the planning threads competing for the cores.
+    let ingest_options = ServerOptions {
+        concurrent_jobs: Some(0),
+        ..options.clone()
+    };
+    let mut ingest_server = runtime.block_on(ServerProcess::start(&ingest_options))?;
+    let ingest = runtime.block_on(ingest_only(ingest_server.base_url(), &settings));
+    let ingest_stopped = ingest_server.stop();
+    let (row, note) = ingest?;
+    report.scenarios.insert(1, row);
+    report.notes.insert(2, note);
     report.notes.push(format!(
         "disk: sync of a 4 kB append in {} (where the database is) p50 {:.2} ms, p99 {:.2} ms, \
          max {:.2} ms over {} samples: the floor under each POST (one WAL sync per commit)",
@@ -190,7 +203,8 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         ),
     });
     report.notes.push(format!(
-        "service: `mmplan serve --queue-capacity {} --worker-threads {}`, {stopped}",
+        "service: `mmplan serve --queue-capacity {} --worker-threads {}`, {stopped}; \
+         for the ingest-only row the same with `--concurrent-jobs 0`, {ingest_stopped}",
         options.queue_capacity, options.worker_threads
     ));
     Ok(report)

@@ -57,8 +57,8 @@ pub async fn run_scenarios(base_url: &str, s: &LoadSettings) -> Result<Report, L
         .build()
         .map_err(LoadError::Http)?;
     let mut notes = vec![format!("machine load at start: {}", machine_load())];
-    let (post, ids) = post_jobs(&client, base_url, s).await?;
-    notes.push(server_side_note(&client, base_url).await?);
+    let (post, ids) = post_jobs(&client, base_url, s, POST_PLANNING).await?;
+    notes.push(server_side_note(&client, base_url, POST_PLANNING).await?);
     let Some(first) = ids.first().cloned() else {
         return Err(LoadError::Internal(
             "no POST /v1/jobs was accepted, so there is no plan to download".into(),
@@ -98,8 +98,35 @@ pub async fn run_scenarios(base_url: &str, s: &LoadSettings) -> Result<Report, L
     })
 }
 
+/// Scenario 1 as run against a service that plans the accepted jobs meanwhile.
+pub const POST_PLANNING: &str = "POST /v1/jobs (jobs planned meanwhile)";
+/// Scenario 1 as run against a service started with `--concurrent-jobs 0`.
+pub const POST_INGEST_ONLY: &str = "POST /v1/jobs (planning paused: ingest only)";
+
+/// Scenario 1 alone, against a service that plans nothing (`--concurrent-jobs 0`): what
+/// accepting jobs costs when the cores are not also planning. Returns the row and a note.
+pub async fn ingest_only(
+    base_url: &str,
+    s: &LoadSettings,
+) -> Result<(ScenarioResult, String), LoadError> {
+    let client = reqwest::Client::builder()
+        .no_gzip()
+        .timeout(s.request_timeout)
+        .build()
+        .map_err(LoadError::Http)?;
+    let (row, _) = post_jobs(&client, base_url, s, POST_INGEST_ONLY).await?;
+    Ok((
+        row,
+        server_side_note(&client, base_url, POST_INGEST_ONLY).await?,
+    ))
+}
+
 /// The service's own timing of the POSTs of scenario 1 (its `/metrics` histogram).
-async fn server_side_note(client: &reqwest::Client, base_url: &str) -> Result<String, LoadError> {
+async fn server_side_note(
+    client: &reqwest::Client,
+    base_url: &str,
+    scenario: &str,
+) -> Result<String, LoadError> {
     let url = format!("{base_url}/metrics");
     let r = client.get(&url).send().await.map_err(LoadError::Http)?;
     let text = r.text().await.map_err(LoadError::Http)?;
@@ -107,7 +134,7 @@ async fn server_side_note(client: &reqwest::Client, base_url: &str) -> Result<St
     let summary = server_side::summary(&buckets, POST_TARGET_P99.as_secs_f64())
         .unwrap_or_else(|| "no accepted POST in the service's histogram".into());
     Ok(format!(
-        "scenario 1 as the service timed it (router in to response out, no client or loopback): {summary}"
+        "{scenario} as the service timed it (router in to response out, no client or loopback): {summary}"
     ))
 }
 
@@ -116,6 +143,7 @@ async fn post_jobs(
     client: &reqwest::Client,
     base_url: &str,
     s: &LoadSettings,
+    name: &str,
 ) -> Result<(ScenarioResult, Vec<String>), LoadError> {
     let table = timetable(s.post_rate_per_s, s);
     let bodies = (0..table.count())
@@ -155,7 +183,7 @@ async fn post_jobs(
         }
     })
     .await?;
-    let row = ScenarioResult::from_samples("POST /v1/jobs", table, POST_TARGET_P99, &samples);
+    let row = ScenarioResult::from_samples(name, table, POST_TARGET_P99, &samples);
     let ids = ids
         .lock()
         .map_err(|_| LoadError::Internal("id list poisoned".into()))?

@@ -22,6 +22,8 @@ pub struct ServerOptions {
     pub worker_threads: usize,
     /// `--queue-capacity`: the open-loop POST scenario must not fill the queue.
     pub queue_capacity: u64,
+    /// `--concurrent-jobs` (`None`: the service's default; `Some(0)`: nothing is planned).
+    pub concurrent_jobs: Option<usize>,
 }
 
 /// A running `mmplan serve` child process; dropping it stops the process.
@@ -70,8 +72,11 @@ impl ServerProcess {
                 });
             }
         }
+        command.arg("serve");
+        if let Some(n) = options.concurrent_jobs {
+            command.args(["--concurrent-jobs", &n.to_string()]);
+        }
         let child = command
-            .arg("serve")
             .args(["--listen", &address.to_string()])
             .args(["--database-url", &database_url])
             .args(["--worker-threads", &options.worker_threads.to_string()])
