@@ -169,21 +169,22 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         .enable_all()
         .build()
         .map_err(LoadError::Io)?;
-    // The server guard lives outside the runtime, so stopping it never blocks async code.
-    let mut server = runtime.block_on(ServerProcess::start(&options))?;
-    let outcome = runtime.block_on(run_scenarios(server.base_url(), &settings));
-    let stopped = server.stop();
-    let mut report = outcome?;
-    // Scenario 1 again on a fresh service that plans nothing: the cost of accepting jobs
-    // without the planning threads competing for the cores.
+    // First scenario 1 alone on a service that plans nothing: the cost of accepting jobs
+    // without the planning threads competing for the cores. It goes first, on a quiet machine;
+    // what it leaves (2000 queued jobs) is deleted with its temporary directory.
     let ingest_options = ServerOptions {
         concurrent_jobs: Some(0),
         ..options.clone()
     };
+    // The server guards live outside the runtime, so stopping one never blocks async code.
     let mut ingest_server = runtime.block_on(ServerProcess::start(&ingest_options))?;
     let ingest = runtime.block_on(ingest_only(ingest_server.base_url(), &settings));
     let ingest_stopped = ingest_server.stop();
     let (row, note) = ingest?;
+    let mut server = runtime.block_on(ServerProcess::start(&options))?;
+    let outcome = runtime.block_on(run_scenarios(server.base_url(), &settings));
+    let stopped = server.stop();
+    let mut report = outcome?;
     report.scenarios.insert(1, row);
     report.notes.insert(2, note);
     report.notes.push(format!(

@@ -242,10 +242,11 @@ async fn livez_under_load(
     base_url: &str,
     s: &LoadSettings,
 ) -> Result<(ScenarioResult, String), LoadError> {
-    // Enough iterations and time to outlast the scenario; they are cancelled afterwards.
+    // Enough iterations and time to outlast the scenario; they are cancelled afterwards. A job
+    // that converges ends early, so twice as many again wait in the queue to take its place.
     let budget_s = (s.duration.as_secs_f64() + 120.0).min(3600.0);
     let mut ids = Vec::new();
-    for k in 0..s.optimizer_jobs {
+    for k in 0..3 * s.optimizer_jobs {
         let doc = api::job_document(
             CASE6,
             "optimized",
@@ -286,8 +287,9 @@ async fn livez_under_load(
     let name = format!("GET /livez ({wanted} optimizer {jobs} running)");
     let row = ScenarioResult::from_samples(&name, table, LIVEZ_TARGET_P99, &samples);
     let mut note = format!(
-        "scenario 3: {} thesis case 6 optimizer jobs submitted, {wanted} running when /livez started, {still_running} still running at its end",
-        ids.len()
+        "scenario 3: {} thesis case 6 optimizer jobs submitted ({} of them queued to replace jobs that converge), {wanted} running when /livez started, {still_running} still running at its end",
+        ids.len(),
+        ids.len() - s.optimizer_jobs
     );
     if still_running < wanted {
         note.push_str(" (WARNING: the planning pool was not busy for the whole scenario)");
