@@ -60,40 +60,38 @@ fn a_tiny_run_measures_every_scenario_without_errors_and_stops_the_service() {
         table.contains("| POST /v1/jobs (jobs planned meanwhile) | 20 | 10 | 0 |"),
         "{table}"
     );
+    // How many notes say all of `parts`.
+    let notes_saying = |parts: &[&str]| {
+        report
+            .notes
+            .iter()
+            .filter(|n| parts.iter().all(|p| n.contains(p)))
+            .count()
+    };
     // The service's own histogram, once per POST row: all 10 accepted POSTs counted.
-    let server_side: Vec<&String> = report
-        .notes
-        .iter()
-        .filter(|n| {
-            n.contains("as the service timed it") && n.contains(" of 10 answered within 5 ms")
-        })
-        .collect();
-    assert_eq!(server_side.len(), 2, "{:?}", report.notes);
-    assert!(
-        report
-            .notes
-            .iter()
-            .any(|n| n.starts_with("load generator threads at nice")),
-        "{:?}",
-        report.notes
-    );
-    assert!(
-        report
-            .notes
-            .iter()
-            .any(|n| n.contains("exited after SIGTERM")),
-        "{:?}",
-        report.notes
-    );
-    assert!(
-        report
-            .notes
-            .iter()
-            .any(|n| n.contains("2 running when /livez started")
-                && n.contains("2 still running at its end")),
-        "{:?}",
-        report.notes
-    );
+    let wanted: [(&[&str], usize); 4] = [
+        (
+            &["as the service timed it", " of 10 answered within 5 ms"],
+            2,
+        ),
+        (&["load generator threads at nice"], 1),
+        (&["exited after SIGTERM"], 1),
+        (
+            &[
+                "2 running when /livez started",
+                "2 still running at its end",
+            ],
+            1,
+        ),
+    ];
+    for (parts, count) in wanted {
+        assert_eq!(
+            notes_saying(parts),
+            count,
+            "{parts:?} in {:?}",
+            report.notes
+        );
+    }
 }
 
 #[test]
