@@ -661,9 +661,15 @@ fn both_kubernetes_variants_are_complete_and_hardened() {
             grace >= MIN_GRACE_S,
             "{name}: terminationGracePeriodSeconds {grace}"
         );
+        // The preStop sleep runs first, then SIGTERM starts the drain: all within the grace.
+        let pre_stop = variant.pre_stop_s();
         assert!(
-            grace >= drain_s(&variant.env()) + EXIT_MARGIN_S,
-            "{name}: terminationGracePeriodSeconds {grace} vs MMPLAN_DRAIN_SECONDS"
+            (1..=15).contains(&pre_stop),
+            "{name}: a preStop sleep of 1-15 s lets the endpoints drop the pod first"
+        );
+        assert!(
+            grace >= pre_stop + drain_s(&variant.env()) + EXIT_MARGIN_S,
+            "{name}: terminationGracePeriodSeconds {grace} vs preStop {pre_stop} s + MMPLAN_DRAIN_SECONDS"
         );
         let container = variant.container();
         let security = &container["securityContext"];

@@ -191,6 +191,24 @@ impl Variant {
             .collect()
     }
 
+    /// Seconds of the container's `preStop` sleep (`exec: sleep N`), 0 without one.
+    pub fn pre_stop_s(&self) -> u64 {
+        let hook = &self.container()["lifecycle"]["preStop"];
+        if hook.is_null() {
+            return 0;
+        }
+        let command: Vec<&str> = hook["exec"]["command"]
+            .as_array()
+            .expect("preStop is an exec hook")
+            .iter()
+            .map(|v| v.as_str().expect("command words are strings"))
+            .collect();
+        match command.as_slice() {
+            ["sleep", n] => n.parse().expect("sleep takes whole seconds"),
+            other => panic!("{}: preStop must be `sleep N`, is {other:?}", self.name),
+        }
+    }
+
     pub fn grace_s(&self) -> u64 {
         self.pod()["terminationGracePeriodSeconds"]
             .as_u64()

@@ -22,8 +22,9 @@ data:
   MMPLAN_LEASE_SECONDS: "30"
   # A job claimed this often without finishing (crashes, drains) fails instead of re-queueing.
   MMPLAN_MAX_ATTEMPTS: "3"
-  # Must stay below terminationGracePeriodSeconds (45) with a margin for the exit itself; then
-  # the running jobs are re-queued at once for the other replicas.
+  # With the 5 s preStop sleep before it, must stay below terminationGracePeriodSeconds (45)
+  # with a margin for the exit itself; then the running jobs are re-queued at once for the
+  # other replicas.
   MMPLAN_DRAIN_SECONDS: "15"
   # PostgreSQL pool per replica: MMPLAN_DB_READERS + 2 connections (6; 3 replicas use 18).
   MMPLAN_DB_READERS: "4"

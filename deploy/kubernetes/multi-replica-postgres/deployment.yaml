@@ -64,6 +64,13 @@ spec:
                 secretKeyRef:
                   name: mmplan-secrets
                   key: MMPLAN_TOKENS
+          # Before SIGTERM: keep serving while the endpoints controller and load balancers take
+          # the pod out of rotation (they learn of its deletion at the same time as the kubelet),
+          # so no request meets a closed port. Counts against terminationGracePeriodSeconds.
+          lifecycle:
+            preStop:
+              exec:
+                command: ["sleep", "5"]
           livenessProbe:
             httpGet:
               path: /livez

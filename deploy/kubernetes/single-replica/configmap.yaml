@@ -20,7 +20,8 @@ data:
   MMPLAN_MAX_TASKS: "50"
   MMPLAN_LEASE_SECONDS: "30"
   MMPLAN_MAX_ATTEMPTS: "3"
-  # Must stay below terminationGracePeriodSeconds (45) with a margin for the exit itself.
+  # With the 5 s preStop sleep before it, must stay below terminationGracePeriodSeconds (45)
+  # with a margin for the exit itself.
   MMPLAN_DRAIN_SECONDS: "15"
   MMPLAN_DB_READERS: "4"
   MMPLAN_LOG_FORMAT: "json"

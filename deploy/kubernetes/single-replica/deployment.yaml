@@ -47,6 +47,13 @@ spec:
                 name: mmplan-config
             - secretRef:
                 name: mmplan-secrets
+          # Before SIGTERM: keep serving while the endpoints controller and load balancers take
+          # the pod out of rotation (they learn of its deletion at the same time as the kubelet),
+          # so no request meets a closed port. Counts against terminationGracePeriodSeconds.
+          lifecycle:
+            preStop:
+              exec:
+                command: ["sleep", "5"]
           livenessProbe:
             httpGet:
               path: /livez
