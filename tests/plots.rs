@@ -2,42 +2,24 @@
 //! case 3 (20 iterations). Each SVG is parsed as XML and checked for its elements, labels,
 //! legend and geometry.
 
-use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with, parse_job_with_overrides};
-use mmplan::job::{Job, PlannerKind};
+mod plan_fixtures;
+
+use mmplan::job::Job;
 use mmplan::planning::{OptimizedPlan, Plan, PlanControl, plan_benchmark, plan_optimized};
 use mmplan::plots::{convergence, cumulative_energy, energy_over_time, top_view};
+use plan_fixtures::{benchmark_case_1, optimized_case_3_job};
 use roxmltree::{Document, Node};
 use std::sync::OnceLock;
 
-fn text_of(case: u32) -> String {
-    let path = format!(
-        "{}/examples/thesis-case{case}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    std::fs::read_to_string(path).unwrap()
-}
-
 fn case1() -> &'static (Job, Plan) {
     static CASE: OnceLock<(Job, Plan)> = OnceLock::new();
-    CASE.get_or_init(|| {
-        let job =
-            parse_job_with_overrides(&text_of(1), Some(PlannerKind::Benchmark), None).unwrap();
-        let plan = plan_benchmark(&job).unwrap();
-        (job, plan)
-    })
+    CASE.get_or_init(benchmark_case_1)
 }
 
 fn case3() -> &'static (Job, Plan, OptimizedPlan) {
     static CASE: OnceLock<(Job, Plan, OptimizedPlan)> = OnceLock::new();
     CASE.get_or_init(|| {
-        let mut doc: serde_json::Value = serde_json::from_str(&text_of(3)).unwrap();
-        doc["planner"]["max_iterations"] = 20.into();
-        let overrides = Overrides {
-            planner: Some(PlannerKind::Optimized),
-            seed: Some(7),
-            initial: Some(InitialChoice::Fixed),
-        };
-        let job = parse_job_with(&doc.to_string(), &overrides).unwrap();
+        let job = optimized_case_3_job();
         let benchmark = plan_benchmark(&job).unwrap();
         let optimized = plan_optimized(&job, PlanControl::default()).unwrap();
         (job, benchmark, optimized)

@@ -5,39 +5,20 @@
 mod vda5050_geometry;
 mod vda5050_schema;
 
+mod plan_fixtures;
+
 use chrono::TimeZone;
-use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with, parse_job_with_overrides};
 use mmplan::fleet::{ExportError, ExportOptions, OrderIds, order_from_plan, order_from_plan_with};
-use mmplan::job::{Job, PlannerKind};
-use mmplan::planning::{Plan, PlanControl, plan_benchmark, plan_optimized};
+use mmplan::job::Job;
+use mmplan::planning::{Plan, PlanControl, plan_optimized};
 use mmplan::trajectory::SegmentKind;
 use nalgebra::Vector2;
+use plan_fixtures::{benchmark_case_1, optimized_case_3_job};
 use serde_json::Value;
 use vda5050_geometry::{curve_of, distance_to_curve, distance_to_polyline, polyline_sagitta};
 
-fn case_text(case: u32) -> String {
-    let path = format!(
-        "{}/examples/thesis-case{case}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    std::fs::read_to_string(path).unwrap()
-}
-
-fn benchmark_case_1() -> (Job, Plan) {
-    let job = parse_job_with_overrides(&case_text(1), Some(PlannerKind::Benchmark), None).unwrap();
-    let plan = plan_benchmark(&job).unwrap();
-    (job, plan)
-}
-
 fn optimized_case_3() -> (Job, Plan) {
-    let mut doc: Value = serde_json::from_str(&case_text(3)).unwrap();
-    doc["planner"]["max_iterations"] = 20.into();
-    let overrides = Overrides {
-        planner: Some(PlannerKind::Optimized),
-        seed: Some(7),
-        initial: Some(InitialChoice::Fixed),
-    };
-    let job = parse_job_with(&doc.to_string(), &overrides).unwrap();
+    let job = optimized_case_3_job();
     let plan = plan_optimized(&job, PlanControl::default()).unwrap().plan;
     (job, plan)
 }
