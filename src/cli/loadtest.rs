@@ -22,6 +22,7 @@ pub use scenarios::{
 };
 pub use server::{ServerOptions, ServerProcess, free_loopback_port};
 
+use crate::jobs::thread_priority::set_current_thread_nice;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -163,7 +164,7 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     let fsync = fsync_probe::probe(&std::env::temp_dir(), 200).map_err(LoadError::Io)?;
     // Threads inherit the nice value of the thread that creates them: set it on this thread
     // before the runtime (and the timetable thread it starts) exists. The service resets it.
-    let generator = set_own_nice(args.generator_nice);
+    let generator = set_current_thread_nice(i32::from(args.generator_nice));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -209,20 +210,6 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
         options.queue_capacity, options.worker_threads
     ));
     Ok(report)
-}
-
-/// Set the calling thread's nice value (Linux: per thread, inherited by threads it creates).
-fn set_own_nice(nice: i8) -> std::io::Result<()> {
-    #[cfg(target_os = "linux")]
-    {
-        // SAFETY: setpriority only reads its integer arguments; `who = 0` is this thread.
-        if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, libc::c_int::from(nice)) } != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = nice;
-    Ok(())
 }
 
 /// `mmplan loadtest`: print the table (or JSON).

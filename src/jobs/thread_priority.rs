@@ -42,6 +42,21 @@ impl fmt::Display for PlannerPriority {
     }
 }
 
+/// Set the calling thread's nice value (Linux: per thread, inherited by the threads it
+/// creates; below 0 needs root or CAP_SYS_NICE). A no-op elsewhere.
+pub fn set_current_thread_nice(nice: i32) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: setpriority only reads its integer arguments; `who = 0` is this thread.
+        if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, nice) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = nice;
+    Ok(())
+}
+
 impl PlannerPriority {
     /// Apply to the calling thread; a refusal of the OS is logged, not fatal (planning then
     /// runs at normal priority). Lowering a thread's priority needs no privileges.
@@ -60,10 +75,7 @@ impl PlannerPriority {
                 unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) }
             }
             PlannerPriority::Nice(0) => 0,
-            PlannerPriority::Nice(n) => {
-                // SAFETY: setpriority only reads its integer arguments; `who = 0` is this thread.
-                unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, libc::c_int::from(n)) }
-            }
+            PlannerPriority::Nice(n) => return set_current_thread_nice(i32::from(n)),
         };
         if rc == 0 {
             Ok(())
