@@ -122,15 +122,6 @@ impl EncodedResult {
                 .map(|a| (a.name.clone(), a.media_type.clone(), gzip(&a.body)))
                 .collect(),
         })
-        .map(|mut r: EncodedResult| {
-            if std::env::var_os("MMPLAN_EXP_SMALL").is_some() {
-                r.table_gzip.truncate(1000);
-                for a in &mut r.artifacts {
-                    a.2.truncate(1000);
-                }
-            }
-            r
-        })
     }
 }
 
