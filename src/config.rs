@@ -2,7 +2,6 @@
 
 use crate::app::Application;
 use crate::auth::AuthMode;
-use crate::jobs::demo_engine::DemoEngine;
 use crate::jobs::engine::{JobLimits, PlanEngine};
 use crate::jobs::thread_priority::PlannerPriority;
 use clap::{Args, ValueEnum};
@@ -155,27 +154,18 @@ fn init_logging(format: LogFormat) {
     };
 }
 
-/// The engine `mmplan serve` runs. `MMPLAN_TEST_ENGINE=1` (hidden, test-only) selects the
-/// slow deterministic [`DemoEngine`].
-fn engine_for(args: &ServeArgs) -> anyhow::Result<Arc<dyn PlanEngine>> {
-    if std::env::var("MMPLAN_TEST_ENGINE").as_deref() == Ok("1") {
-        tracing::warn!("MMPLAN_TEST_ENGINE=1: serving the test-only demo engine");
-        return Ok(Arc::new(DemoEngine::new(args.job_limits())));
-    }
-    Ok(Arc::new(crate::jobs::planner_engine::PlannerEngine::new(
-        args.job_limits(),
-    )))
-}
-
-/// `mmplan serve`: run the service until SIGTERM or Ctrl-C.
+/// `mmplan serve`: run the service with the planner until SIGTERM or Ctrl-C.
 pub fn serve_command(args: ServeArgs) -> anyhow::Result<()> {
-    init_logging(args.log_format);
-    let engine = engine_for(&args)?;
+    let engine = Arc::new(crate::jobs::planner_engine::PlannerEngine::new(
+        args.job_limits(),
+    ));
     serve_with_engine(args, engine)
 }
 
-/// Run the service with `engine` on a new Tokio runtime until SIGTERM or Ctrl-C.
+/// Run the service with `engine` on a new Tokio runtime until SIGTERM or Ctrl-C, logging to
+/// stderr in `args.log_format`.
 pub fn serve_with_engine(args: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<()> {
+    init_logging(args.log_format);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;

@@ -1,10 +1,12 @@
-//! The real `mmplan serve` binary (with the test-only demo engine, `MMPLAN_TEST_ENGINE=1`):
+//! A real service process (the demo server: `mmplan serve`'s service with the demo engine):
 //! SIGKILL mid-run, restart, and every job finishes exactly once; SIGTERM drains and exits
-//! well within 25 s.
+//! well within 25 s. Also the demo engine itself.
 
 mod common;
 
+use common::demo_engine::DemoEngine;
 use common::process::{ServerProcess, get_json, job_state as state_of};
+use mmplan::jobs::engine::{EngineRejection, JobLimits, PlanContext, PlanEngine};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;
@@ -138,4 +140,42 @@ async fn sigterm_requeues_a_long_job_and_exits_well_within_25_seconds() {
     assert_eq!(job["failure_reason"], Value::Null);
     server.child.kill().unwrap();
     server.child.wait().unwrap();
+}
+
+fn demo_engine() -> DemoEngine {
+    DemoEngine::new(JobLimits {
+        max_tasks: 3,
+        time_budget: Duration::from_secs(5),
+    })
+}
+
+#[test]
+fn a_demo_job_plans_to_a_valid_trajectory_through_its_tasks() {
+    let job = demo_engine()
+        .validate(br#"{"tasks":[{"x_m":3,"y_m":4}],"seed":9}"#)
+        .unwrap();
+    assert_eq!(job.seed, 9);
+    let out = demo_engine()
+        .plan(&job, &PlanContext::detached(Duration::from_secs(5)))
+        .unwrap();
+    let last = out.trajectory.samples.last().unwrap();
+    assert_eq!(last.platform_pose_world, [3.0, 4.0, 0.0]);
+    assert!((last.time_s - 5.0).abs() < 1e-12);
+    assert!(out.trajectory.validate().is_ok());
+}
+
+#[test]
+fn bad_demo_documents_are_rejected_by_field() {
+    let e = demo_engine();
+    assert!(matches!(
+        e.validate(b"{"),
+        Err(EngineRejection::Malformed(_))
+    ));
+    let Err(EngineRejection::Invalid(errs)) = e.validate(br#"{"tasks":[]}"#) else {
+        panic!("expected invalid")
+    };
+    assert_eq!(errs.0[0].field, "tasks");
+    let many =
+        br#"{"tasks":[{"x_m":1,"y_m":1},{"x_m":1,"y_m":1},{"x_m":1,"y_m":1},{"x_m":1,"y_m":1}]}"#;
+    assert!(matches!(e.validate(many), Err(EngineRejection::Invalid(_))));
 }

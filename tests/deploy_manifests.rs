@@ -30,6 +30,8 @@ mod postgres;
 mod serving;
 #[path = "deploy_manifests/support.rs"]
 mod support;
+#[path = "support/test_db.rs"]
+mod test_db;
 
 use compose::*;
 use dockerfile::*;
@@ -336,9 +338,7 @@ async fn with_sslmode_require_the_binary_talks_to_postgres_over_tls() {
         .unwrap()
         .status();
     assert_eq!(status, 200);
-    let admin = sqlx::PgPool::connect(&mmplan::store::test_db::admin_url())
-        .await
-        .unwrap();
+    let admin = sqlx::PgPool::connect(&test_db::admin_url()).await.unwrap();
     let encrypted: Vec<bool> = sqlx::query_scalar(
         "SELECT s.ssl FROM pg_stat_ssl s JOIN pg_stat_activity a ON a.pid = s.pid \
          WHERE a.application_name = 'mmplan' AND a.datname = $1",

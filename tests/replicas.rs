@@ -1,13 +1,13 @@
-//! Several replicas of the real binary sharing one PostgreSQL database (a fresh one per test on
-//! the server `.ci/services` starts), with the test-only demo engine (jobs sleep
-//! `iterations × iteration_ms`). Jobs submitted to any replica are claimed by whichever is free
+//! Several replicas of a real service process sharing one PostgreSQL database (a fresh one per
+//! test on the server `.ci/services` starts): the demo server, whose jobs sleep
+//! `iterations × iteration_ms`. Jobs submitted to any replica are claimed by whichever is free
 //! (`FOR UPDATE SKIP LOCKED`); a replica killed mid-job has that job rescued when its lease
 //! expires, and a replica that lost its lease (paused past it) cannot write a result.
 
 mod common;
 
 use common::process::{ServerProcess, get_json, job_state};
-use mmplan::store::test_db::TestDatabase;
+use common::test_db::TestDatabase;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};

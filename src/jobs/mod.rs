@@ -2,7 +2,6 @@
 //! job ids, and the worker pool that runs queued jobs on rayon.
 
 pub mod artifacts;
-pub mod demo_engine;
 pub mod dispatch;
 pub mod engine;
 mod id;

@@ -21,8 +21,9 @@ mod group_commit;
 mod metrics;
 mod queue;
 mod results;
-#[doc(hidden)]
-pub mod test_db;
+#[cfg(test)]
+#[path = "../../tests/support/test_db.rs"]
+mod test_db;
 
 pub use backend::Dialect;
 pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};

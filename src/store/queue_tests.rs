@@ -2,8 +2,8 @@
 
 use super::*;
 use crate::jobs::JobId;
-use crate::jobs::demo_engine::{DemoEngine, straight_line_trajectory};
-use crate::jobs::engine::{Artifact, EnergySummary, JobLimits, PlanEngine, PlanOutput};
+use crate::jobs::engine::{Artifact, EnergySummary, PlanOutput};
+use crate::jobs::trajectory::{TrajectorySample, TrajectoryTable};
 use std::time::Duration;
 
 use test_db::TestDatabase;
@@ -111,18 +111,11 @@ async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Sto
 }
 
 async fn queue_one(store: &Store) -> JobId {
-    let engine = DemoEngine::new(JobLimits {
-        max_tasks: 4,
-        time_budget: Duration::from_secs(1),
-    });
-    let v = engine
-        .validate(br#"{"tasks":[{"x_m":1,"y_m":0}]}"#)
-        .unwrap();
     let job = NewJob {
         id: JobId::new(),
-        document: v.document,
+        document: serde_json::json!({"planner": "demo", "tasks": [{"x_m": 1.0, "y_m": 0.0}]}),
         seed: u64::MAX,
-        planner: v.planner,
+        planner: "demo".into(),
         idempotency_key: None,
         body_hash: "h".into(),
         owner: None,
@@ -135,10 +128,31 @@ async fn queue_one(store: &Store) -> JobId {
     id
 }
 
+/// Three samples of a 1 m drive along x at 1 m/s.
+fn trajectory() -> TrajectoryTable {
+    TrajectoryTable::new(
+        [0.0, 0.5, 1.0]
+            .into_iter()
+            .map(|t_s: f64| TrajectorySample {
+                segment: 0,
+                time_s: t_s,
+                platform_pose_world: [t_s, 0.0, 0.0],
+                platform_velocity_world: [if t_s < 1.0 { 1.0 } else { 0.0 }, 0.0, 0.0],
+                platform_acceleration_world: [0.0; 3],
+                q_rad: std::array::from_fn(|j| 0.1 * (j + 1) as f64 * t_s.sin()),
+                qd_rad_s: std::array::from_fn(|j| 0.1 * (j + 1) as f64 * t_s.cos()),
+                qdd_rad_s2: std::array::from_fn(|j| -0.1 * (j + 1) as f64 * t_s.sin()),
+                power_arm_w: 5.0,
+                power_platform_w: 40.0,
+            })
+            .collect(),
+    )
+}
+
 fn output() -> PlanOutput {
     PlanOutput {
         plan: serde_json::json!({"ok": true}),
-        trajectory: straight_line_trajectory(&[[1.0, 0.0]], 0.5),
+        trajectory: trajectory(),
         history: serde_json::json!([]),
         energy: EnergySummary {
             total_j: 3.0,

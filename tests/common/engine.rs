@@ -4,7 +4,7 @@
 //! "plans" straight lines through the tasks, reports one progress event per iteration,
 //! checks the cancel token each iteration, and can be told to sleep, panic, fail or emit NaN.
 
-use mmplan::jobs::demo_engine::straight_line_trajectory;
+use super::demo_engine::straight_line_trajectory;
 use mmplan::jobs::engine::{
     EnergySummary, EngineRejection, PlanContext, PlanEngine, PlanFailure, PlanOutput, Progress,
     ValidatedJob,

@@ -5,9 +5,13 @@
 #![allow(dead_code)]
 
 pub mod auth;
+#[path = "../support/demo_engine.rs"]
+pub mod demo_engine;
 pub mod engine;
 pub mod process;
 pub mod schema;
+#[path = "../support/test_db.rs"]
+pub mod test_db;
 
 use mmplan::app::{Application, ShutdownHandle};
 use mmplan::config::ServeArgs;
@@ -23,7 +27,7 @@ pub struct TestApp {
     pub database_url: String,
     pub shutdown: ShutdownHandle,
     pub server: tokio::task::JoinHandle<anyhow::Result<()>>,
-    _db: mmplan::store::test_db::TestDatabase,
+    _db: test_db::TestDatabase,
 }
 
 /// The service with one automatic worker.
@@ -87,8 +91,8 @@ pub async fn spawn_app_with_engine(
 }
 
 /// The database of one test app: SQLite unless `MMPLAN_TEST_DATABASE=postgres`.
-pub async fn test_database() -> mmplan::store::test_db::TestDatabase {
-    use mmplan::store::test_db::TestDatabase;
+pub async fn test_database() -> test_db::TestDatabase {
+    use test_db::TestDatabase;
     match std::env::var("MMPLAN_TEST_DATABASE").as_deref() {
         Ok("postgres") => TestDatabase::postgres().await,
         Ok("sqlite") | Err(_) => TestDatabase::sqlite(),

@@ -1,10 +1,10 @@
 //! Fresh PostgreSQL databases for the deploy files' `postgres://` URLs, set up the way
 //! docs/deploy.md asks of a server: an existing database owned by a role that is neither a
 //! superuser nor may create databases or roles. On the local server of
-//! `mmplan::store::test_db` (127.0.0.1:5432 unless `MMPLAN_TEST_POSTGRES_URL` says otherwise).
+//! `tests/support/test_db.rs` (127.0.0.1:5432 unless `MMPLAN_TEST_POSTGRES_URL` says otherwise).
 
 use super::support::root;
-use mmplan::store::test_db::{TestDatabase, admin_execute_blocking, admin_url};
+use super::test_db::{TestDatabase, admin_execute_blocking, admin_url};
 use sqlx::Connection;
 use sqlx::postgres::PgConnection;
 

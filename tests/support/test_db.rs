@@ -1,8 +1,10 @@
 //! Throw-away databases for tests: a fresh SQLite file in a temporary directory, or a fresh
 //! database on the PostgreSQL server named by `MMPLAN_TEST_POSTGRES_URL` (default
-//! the server `.ci/services` starts), dropped again when
-//! the guard goes out of scope. Public (but hidden) so the integration tests in `tests/` use
-//! the same helper; nothing in the service calls it.
+//! the server `.ci/services` starts), dropped again when the guard goes out of scope.
+//! Test code only: the store's unit tests (`src/store/queue_tests.rs`) and the integration
+//! tests include this file with `#[path]`; it uses no item of the crate, so it compiles in
+//! both.
+#![allow(dead_code)]
 
 use sqlx::Connection;
 use sqlx::postgres::PgConnection;

@@ -1,18 +1,19 @@
-//! **Test-only** demo engine: a slow, deterministic stand-in planner compiled into the binary
-//! so that the crash test can run the real `mmplan serve` before the real planner is wired.
-//! `mmplan serve` uses it only when the hidden environment variable `MMPLAN_TEST_ENGINE=1` is
-//! set. It plans nothing: the platform drives straight lines between the task points at
-//! 1 m/s while the arm holds a closed-form pose.
+//! The demo engine of the test server (`tests/support/demo_server.rs`): a slow, deterministic
+//! stand-in planner, so that tests can run a real service process, kill it and restart it
+//! with jobs whose duration they choose. It plans nothing: the platform drives straight lines
+//! between the task points at 1 m/s while the arm holds a closed-form pose. Test code only:
+//! the product binary never contains it.
 //!
 //! Document: `{"planner": "demo", "seed": 7, "tasks": [{"x_m": 1, "y_m": 2}],
 //! "iterations": 10, "iteration_ms": 50}` (unknown fields rejected).
+#![allow(dead_code)]
 
-use crate::jobs::engine::{
+use mmplan::jobs::engine::{
     EnergySummary, EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, PlanOutput,
     Progress, ValidatedJob,
 };
-use crate::jobs::trajectory::{TrajectorySample, TrajectoryTable};
-use crate::validation::{FieldError, ValidationErrors, Validator};
+use mmplan::jobs::trajectory::{TrajectorySample, TrajectoryTable};
+use mmplan::validation::{FieldError, ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::time::Duration;
@@ -45,7 +46,7 @@ fn default_iterations() -> u32 {
     5
 }
 
-/// The test-only demo engine.
+/// The demo engine.
 #[derive(Debug, Clone)]
 pub struct DemoEngine {
     limits: JobLimits,
@@ -175,47 +176,5 @@ impl PlanEngine for DemoEngine {
             trajectory,
             artifacts: Vec::new(),
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn engine() -> DemoEngine {
-        DemoEngine::new(JobLimits {
-            max_tasks: 3,
-            time_budget: Duration::from_secs(5),
-        })
-    }
-
-    #[test]
-    fn a_demo_job_plans_to_a_valid_trajectory_through_its_tasks() {
-        let job = engine()
-            .validate(br#"{"tasks":[{"x_m":3,"y_m":4}],"seed":9}"#)
-            .unwrap();
-        assert_eq!(job.seed, 9);
-        let out = engine()
-            .plan(&job, &PlanContext::detached(Duration::from_secs(5)))
-            .unwrap();
-        let last = out.trajectory.samples.last().unwrap();
-        assert_eq!(last.platform_pose_world, [3.0, 4.0, 0.0]);
-        assert!((last.time_s - 5.0).abs() < 1e-12);
-        assert!(out.trajectory.validate().is_ok());
-    }
-
-    #[test]
-    fn bad_demo_documents_are_rejected_by_field() {
-        let e = engine();
-        assert!(matches!(
-            e.validate(b"{"),
-            Err(EngineRejection::Malformed(_))
-        ));
-        let Err(EngineRejection::Invalid(errs)) = e.validate(br#"{"tasks":[]}"#) else {
-            panic!("expected invalid")
-        };
-        assert_eq!(errs.0[0].field, "tasks");
-        let many = br#"{"tasks":[{"x_m":1,"y_m":1},{"x_m":1,"y_m":1},{"x_m":1,"y_m":1},{"x_m":1,"y_m":1}]}"#;
-        assert!(matches!(e.validate(many), Err(EngineRejection::Invalid(_))));
     }
 }
