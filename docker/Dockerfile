@@ -15,15 +15,19 @@ FROM rust:1.95-bookworm AS builder
 WORKDIR /src
 
 # Dependency layer: build every dependency against stub targets, so that this layer is rebuilt
-# only when Cargo.toml or Cargo.lock change, not on every source edit. Cargo checks that every
-# declared target exists, hence the stub library, binary and the two [[bench]] files.
+# only when Cargo.toml or Cargo.lock change, not on every source edit. Cargo checks that the
+# library, the binary and the [[bench]] files exist, hence the stubs. (The test-only
+# `demo-server` example under tests/ is neither copied nor built: `cargo build` skips examples,
+# and cargo accepts a missing example whose path is declared.)
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src benches \
+RUN mkdir -p src benches/load \
  && echo 'fn main() {}' > src/main.rs \
  && touch src/lib.rs \
  && echo 'fn main() {}' > benches/model.rs \
  && echo 'fn main() {}' > benches/optimizer.rs \
  && echo 'fn main() {}' > benches/service.rs \
+ && echo 'fn main() {}' > benches/cases.rs \
+ && echo 'fn main() {}' > benches/load/main.rs \
  && cargo build --release --locked \
  && rm -rf src benches \
     target/release/mmplan target/release/deps/mmplan-* target/release/deps/libmmplan-* \

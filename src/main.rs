@@ -1,5 +1,5 @@
-//! The `mmplan` command: inspection of the robot model (and, as they land, planning and the
-//! service).
+//! The `mmplan` command: inspection of the robot model, planning, the thesis tables, the
+//! planning service and access-control helpers. Benchmarks live in `benches/`, not here.
 
 use clap::{Parser, Subcommand};
 use mmplan::cli::model::Evaluation;
@@ -31,14 +31,10 @@ enum Command {
     Plan(mmplan::cli::plan::PlanArgs),
     /// Reproduce the thesis' Chapter 5 tables (5.4, 5.6, 5.7) on the six shipped cases.
     Reproduce(mmplan::cli::reproduce::ReproduceArgs),
-    /// Benchmark the optimizer on the six cases with 1 and 2 threads (use a release build).
-    Bench(mmplan::cli::bench::BenchArgs),
     /// Run the planning service (HTTP API, job queue, SQLite storage).
     Serve(mmplan::config::ServeArgs),
     /// Access-control helpers: `token hash` prints the SHA-256 of a token read on stdin.
     Token(mmplan::cli::token::TokenArgs),
-    /// Load benchmark of the service: starts `serve` itself, prints p50/p99 vs targets.
-    Loadtest(mmplan::cli::loadtest::LoadtestArgs),
 }
 
 fn load_model(path: Option<&std::path::Path>) -> Result<RobotModel, String> {
@@ -73,11 +69,9 @@ fn main() -> ExitCode {
         }
         Command::Plan(args) => mmplan::cli::plan::run(&args),
         Command::Reproduce(args) => mmplan::cli::reproduce::run(&args),
-        Command::Bench(args) => mmplan::cli::bench::run(&args),
         Command::Token(args) => {
             mmplan::cli::token::run(&args, std::io::stdin().lock(), std::io::stdout().lock())
         }
-        Command::Loadtest(args) => mmplan::cli::loadtest::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -600,20 +600,29 @@ fn the_dockerfile_copies_what_the_build_needs_and_the_context_keeps_it() {
         !root().join("build.rs").exists(),
         "a build script appeared: COPY it in docker/Dockerfile"
     );
-    // The dependency layer's stub targets: one per [[bench]] of Cargo.toml.
+    // The dependency layer's stub targets: one per [[bench]] of Cargo.toml, at its `path`
+    // (default `benches/NAME.rs`).
     let manifest = read("Cargo.toml");
     let dockerfile = read("docker/Dockerfile");
     for bench in manifest.split("[[bench]]").skip(1) {
-        let name = bench
+        let table: Vec<&str> = bench
             .lines()
-            .find_map(|l| l.strip_prefix("name = "))
-            .unwrap()
-            .trim_matches('"');
+            .skip(1)
+            .take_while(|l| !l.starts_with('['))
+            .collect();
+        let value = |key: &str| {
+            table
+                .iter()
+                .find_map(|l| l.strip_prefix(key)?.strip_prefix(" = "))
+                .map(|v| v.trim_matches('"').to_owned())
+        };
+        let name = value("name").expect("a [[bench]] has a name");
+        let path = value("path").unwrap_or_else(|| format!("benches/{name}.rs"));
         assert!(
-            dockerfile.contains(&format!("benches/{name}.rs")),
-            "the dependency layer lacks the stub benches/{name}.rs"
+            dockerfile.contains(&format!("> {path}")),
+            "the dependency layer lacks the stub {path}"
         );
-        assert!(root().join(format!("benches/{name}.rs")).exists());
+        assert!(root().join(&path).exists(), "{path}");
     }
     let build = "cargo build --release --locked";
     assert_eq!(

@@ -1,19 +1,20 @@
-//! `mmplan loadtest` with tiny settings against the real binary, so the benchmark keeps
-//! working; the numbers are not checked (speed belongs in the benchmark, not in tests).
+//! The load benchmark (`cargo bench --bench load`, `benches/load/`) with tiny settings against
+//! the real binary, so the benchmark keeps working; the numbers are not checked (speed belongs
+//! in the benchmark, not in tests). This file includes the benchmark's source, so its unit
+//! tests run here too.
+
+// Its `fn main` and the parts only the benchmark uses are unused here: the file allows
+// dead code under cfg(test).
+#[path = "../benches/load/main.rs"]
+mod load;
 
 use clap::Parser;
-use mmplan::cli::loadtest::{LoadError, LoadtestArgs, run_benchmark};
-
-#[derive(Parser)]
-struct Wrapper {
-    #[command(flatten)]
-    args: LoadtestArgs,
-}
+use load::{Cli, LoadError, LoadtestArgs, run_benchmark};
 
 fn args(extra: &[&str]) -> LoadtestArgs {
-    let mut argv = vec!["loadtest"];
+    let mut argv = vec!["load"];
     argv.extend_from_slice(extra);
-    Wrapper::parse_from(argv).args
+    Cli::parse_from(argv).args
 }
 
 #[test]
@@ -123,8 +124,15 @@ fn rates_and_durations_out_of_bounds_are_refused_by_the_parser() {
         ["--duration-seconds", "601"],
         ["--optimizer-jobs", "5"],
     ] {
-        let mut argv = vec!["loadtest"];
+        let mut argv = vec!["load"];
         argv.extend_from_slice(&bad);
-        assert!(Wrapper::try_parse_from(argv).is_err(), "{bad:?}");
+        assert!(Cli::try_parse_from(argv).is_err(), "{bad:?}");
     }
+}
+
+#[test]
+fn the_flag_cargo_bench_appends_is_accepted() {
+    let cli = Cli::try_parse_from(["load", "--post-rate", "10", "--bench"]).unwrap();
+    assert!(cli.bench);
+    assert_eq!(cli.args.post_rate, 10.0);
 }

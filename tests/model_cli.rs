@@ -1,4 +1,5 @@
-//! `mmplan model` as a robot engineer uses it: the real binary, JSON lines in and out.
+//! `mmplan model` as a robot engineer uses it: the real binary, JSON lines in and out; and the
+//! subcommands the binary offers.
 
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -85,4 +86,22 @@ fn fk_ik_and_id_answer_one_line_per_input_line_and_survive_bad_lines() {
     );
     let id: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert!((id["forces"][4].as_f64().unwrap() + 1.6 * 9.81).abs() < 1e-9);
+}
+
+#[test]
+fn the_binary_offers_the_product_commands_and_no_benchmarks() {
+    let (out, _, ok) = run(&["--help"], "");
+    assert!(ok);
+    let commands: Vec<&str> = out
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(
+        commands,
+        ["model", "plan", "reproduce", "serve", "token", "help"],
+        "{out}"
+    );
 }

@@ -1,8 +1,6 @@
 //! Command-line front ends. Each subcommand lives in its own module; `main.rs` only parses
 //! arguments and dispatches.
 
-pub mod bench;
-pub mod loadtest;
 pub mod model;
 pub mod plan;
 pub mod reproduce;

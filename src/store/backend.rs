@@ -10,8 +10,9 @@ use super::{BUSY_TIMEOUT, StoreError, StoreResult};
 /// WAL pages after which a commit checkpoints (SQLite's default is 1000, 4 MB). The commit
 /// that crosses the mark copies the WAL into the database file and syncs it while holding the
 /// single writer, so submissions queue behind it: smaller, more frequent checkpoints bound that
-/// stall. `mmplan loadtest`, POST p99 at 200 req/s while jobs finish: 8.3 ms at 1000 pages,
-/// 17.9 ms at 4000, 6.5 ms at 250, 6.7 ms at 100 (docs/performance.md).
+/// stall. The load benchmark (`cargo bench --bench load`), POST p99 at 200 req/s while jobs
+/// finish: 8.3 ms at 1000 pages, 17.9 ms at 4000, 6.5 ms at 250, 6.7 ms at 100
+/// (docs/performance.md).
 const WAL_AUTOCHECKPOINT_PAGES: u32 = 256;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{

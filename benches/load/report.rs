@@ -78,7 +78,7 @@ impl ScenarioResult {
     }
 }
 
-/// Everything `mmplan loadtest` measured.
+/// Everything the load benchmark measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
     pub scenarios: Vec<ScenarioResult>,

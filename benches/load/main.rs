@@ -1,10 +1,18 @@
-//! `mmplan loadtest`: a load benchmark of the service (issue 5, "Performance"). It starts the
-//! real `mmplan serve` on a free loopback port with a fresh SQLite file, runs three open-loop
-//! scenarios against it ([`scenarios`]), stops it, and prints one table with p50/p90/p99/max
-//! per scenario and pass/fail against the issue's targets. A missed target is reported, not an
-//! error: the command fails only when the benchmark itself cannot run. All traffic goes to
-//! 127.0.0.1; request counts are `rate × duration`. A benchmark, not a test: use a release
-//! build (`cargo build --release && ./target/release/mmplan loadtest`).
+//! The load benchmark of the service: `cargo bench --bench load -- [OPTIONS]` (`-- --help`
+//! lists them). It starts the real `mmplan serve` on a free loopback port with a fresh SQLite
+//! file, runs three open-loop scenarios against it ([`scenarios`]), stops it, and prints one
+//! table with p50/p90/p99/max per scenario and pass/fail against the latency targets of
+//! docs/performance.md. A missed target is reported, not an error: the benchmark fails only
+//! when it cannot run. All traffic goes to 127.0.0.1; request counts are `rate × duration`.
+//!
+//! The service is the `mmplan` binary cargo builds for the benchmark with the bench profile
+//! (release settings): `target/release/mmplan`; `--binary` names another one. Test code, not
+//! part of the product; `tests/loadtest.rs` includes this file to run it with tiny settings.
+
+// The modules' unit tests run in tests/loadtest.rs, which includes this file. `cargo check
+// --all-targets` also compiles the benchmark with cfg(test) but without the test harness,
+// which drops the test functions and leaves their helpers and imports unused.
+#![cfg_attr(test, allow(dead_code, unused_imports))]
 
 mod api;
 mod fsync_probe;
@@ -14,16 +22,14 @@ mod scenarios;
 mod server;
 mod server_side;
 
-pub use open_loop::{Sample, Timetable};
-pub use report::{Report, ScenarioResult, percentile};
-pub use scenarios::{
-    DOWNLOAD_TARGET_P99, LIVEZ_TARGET_P99, LoadSettings, POST_INGEST_ONLY, POST_PLANNING,
-    POST_TARGET_P99, ingest_only, machine_load, run_scenarios,
-};
-pub use server::{ServerOptions, ServerProcess, free_loopback_port};
-
-use crate::jobs::thread_priority::set_current_thread_nice;
+use clap::Parser;
+use mmplan::jobs::thread_priority::set_current_thread_nice;
+use open_loop::Timetable;
+use report::Report;
+use scenarios::{LoadSettings, ingest_only, run_scenarios};
+use server::{ServerOptions, ServerProcess};
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Duration;
 
 /// Why the benchmark could not run.
@@ -83,7 +89,7 @@ fn bounded(
     }
 }
 
-/// Arguments of `mmplan loadtest`.
+/// Options of the load benchmark.
 #[derive(Debug, Clone, clap::Args)]
 pub struct LoadtestArgs {
     /// Requests per second of scenario 1 (POST /v1/jobs, thesis case 4, benchmark planner).
@@ -114,7 +120,8 @@ pub struct LoadtestArgs {
     /// the report says so. The service always runs at normal priority.
     #[arg(long, default_value_t = -10, value_parser = clap::value_parser!(i8).range(-20..=0), allow_negative_numbers = true)]
     pub generator_nice: i8,
-    /// The binary to run as `<binary> serve` (default: this executable).
+    /// The binary to run as `<binary> serve` (default: the `mmplan` cargo built for this
+    /// benchmark, target/release/mmplan under `cargo bench`).
     #[arg(long)]
     pub binary: Option<PathBuf>,
     /// Print the report as JSON instead of the table.
@@ -145,10 +152,10 @@ impl LoadtestArgs {
 /// report; the service's exit is added to the notes.
 pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     let settings = args.settings();
-    let binary = match &args.binary {
-        Some(b) => b.clone(),
-        None => std::env::current_exe().map_err(LoadError::Io)?,
-    };
+    let binary = args
+        .binary
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_mmplan")));
     let posts = Timetable {
         rate_per_s: settings.post_rate_per_s,
         duration: settings.duration,
@@ -212,9 +219,9 @@ pub fn run_benchmark(args: &LoadtestArgs) -> Result<Report, LoadError> {
     Ok(report)
 }
 
-/// `mmplan loadtest`: print the table (or JSON).
+/// Run the benchmark and print the table (or JSON).
 pub fn run(args: &LoadtestArgs) -> Result<(), String> {
-    let report = run_benchmark(args).map_err(|e| format!("loadtest: {e}"))?;
+    let report = run_benchmark(args).map_err(|e| e.to_string())?;
     if args.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
         println!("{text}");
@@ -222,4 +229,29 @@ pub fn run(args: &LoadtestArgs) -> Result<(), String> {
         print!("{}", report.render());
     }
     Ok(())
+}
+
+/// The command line of `cargo bench --bench load -- [OPTIONS]`.
+#[derive(Parser)]
+#[command(
+    name = "load",
+    about = "Load benchmark of the service: starts `mmplan serve` itself, prints p50/p99 vs targets"
+)]
+pub struct Cli {
+    #[command(flatten)]
+    pub args: LoadtestArgs,
+    /// Passed by `cargo bench`; ignored.
+    #[arg(long, hide = true)]
+    pub bench: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli.args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("load benchmark: {e}");
+            ExitCode::from(2)
+        }
+    }
 }

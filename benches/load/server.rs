@@ -32,7 +32,7 @@ pub struct ServerProcess {
     base_url: String,
     log_path: PathBuf,
     // Removed (with the database) after the child has exited: declared last, dropped last.
-    dir: tempfile::TempDir,
+    _dir: tempfile::TempDir,
 }
 
 /// A free loopback port: bind port 0, read the port, release it.
@@ -85,7 +85,6 @@ impl ServerProcess {
             // The load comes from one client address; the per-client rate limit would
             // answer it with 429s instead of measuring the service.
             .args(["--rate-limit-per-minute", "0"])
-            .env_remove("MMPLAN_TEST_ENGINE")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(log)
@@ -98,7 +97,7 @@ impl ServerProcess {
             child: Some(child),
             base_url: format!("http://{address}"),
             log_path,
-            dir,
+            _dir: dir,
         };
         server.wait_until_ready().await?;
         Ok(server)
@@ -106,10 +105,6 @@ impl ServerProcess {
 
     pub fn base_url(&self) -> &str {
         &self.base_url
-    }
-
-    pub fn directory(&self) -> &Path {
-        self.dir.path()
     }
 
     fn log_tail(&self) -> String {

@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-pub const CASE4: &str = include_str!("../../../examples/thesis-case4.json");
-pub const CASE6: &str = include_str!("../../../examples/thesis-case6.json");
+pub const CASE4: &str = include_str!("../../examples/thesis-case4.json");
+pub const CASE6: &str = include_str!("../../examples/thesis-case6.json");
 
 /// Targets of issue 5: POST p99 at 200 req/s, download p99, `/livez` p99 under job load.
 pub const POST_TARGET_P99: Duration = Duration::from_millis(5);

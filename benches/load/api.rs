@@ -245,7 +245,7 @@ mod tests {
 
     #[test]
     fn a_job_document_gets_the_planner_kind_seed_and_budget() {
-        let example = include_str!("../../../examples/thesis-case6.json");
+        let example = include_str!("../../examples/thesis-case6.json");
         let doc = job_document(example, "optimized", 42, Some(100_000), Some(70.0)).unwrap();
         assert_eq!(doc["planner"]["kind"], "optimized");
         assert_eq!(doc["planner"]["seed"], 42);

@@ -1,30 +1,40 @@
-//! `mmplan bench`: the optimizer on the six thesis cases with 1 and 2 worker threads — wall
-//! time, evaluations per second per stage, final energy. A benchmark, not a test: run it on a
-//! quiet machine with a release build (`cargo run --release -- bench`).
+//! The optimizer on the six thesis cases with 1 and 2 worker threads — wall time, evaluations
+//! per second per stage, final energy: `cargo bench --bench cases -- [OPTIONS]` (`-- --help`
+//! lists them). Run it on a quiet machine; cargo builds it with the bench profile (release
+//! settings) and runs it in the package root, where `examples/` holds the cases.
 
-use super::plan::{InitialChoice, Overrides, parse_job_with};
-use crate::job::PlannerKind;
-use crate::planning::{PlanControl, plan_optimized};
+use clap::Parser;
+use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
+use mmplan::job::PlannerKind;
+use mmplan::planning::{PlanControl, plan_optimized};
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
-/// Arguments of `mmplan bench`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct BenchArgs {
+/// Options of the benchmark.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "cases",
+    about = "Benchmark the optimizer on the six cases with 1 and 2 threads"
+)]
+struct BenchArgs {
     /// Folder holding thesis-case1.json … thesis-case6.json.
     #[arg(long, default_value = "examples")]
-    pub cases: PathBuf,
+    cases: PathBuf,
     /// Thread counts to compare.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
-    pub threads: Vec<usize>,
+    threads: Vec<usize>,
     /// Cases to run (default: all six, each with the optimized planner).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
-    pub case: Vec<u32>,
+    case: Vec<u32>,
+    /// Passed by `cargo bench`; ignored.
+    #[arg(long, hide = true)]
+    bench: bool,
 }
 
 /// Run the benchmark and render its table.
-pub fn bench(args: &BenchArgs) -> Result<String, String> {
+fn bench(args: &BenchArgs) -> Result<String, String> {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -80,8 +90,15 @@ pub fn bench(args: &BenchArgs) -> Result<String, String> {
     Ok(s)
 }
 
-/// Run `mmplan bench`.
-pub fn run(args: &BenchArgs) -> Result<(), String> {
-    print!("{}", bench(args)?);
-    Ok(())
+fn main() -> ExitCode {
+    match bench(&BenchArgs::parse()) {
+        Ok(table) => {
+            print!("{table}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("cases benchmark: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
