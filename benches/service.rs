@@ -1,16 +1,18 @@
 //! Benchmarks of the work behind the service's hot requests: `cargo bench --bench service`.
 //! * `validate_case4`: `POST /v1/jobs` validation of thesis case 4 (parse, rules, reach and
 //!   start-collision checks), which runs on a blocking thread per submission;
-//! * `encode_result_case4`: checking and gzip-compressing a case 4 benchmark result for storage
-//!   (once per finished job, on a blocking thread);
+//! * `encode_result_case4`: checking and gzip-compressing a case 4 benchmark plan record for
+//!   storage (once per finished job, on its planning thread);
+//! * `decode_record_case4`: reading the stored record back (once per job while downloads of
+//!   it are cached);
 //! * `prepare_trajectory_json_case4`: rendering, hashing and compressing the JSON download
 //!   (once per job and format; later downloads come from the cache).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mmplan::jobs::engine::{JobLimits, PlanContext, PlanEngine};
 use mmplan::jobs::planner_engine::PlannerEngine;
-use mmplan::jobs::trajectory_format::{TrajectoryFormat, render};
-use mmplan::store::EncodedResult;
+use mmplan::render::{PlanRecord, TrajectoryFormat};
+use mmplan::store::StoredResult;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -36,11 +38,15 @@ fn benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("per_result");
     group.sample_size(20);
     group.bench_function("encode_result_case4", |b| {
-        b.iter(|| EncodedResult::encode(black_box(&output)).map(|_| ()))
+        b.iter(|| StoredResult::encode(black_box(&output)).map(|_| ()))
+    });
+    let stored = output.encode().expect("the record encodes");
+    group.bench_function("decode_record_case4", |b| {
+        b.iter(|| PlanRecord::decode(black_box(&stored.gzip)).map(|_| ()))
     });
     group.bench_function("prepare_trajectory_json_case4", |b| {
         b.iter(|| {
-            let body = render(black_box(&output.trajectory), TrajectoryFormat::Json);
+            let body = TrajectoryFormat::Json.render(black_box(&output.result.plan.samples));
             mmplan::http::download_cache::Prepared::new("application/json", body).weight()
         })
     });

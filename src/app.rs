@@ -1,4 +1,4 @@
-//! `Application`: the store, the rayon pool, the workers and the HTTP server, built from
+//! `mmplan serve` and its `Application`: the store, the rayon pool, the workers and the HTTP server, built from
 //! [`ServeArgs`] and a [`PlanEngine`]. `build` binds the listener (port 0 picks a free one);
 //! `run_until_stopped` serves until SIGTERM, Ctrl-C or [`ShutdownHandle::shutdown`], then
 //! drains: readiness fails and new jobs get 503, event streams close, running jobs get the
@@ -31,6 +31,8 @@ pub struct Application {
     state: AppState,
     stop: watch::Sender<bool>,
     concurrency: usize,
+    /// Time running jobs get to finish on shutdown before they are re-queued.
+    drain: Duration,
 }
 
 /// Asks a running [`Application`] to shut down gracefully (as SIGTERM does).
@@ -48,7 +50,7 @@ impl Application {
     /// bind the listener.
     pub async fn build(config: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<Self> {
         // Before anything is opened: refuse a non-loopback address without tokens.
-        let auth = AuthConfig::from_serve_args(&config)?;
+        let auth = AuthConfig::from_settings(&config.auth_settings())?;
         if auth.required {
             tracing::info!(
                 tokens = auth.tokens.entries().len(),
@@ -94,13 +96,14 @@ impl Application {
             .await
             .with_context(|| format!("binding {}", config.listen))?;
         let concurrency = config.concurrent_jobs.unwrap_or(threads);
+        let drain = Duration::from_secs_f64(config.drain_s);
         let metrics = http::metrics::handle();
         let state = AppState::new(
             store,
             engine,
             worker,
             Arc::new(Notify::new()),
-            config,
+            config.http_config(),
             metrics,
             auth,
         );
@@ -109,6 +112,7 @@ impl Application {
             state,
             stop: watch::channel(false).0,
             concurrency,
+            drain,
         })
     }
 
@@ -157,8 +161,7 @@ impl Application {
         };
         tracing::info!("shutting down: draining jobs");
         state.begin_draining();
-        let drain = Duration::from_secs_f64(state.config.drain_s);
-        dispatcher.shutdown(drain, REQUEUE_WAIT).await;
+        dispatcher.shutdown(self.drain, REQUEUE_WAIT).await;
         let _ = http_stop.send(());
         let served = match early_end {
             Some(r) => r,
@@ -176,6 +179,40 @@ impl Application {
             .context("the HTTP server task failed")?
             .context("serving HTTP")
     }
+}
+
+fn init_logging(format: crate::config::LogFormat) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let _ = match format {
+        crate::config::LogFormat::Text => builder.try_init(),
+        crate::config::LogFormat::Json => builder.json().try_init(),
+    };
+}
+
+/// `mmplan serve`: run the service with the planner until SIGTERM or Ctrl-C.
+pub fn serve_command(args: ServeArgs) -> anyhow::Result<()> {
+    let engine = Arc::new(crate::jobs::planner_engine::PlannerEngine::new(
+        args.job_limits(),
+    ));
+    serve_with_engine(args, engine)
+}
+
+/// Run the service with `engine` on a new Tokio runtime until SIGTERM or Ctrl-C, logging to
+/// stderr in `args.log_format`.
+pub fn serve_with_engine(args: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<()> {
+    init_logging(args.log_format);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(async move {
+        let app = Application::build(args, engine).await?;
+        tracing::info!(address = %app.address(), "mmplan service listening");
+        app.run_until_stopped().await
+    })
 }
 
 async fn wait_for_signal(stop: &mut watch::Receiver<bool>) {

@@ -1,13 +1,13 @@
-//! `mmplan serve`: options (flags or environment variables) and the command itself.
+//! Options of `mmplan serve` (flags or environment variables) and the configuration of the
+//! service's parts derived from them.
 
-use crate::app::Application;
-use crate::auth::AuthMode;
-use crate::jobs::engine::{JobLimits, PlanEngine};
+use crate::auth::{AuthMode, AuthSettings};
+use crate::http::HttpConfig;
+use crate::jobs::engine::JobLimits;
 use crate::jobs::thread_priority::PlannerPriority;
 use clap::{Args, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Duration;
 
 /// Log line format.
@@ -133,6 +133,27 @@ impl ServeArgs {
         }
     }
 
+    /// Access control as configured by these options.
+    pub fn auth_settings(&self) -> AuthSettings {
+        AuthSettings {
+            mode: self.auth,
+            listen: self.listen,
+            tokens_file: self.tokens_file.clone(),
+            tokens: self.tokens.clone(),
+            rate_limit_per_minute: self.rate_limit_per_minute,
+            rate_limit_burst: self.rate_limit_burst,
+        }
+    }
+
+    /// What the HTTP layer needs of these options.
+    pub fn http_config(&self) -> HttpConfig {
+        HttpConfig {
+            max_body_bytes: self.max_body_bytes,
+            queue_capacity: self.queue_capacity,
+            download_cache_bytes: self.download_cache_mb.saturating_mul(1 << 20),
+        }
+    }
+
     /// Rayon threads, resolving 0 to the number of cores.
     pub fn resolved_worker_threads(&self) -> usize {
         match self.worker_threads {
@@ -142,43 +163,23 @@ impl ServeArgs {
     }
 }
 
-fn init_logging(format: LogFormat) {
-    use tracing_subscriber::EnvFilter;
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr);
-    let _ = match format {
-        LogFormat::Text => builder.try_init(),
-        LogFormat::Json => builder.json().try_init(),
-    };
-}
-
-/// `mmplan serve`: run the service with the planner until SIGTERM or Ctrl-C.
-pub fn serve_command(args: ServeArgs) -> anyhow::Result<()> {
-    let engine = Arc::new(crate::jobs::planner_engine::PlannerEngine::new(
-        args.job_limits(),
-    ));
-    serve_with_engine(args, engine)
-}
-
-/// Run the service with `engine` on a new Tokio runtime until SIGTERM or Ctrl-C, logging to
-/// stderr in `args.log_format`.
-pub fn serve_with_engine(args: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<()> {
-    init_logging(args.log_format);
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()?;
-    runtime.block_on(async move {
-        let app = Application::build(args, engine).await?;
-        tracing::info!(address = %app.address(), "mmplan service listening");
-        app.run_until_stopped().await
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_serve_options_need_no_token_and_limit_each_caller() {
+        let args = ServeArgs::with("127.0.0.1:8080".parse().unwrap(), "sqlite://unused.db");
+        let auth = crate::auth::AuthConfig::from_settings(&args.auth_settings()).unwrap();
+        assert!(!auth.required);
+        assert_eq!(
+            auth.rate_limit,
+            crate::auth::RateLimit {
+                per_minute: 600,
+                burst: 100
+            }
+        );
+    }
 
     #[test]
     fn database_urls_of_both_backends_are_accepted_and_others_name_the_rule() {

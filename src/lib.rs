@@ -22,6 +22,7 @@ pub mod math;
 pub mod optimize;
 pub mod planning;
 pub mod plots;
+pub mod render;
 pub mod robot;
 pub mod store;
 pub mod trajectory;

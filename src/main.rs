@@ -50,7 +50,7 @@ fn load_model(path: Option<&std::path::Path>) -> Result<RobotModel, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Serve(args) => mmplan::config::serve_command(args).map_err(|e| format!("{e:#}")),
+        Command::Serve(args) => mmplan::app::serve_command(args).map_err(|e| format!("{e:#}")),
         Command::Model { evaluation, robot } => {
             load_model(robot.as_deref()).and_then(|model| match evaluation {
                 None => {

@@ -52,7 +52,7 @@ async fn nan_results_and_infeasible_jobs_fail_with_a_reason_and_store_no_result(
     assert_eq!(nan_job["state"], "failed");
     let reason = nan_job["failure_reason"].as_str().unwrap();
     assert!(
-        reason.contains("samples[0].q_rad[2]: must be finite"),
+        reason.contains("non-finite number at result.plan.samples[0].q[2]"),
         "{reason}"
     );
     let r = app

@@ -33,7 +33,7 @@ async fn a_job_runs_to_success_and_its_trajectory_downloads_in_three_formats() {
     let plan = app.get_json(&format!("/v1/jobs/{id}/plan")).await;
     assert_eq!(plan["seed"], 7);
     let history = app.get_json(&format!("/v1/jobs/{id}/history")).await;
-    assert!(history["stages"].is_array());
+    assert!(history["stage1"].is_array() && history["segments"].is_array());
 
     let table = app.get_json(&format!("/v1/jobs/{id}/trajectory")).await;
     let samples = table["samples"].as_array().unwrap();

@@ -1,6 +1,6 @@
 //! Plots and the VDA 5050 order of jobs planned by the real engine, over HTTP: SVGs that
 //! parse and show what the plan holds (a footprint per stop, benchmark vs optimized energy),
-//! ETag/304, 404/409 like `/plan`, the owner check, a plot that could not be drawn, and the
+//! ETag/304, 404/409 like `/plan`, the owner check, and the
 //! order's required fields, graph size and query parameters.
 
 mod common;
@@ -8,12 +8,7 @@ mod vda5050_schema;
 
 use common::auth::{ALICE, BOB, READER, TestToken, inline_tokens};
 use common::{TestApp, spawn_app_with_engine, spawn_planner_app};
-use mmplan::jobs::artifacts::{ENERGY_SVG, plot_artifact};
-use mmplan::jobs::engine::{
-    EngineRejection, PlanContext, PlanEngine, PlanFailure, PlanOutput, ValidatedJob,
-};
 use mmplan::jobs::planner_engine::PlannerEngine;
-use mmplan::plots::PlotError;
 use serde_json::Value;
 use std::sync::Arc;
 use std::time::Duration;
@@ -297,55 +292,6 @@ async fn a_bad_order_parameter_is_refused_naming_it() {
             "{query}: {body}"
         );
     }
-}
-
-/// The real engine, but the energy plot "fails to draw".
-struct EnergyPlotFails(PlannerEngine);
-
-impl PlanEngine for EnergyPlotFails {
-    fn validate(&self, body: &[u8]) -> Result<ValidatedJob, EngineRejection> {
-        self.0.validate(body)
-    }
-    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanOutput, PlanFailure> {
-        let mut out = self.0.plan(job, ctx)?;
-        let failed = plot_artifact(
-            ENERGY_SVG,
-            Err(PlotError::Drawing {
-                plot: "energy",
-                message: "the backend ran out of ink".into(),
-            }),
-        );
-        out.artifacts.retain(|a| a.name != ENERGY_SVG);
-        out.artifacts.push(failed);
-        Ok(out)
-    }
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_plot_that_could_not_be_drawn_leaves_the_job_succeeded_and_answers_a_problem_with_the_reason()
- {
-    let app = spawn_app_with_engine(
-        |c| Arc::new(EnergyPlotFails(PlannerEngine::new(c.job_limits()))),
-        |c| c.max_body_bytes = 1024 * 1024,
-    )
-    .await;
-    let id = succeeded(&app, &case1("benchmark", 400)).await;
-    svg(&app, &format!("/v1/jobs/{id}/plots/top-view.svg")).await;
-    let body = problem(
-        get(&app, &format!("/v1/jobs/{id}/plots/energy.svg")).await,
-        404,
-    )
-    .await;
-    assert_eq!(body["type"], "urn:mmplan:problem:plot-not-rendered");
-    let detail = body["detail"].as_str().unwrap();
-    assert!(
-        detail.contains("energy.svg") && detail.contains("ran out of ink"),
-        "{detail}"
-    );
-    assert_eq!(
-        get(&app, &format!("/v1/jobs/{id}/vda5050")).await.status(),
-        200
-    );
 }
 
 async fn spawn_planner_app_with_tokens(tokens: &[TestToken]) -> TestApp {

@@ -74,7 +74,7 @@ async fn after_a_sigkill_mid_run_a_restart_finishes_every_job_exactly_once() {
     let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
         .await
         .unwrap();
-    for table in ["results", "trajectories", "histories", "energy_metrics"] {
+    for table in ["plan_records", "energy_metrics"] {
         let n: i64 =
             sqlx::query_scalar(sqlx::AssertSqlSafe(format!("SELECT count(*) FROM {table}")))
                 .fetch_one(&pool)
@@ -158,10 +158,10 @@ fn a_demo_job_plans_to_a_valid_trajectory_through_its_tasks() {
     let out = demo_engine()
         .plan(&job, &PlanContext::detached(Duration::from_secs(5)))
         .unwrap();
-    let last = out.trajectory.samples.last().unwrap();
-    assert_eq!(last.platform_pose_world, [3.0, 4.0, 0.0]);
-    assert!((last.time_s - 5.0).abs() < 1e-12);
-    assert!(out.trajectory.validate().is_ok());
+    let last = out.result.plan.samples.last().unwrap();
+    assert_eq!(last.platform, nalgebra::Vector3::new(3.0, 4.0, 0.0));
+    assert!((last.t_s - 5.0).abs() < 1e-12);
+    assert!(out.encode().is_ok(), "every number finite");
 }
 
 #[test]

@@ -134,7 +134,7 @@ async fn jobs_spread_over_three_replicas_survive_a_sigkill_and_finish_exactly_on
     );
 
     // Exactly once: one stored result per job, and one "succeeded" among all replicas' logs.
-    for table in ["results", "trajectories", "histories", "energy_metrics"] {
+    for table in ["plan_records", "energy_metrics"] {
         assert_eq!(count(&pool, table).await, 9, "{table}");
     }
     let logs: Vec<BTreeMap<String, Vec<String>>> =
@@ -202,7 +202,7 @@ async fn a_replica_paused_past_its_lease_cannot_write_the_result_of_the_rescued_
         (job["state"].as_str(), job["attempts"].as_u64()),
         (Some("succeeded"), Some(2))
     );
-    assert_eq!(count(&pool, "results").await, 1);
+    assert_eq!(count(&pool, "plan_records").await, 1);
     let other_log = outcomes(&replicas[other].drain_log());
     assert_eq!(other_log[&id], vec!["succeeded".to_string()]);
 }

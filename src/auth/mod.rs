@@ -13,7 +13,7 @@ pub mod tokens;
 #[cfg(test)]
 mod tests;
 
-pub use mode::{AuthConfig, AuthConfigError, AuthMode, resolve_auth};
+pub use mode::{AuthConfig, AuthConfigError, AuthMode, AuthSettings, resolve_auth};
 pub use rate_limit::{RateLimit, RateLimiter};
 pub use tokens::{TokenConfigError, TokenEntry, TokenSet, hash_token};
 

@@ -5,7 +5,6 @@
 
 use super::rate_limit::RateLimit;
 use super::tokens::{TokenConfigError, TokenSet};
-use crate::config::ServeArgs;
 use clap::ValueEnum;
 use std::net::SocketAddr;
 
@@ -74,9 +73,23 @@ pub fn resolve_auth(
     }
 }
 
+/// What access control is configured from: the mode, the address the service listens on,
+/// where its tokens come from, and the per-caller rate limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AuthSettings {
+    pub mode: AuthMode,
+    pub listen: SocketAddr,
+    /// Tokens file (JSON, or TOML when named `*.toml`).
+    pub tokens_file: Option<std::path::PathBuf>,
+    /// Inline tokens `name:role:sha256hex,…`.
+    pub tokens: Option<String>,
+    pub rate_limit_per_minute: u32,
+    pub rate_limit_burst: u32,
+}
+
 impl AuthConfig {
     /// Read the token configuration of `args` (file and inline) and resolve the mode.
-    pub fn from_serve_args(args: &ServeArgs) -> Result<Self, AuthConfigError> {
+    pub fn from_settings(args: &AuthSettings) -> Result<Self, AuthConfigError> {
         let mut tokens = TokenSet::default();
         if let Some(path) = &args.tokens_file {
             tokens = TokenSet::from_file(path)?;
@@ -84,7 +97,7 @@ impl AuthConfig {
         if let Some(inline) = &args.tokens {
             tokens = tokens.merged(TokenSet::parse_inline(inline)?)?;
         }
-        let required = resolve_auth(args.auth, args.listen, &tokens)?;
+        let required = resolve_auth(args.mode, args.listen, &tokens)?;
         let rate_limit = RateLimit {
             per_minute: args.rate_limit_per_minute,
             burst: args.rate_limit_burst,

@@ -1,7 +1,6 @@
 //! Token configuration, verification and the resolution of the access-control mode.
 
 use super::*;
-use crate::config::ServeArgs;
 use std::net::SocketAddr;
 
 /// sha256("abc"), FIPS 180-2 appendix B.1.
@@ -15,8 +14,15 @@ fn set(inline: &str) -> TokenSet {
     TokenSet::parse_inline(inline).unwrap()
 }
 
-fn args(listen: &str) -> ServeArgs {
-    ServeArgs::with(addr(listen), "sqlite://unused.db")
+fn args(listen: &str) -> AuthSettings {
+    AuthSettings {
+        mode: AuthMode::Auto,
+        listen: addr(listen),
+        tokens_file: None,
+        tokens: None,
+        rate_limit_per_minute: 600,
+        rate_limit_burst: 100,
+    }
 }
 
 #[test]
@@ -194,7 +200,7 @@ fn required_needs_tokens_and_off_is_off_everywhere() {
 
 #[test]
 fn serving_on_all_interfaces_without_tokens_is_refused_in_one_line() {
-    let err = AuthConfig::from_serve_args(&args("0.0.0.0:8080"))
+    let err = AuthConfig::from_settings(&args("0.0.0.0:8080"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -204,16 +210,16 @@ fn serving_on_all_interfaces_without_tokens_is_refused_in_one_line() {
     assert!(!err.contains('\n'));
     let mut a = args("0.0.0.0:8080");
     a.tokens = Some(format!("ci:admin:{ABC}"));
-    let config = AuthConfig::from_serve_args(&a).unwrap();
+    let config = AuthConfig::from_settings(&a).unwrap();
     assert!(config.required);
     let mut a = args("0.0.0.0:8080");
-    a.auth = AuthMode::Off;
-    assert!(!AuthConfig::from_serve_args(&a).unwrap().required);
+    a.mode = AuthMode::Off;
+    assert!(!AuthConfig::from_settings(&a).unwrap().required);
 }
 
 #[test]
-fn the_default_serve_command_needs_no_token() {
-    let config = AuthConfig::from_serve_args(&args("127.0.0.1:8080")).unwrap();
+fn loopback_without_tokens_needs_no_token() {
+    let config = AuthConfig::from_settings(&args("127.0.0.1:8080")).unwrap();
     assert!(!config.required);
     assert_eq!(
         config.rate_limit,
@@ -228,7 +234,7 @@ fn the_default_serve_command_needs_no_token() {
 fn the_configuration_holds_only_digests() {
     let mut a = args("127.0.0.1:0");
     a.tokens = Some(format!("ci:submit:{}", hash_token("s3cret-token-value")));
-    let config = AuthConfig::from_serve_args(&a).unwrap();
+    let config = AuthConfig::from_settings(&a).unwrap();
     let shown = format!("{config:?} {a:?}");
     assert!(!shown.contains("s3cret-token-value"));
     assert_eq!(config.tokens.entries()[0].sha256.len(), 32);

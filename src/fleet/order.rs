@@ -140,7 +140,8 @@ pub fn order_from_plan_with(
         } else {
             let here = nodes.last_mut().expect("the start node exists");
             here.node_description = Some(format!("stop of task {}", seg.task));
-            here.actions.push(arm_action(ids, index, seg, samples));
+            here.actions
+                .push(arm_action(&ids.order_id, index, seg, samples));
         }
     }
     Ok(Order {
@@ -259,6 +260,6 @@ fn platform_edge(
         rotation_allowed: Some(turns),
         length: Some(length_m),
         trajectory: fit.curve,
-        actions: vec![platform_action(ids, segment, samples)],
+        actions: vec![platform_action(&ids.order_id, segment, samples)],
     })
 }

@@ -5,7 +5,6 @@
 //! times are seconds from the start of the segment, positions radians, velocities rad/s,
 //! one row per sample.
 
-use super::order::OrderIds;
 use super::vda5050::{Action, ActionParameter, BlockingType, ParameterValue};
 use crate::trajectory::{Sample, SegmentKind, SegmentSummary};
 
@@ -34,7 +33,7 @@ fn times(samples: &[Sample]) -> Vec<f64> {
 
 /// One HARD-blocking action carrying the joint trajectory of arm segment `segment`.
 pub fn arm_action(
-    ids: &OrderIds,
+    order_id: &str,
     segment: usize,
     seg: &SegmentSummary,
     samples: &[Sample],
@@ -48,7 +47,7 @@ pub fn arm_action(
     };
     Action {
         action_type: ARM_TRAJECTORY_ACTION.to_string(),
-        action_id: format!("{}-s{segment}", ids.order_id),
+        action_id: format!("{order_id}-s{segment}"),
         action_description: Some(format!("{kind} of task {}", seg.task)),
         blocking_type: BlockingType::Hard,
         action_parameters: vec![
@@ -68,7 +67,7 @@ pub fn arm_action(
 
 /// A NONE-blocking action on an edge with the platform pose `[x m, y m, θ rad]` and rate over
 /// time; θ starts in (−π, π] and stays continuous along the edge.
-pub fn platform_action(ids: &OrderIds, segment: usize, samples: &[Sample]) -> Action {
+pub fn platform_action(order_id: &str, segment: usize, samples: &[Sample]) -> Action {
     let theta0 = samples[0].platform.z;
     let shift = crate::math::wrap_pi(theta0) - theta0;
     let poses = samples
@@ -81,7 +80,7 @@ pub fn platform_action(ids: &OrderIds, segment: usize, samples: &[Sample]) -> Ac
         .collect();
     Action {
         action_type: PLATFORM_TRAJECTORY_ACTION.to_string(),
-        action_id: format!("{}-s{segment}", ids.order_id),
+        action_id: format!("{order_id}-s{segment}"),
         action_description: Some("timed platform pose along the edge".to_string()),
         blocking_type: BlockingType::None,
         action_parameters: vec![

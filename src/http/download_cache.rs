@@ -1,22 +1,25 @@
-//! Rendered downloads kept in memory. A succeeded job's results never change, so each
-//! representation (job, name such as `trajectory.csv`) is rendered, hashed and gzip-compressed
-//! once — on a blocking thread, not on the async runtime — and later requests are answered from
-//! the cache: a lookup, an ETag comparison and a reference-counted body. Concurrent first
-//! requests for one representation render it once (moka's `try_get_with`). The cache is
-//! bounded by the bytes it holds (`--download-cache-mb`); evicted entries are rendered again.
+//! Rendered downloads kept in memory. A succeeded job's result never changes, so each
+//! representation (job, name such as `trajectory.csv`) is rendered from the job's plan record
+//! ([`crate::render`]), hashed and gzip-compressed once — on a blocking thread, not on the
+//! async runtime — and later requests are answered from the cache: a lookup, an ETag
+//! comparison and a reference-counted body. Concurrent first requests for one representation
+//! render it once (moka's `try_get_with`). The cache is bounded by the bytes it holds
+//! (`--download-cache-mb`); evicted entries are rendered again. The last few decoded records
+//! are kept too, so that the representations of one job decode its record once.
 
 use super::error::ApiError;
 use super::negotiate::{accepts_gzip, etag, none_match};
-use crate::jobs::JobId;
+use crate::render::{PlanRecord, gzip};
+use crate::store::{JobId, Store};
 use axum::body::Body;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::Response;
 use bytes::Bytes;
-use flate2::Compression;
-use flate2::write::GzEncoder;
 use std::future::Future;
-use std::io::Write;
 use std::sync::Arc;
+
+/// Decoded plan records kept for rendering (a record is megabytes in memory).
+const RECORDS_KEPT: u64 = 8;
 
 /// One representation in both codings, with their strong ETags.
 #[derive(Debug)]
@@ -31,9 +34,7 @@ pub struct Prepared {
 impl Prepared {
     /// Hash `body` and compress it (CPU work: call from a blocking thread for big bodies).
     pub fn new(content_type: &'static str, body: Vec<u8>) -> Self {
-        let mut enc = GzEncoder::new(Vec::with_capacity(body.len() / 4), Compression::fast());
-        enc.write_all(&body).expect("writing to memory");
-        let gzip = enc.finish().expect("writing to memory");
+        let gzip = gzip(&body);
         Prepared {
             content_type,
             identity_etag: etag(&body, false),
@@ -84,6 +85,7 @@ impl Prepared {
 #[derive(Clone)]
 pub struct DownloadCache {
     cache: moka::future::Cache<(JobId, &'static str), Arc<Prepared>>,
+    records: moka::future::Cache<JobId, Arc<PlanRecord>>,
 }
 
 impl DownloadCache {
@@ -94,6 +96,7 @@ impl DownloadCache {
                 .max_capacity(max_bytes)
                 .weigher(|_, v: &Arc<Prepared>| u32::try_from(v.weight()).unwrap_or(u32::MAX))
                 .build(),
+            records: moka::future::Cache::new(if max_bytes == 0 { 0 } else { RECORDS_KEPT }),
         }
     }
 
@@ -110,50 +113,51 @@ impl DownloadCache {
         F: Future<Output = Result<Vec<u8>, ApiError>>,
     {
         let init = async move {
-            let body = body.await.map_err(|e| match e {
-                ApiError::Internal(cause) => cause,
-                other => other.to_string(),
-            })?;
+            let body = body.await?;
             let prepared = tokio::task::spawn_blocking(move || Prepared::new(content_type, body))
                 .await
-                .map_err(|e| format!("rendering task: {e}"))?;
-            Ok::<_, String>(Arc::new(prepared))
+                .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))?;
+            Ok::<_, ApiError>(Arc::new(prepared))
         };
         self.cache
             .try_get_with((id, name), init)
             .await
-            .map_err(|e: Arc<String>| ApiError::Internal(e.to_string()))
+            .map_err(|e: Arc<ApiError>| (*e).clone())
     }
 
-    /// Like [`Self::get_or_render`] for a representation that may not exist: `body` gives
-    /// `None` when it does not, which is answered `None` and not cached.
-    pub async fn get_if_present<F>(
+    /// The plan record of succeeded job `id` (decoded once while it is kept).
+    pub async fn record(&self, store: &Store, id: JobId) -> Result<Arc<PlanRecord>, ApiError> {
+        self.records
+            .try_get_with(id, async move {
+                match store.plan_record(id).await {
+                    Ok(Some(record)) => Ok(Arc::new(record)),
+                    Ok(None) => Err(ApiError::Internal(format!(
+                        "succeeded job {id} has no stored plan record"
+                    ))),
+                    Err(e) => Err(ApiError::from(e)),
+                }
+            })
+            .await
+            .map_err(|e: Arc<ApiError>| (*e).clone())
+    }
+
+    /// Representation `name` of succeeded job `id`, rendered from its plan record by
+    /// `render` on a miss.
+    pub async fn rendered(
         &self,
+        store: &Store,
         id: JobId,
         name: &'static str,
         content_type: &'static str,
-        body: F,
-    ) -> Result<Option<Arc<Prepared>>, ApiError>
-    where
-        F: Future<Output = Result<Option<Vec<u8>>, ApiError>>,
-    {
-        let present = std::sync::atomic::AtomicBool::new(true);
-        let found = self
-            .get_or_render(id, name, content_type, async {
-                match body.await? {
-                    Some(bytes) => Ok(bytes),
-                    None => {
-                        present.store(false, std::sync::atomic::Ordering::SeqCst);
-                        Err(ApiError::NotFound(String::new()))
-                    }
-                }
-            })
-            .await;
-        match found {
-            Ok(prepared) => Ok(Some(prepared)),
-            Err(_) if !present.load(std::sync::atomic::Ordering::SeqCst) => Ok(None),
-            Err(e) => Err(e),
-        }
+        render: impl FnOnce(&PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
+    ) -> Result<Arc<Prepared>, ApiError> {
+        self.get_or_render(id, name, content_type, async move {
+            let record = self.record(store, id).await?;
+            tokio::task::spawn_blocking(move || render(&record))
+                .await
+                .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))?
+        })
+        .await
     }
 
     /// Entries held now (for tests and metrics; moka counts lazily).

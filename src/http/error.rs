@@ -2,7 +2,7 @@
 //! (`type`, `title`, `status`, `detail`, `instance`, and `errors: [{field, rule}]` for
 //! validation). Internal errors are logged with a reference and answered without details.
 
-use crate::jobs::JobId;
+use crate::store::JobId;
 use crate::store::StoreError;
 use crate::validation::{FieldError, ValidationErrors};
 use axum::http::{HeaderValue, StatusCode, header};
@@ -13,7 +13,7 @@ use serde_json::json;
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
 /// An error answer of the API.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum ApiError {
     #[error("malformed request body: {0}")]
     Malformed(String),
@@ -25,7 +25,7 @@ pub enum ApiError {
     IdempotencyConflict { existing: JobId },
     #[error("{0}")]
     NotFound(String),
-    /// A plot of a succeeded job that could not be drawn (404 with the reason).
+    /// A plot of a succeeded job that cannot be drawn (404 with the reason).
     #[error("{0}")]
     PlotNotRendered(String),
     /// No usable bearer token (401 with `WWW-Authenticate: Bearer`).

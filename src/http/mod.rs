@@ -22,7 +22,7 @@ mod state;
 mod vda5050;
 
 pub use error::{ApiError, PROBLEM_JSON};
-pub use state::AppState;
+pub use state::{AppState, HttpConfig};
 
 use axum::Router;
 use axum::body::Body;

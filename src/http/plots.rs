@@ -1,13 +1,16 @@
-//! `GET /v1/jobs/{id}/plots/{name}`: the SVG plots rendered when the job was planned
-//! (`top-view.svg`, `energy.svg`, `convergence.svg`; see [`crate::jobs::artifacts`]), with
-//! a strong ETag, `If-None-Match` → 304 and gzip, like the other downloads.
+//! `GET /v1/jobs/{id}/plots/{name}`: the SVG plots of a succeeded job (`top-view.svg`,
+//! `energy.svg`, `convergence.svg`; see [`crate::render::plots`]), rendered from its plan
+//! record, with a strong ETag, `If-None-Match` → 304 and gzip, like the other downloads.
 
 use super::AppState;
 use super::error::ApiError;
+use super::error::ApiError as E;
 use super::resource::parse_id;
 use super::results::require_succeeded;
 use crate::auth::Caller;
-use crate::jobs::artifacts::{CONVERGENCE_SVG, PLOTS, SVG_MEDIA_TYPE, failure_name};
+use crate::plots::PlotError;
+use crate::render::plots::{CONVERGENCE_SVG, PLOTS, SVG_MEDIA_TYPE, has_plot, plot as draw};
+use crate::store::JobId;
 use axum::extract::{Path, State};
 use axum::http::HeaderMap;
 use axum::response::Response;
@@ -31,29 +34,55 @@ pub async fn plot(
     };
     let record = require_succeeded(&state, &caller, &raw_id).await?;
     let id = record.id;
-    let svg = state
-        .downloads
-        .get_if_present(id, plot_name, SVG_MEDIA_TYPE, async {
-            Ok(state.store.artifact(id, plot_name).await?.map(|a| a.body))
-        })
-        .await?;
-    if let Some(svg) = svg {
-        return Ok(svg.respond(&headers));
-    }
-    if let Some(error) = state.store.artifact(id, &failure_name(&name)).await? {
-        let reason = String::from_utf8_lossy(&error.body);
-        return Err(ApiError::PlotNotRendered(format!(
-            "the {name} plot of job {id} could not be drawn when it was planned: {reason}"
-        )));
-    }
-    Err(ApiError::NotFound(
-        if name == CONVERGENCE_SVG && record.planner == "benchmark" {
+    let plan = state.downloads.record(&state.store, id).await?;
+    if !has_plot(&plan, plot_name) {
+        return Err(ApiError::NotFound(if plot_name == CONVERGENCE_SVG {
             format!(
                 "job {id} was planned by the benchmark planner: no optimization ran, so it has \
-             no convergence plot"
+                 no convergence plot"
             )
         } else {
-            format!("job {id} has no {name} plot (its planner renders none)")
-        },
-    ))
+            format!("job {id} has no {name} plot")
+        }));
+    }
+    let svg = state
+        .downloads
+        .rendered(
+            &state.store,
+            id,
+            plot_name,
+            SVG_MEDIA_TYPE,
+            move |r| match draw(r, plot_name) {
+                Some(Ok(svg)) => Ok(svg.into_bytes()),
+                Some(Err(e)) => Err(not_drawn(id, plot_name, &e)),
+                None => Err(E::NotFound(format!("job {id} has no {plot_name} plot"))),
+            },
+        )
+        .await?;
+    Ok(svg.respond(&headers))
+}
+
+/// The problem answered for a plot that cannot be drawn (the plan itself is fine).
+fn not_drawn(id: JobId, name: &str, e: &PlotError) -> ApiError {
+    ApiError::PlotNotRendered(format!("the {name} plot of job {id} cannot be drawn: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plot_that_cannot_be_drawn_is_a_not_found_problem_naming_the_plot_and_the_cause() {
+        let e = PlotError::Drawing {
+            plot: "energy",
+            message: "the backend ran out of ink".into(),
+        };
+        let problem = not_drawn(JobId::new(), "energy.svg", &e);
+        assert_eq!(problem.status(), axum::http::StatusCode::NOT_FOUND);
+        let text = problem.to_string();
+        assert!(
+            text.contains("energy.svg") && text.contains("ran out of ink"),
+            "{text}"
+        );
+    }
 }

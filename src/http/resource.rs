@@ -3,8 +3,8 @@
 use super::AppState;
 use super::error::ApiError;
 use crate::auth::Caller;
-use crate::jobs::JobId;
 use crate::jobs::engine::Progress;
+use crate::store::JobId;
 use crate::store::JobRecord;
 use serde_json::{Value, json};
 
@@ -60,7 +60,7 @@ pub async fn visible_job(
 /// A job id from a path segment (400 when it is not one).
 pub fn parse_id(raw: &str) -> Result<JobId, ApiError> {
     raw.parse()
-        .map_err(|e: crate::jobs::BadJobId| ApiError::BadRequest(e.to_string()))
+        .map_err(|e: crate::store::BadJobId| ApiError::BadRequest(e.to_string()))
 }
 
 /// An RFC 3339 time from a query parameter, in the stored format.

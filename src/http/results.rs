@@ -1,13 +1,12 @@
 //! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout) and
-//! `/history`, each with ETag/304 and gzip (plots and the VDA 5050 order: [`super::plots`],
-//! [`super::vda5050`]).
+//! `/history`, each rendered from the job's plan record, with ETag/304 and gzip (plots and
+//! the VDA 5050 order: [`super::plots`], [`super::vda5050`]).
 
 use super::AppState;
 use super::error::ApiError;
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
-use crate::jobs::JobId;
-use crate::jobs::trajectory_format::{ROS_MEDIA_TYPE, TrajectoryFormat, render};
+use crate::render::{ROS_MEDIA_TYPE, TrajectoryFormat, history_json, plan_json};
 use crate::store::{JobRecord, JobState};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
@@ -41,22 +40,6 @@ pub(super) async fn require_succeeded(
     }
 }
 
-pub(super) fn missing(id: JobId, what: &str) -> ApiError {
-    ApiError::Internal(format!("succeeded job {id} has no stored {what}"))
-}
-
-/// The body of a stored JSON result, or the error for a succeeded job without it.
-fn json_body(
-    id: JobId,
-    what: &str,
-    stored: Option<serde_json::Value>,
-) -> Result<Vec<u8>, ApiError> {
-    Ok(stored
-        .ok_or_else(|| missing(id, what))?
-        .to_string()
-        .into_bytes())
-}
-
 /// `GET /v1/jobs/{id}/plan`.
 pub async fn plan(
     State(state): State<AppState>,
@@ -67,8 +50,8 @@ pub async fn plan(
     let id = require_succeeded(&state, &caller, &id).await?.id;
     let prepared = state
         .downloads
-        .get_or_render(id, "plan.json", "application/json", async {
-            json_body(id, "plan", state.store.plan(id).await?)
+        .rendered(&state.store, id, "plan.json", "application/json", |r| {
+            Ok(plan_json(r))
         })
         .await?;
     Ok(prepared.respond(&headers))
@@ -84,8 +67,8 @@ pub async fn history(
     let id = require_succeeded(&state, &caller, &id).await?.id;
     let prepared = state
         .downloads
-        .get_or_render(id, "history.json", "application/json", async {
-            json_body(id, "history", state.store.history(id).await?)
+        .rendered(&state.store, id, "history.json", "application/json", |r| {
+            Ok(history_json(r))
         })
         .await?;
     Ok(prepared.respond(&headers))
@@ -150,16 +133,13 @@ pub async fn trajectory(
     let format = choose_format(&query, &headers)?;
     let prepared = state
         .downloads
-        .get_or_render(id, format.cache_name(), format.content_type(), async {
-            let stored = state
-                .store
-                .trajectory(id)
-                .await?
-                .ok_or_else(|| missing(id, "trajectory"))?;
-            tokio::task::spawn_blocking(move || render(&stored.table, format))
-                .await
-                .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))
-        })
+        .rendered(
+            &state.store,
+            id,
+            format.cache_name(),
+            format.content_type(),
+            move |r| Ok(format.render(&r.result.plan.samples)),
+        )
         .await?;
     Ok(prepared.respond(&headers))
 }

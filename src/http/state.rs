@@ -2,7 +2,6 @@
 
 use super::download_cache::DownloadCache;
 use crate::auth::{AuthConfig, RateLimiter};
-use crate::config::ServeArgs;
 use crate::jobs::engine::PlanEngine;
 use crate::jobs::worker::Worker;
 use crate::store::Store;
@@ -10,6 +9,17 @@ use metrics_exporter_prometheus::PrometheusHandle;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tokio::sync::{Notify, watch};
+
+/// What the HTTP layer is configured with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HttpConfig {
+    /// Largest accepted request body [bytes] (larger: 413).
+    pub max_body_bytes: usize,
+    /// Queued jobs accepted before `POST /v1/jobs` answers 503.
+    pub queue_capacity: u64,
+    /// Memory for rendered downloads [bytes] (0: no cache).
+    pub download_cache_bytes: u64,
+}
 
 /// Handle on everything the handlers need; cheap to clone.
 #[derive(Clone)]
@@ -24,7 +34,7 @@ pub struct Shared {
     draining: AtomicBool,
     /// Becomes true when event streams must close (shutdown).
     closing: watch::Sender<bool>,
-    pub config: ServeArgs,
+    pub config: HttpConfig,
     pub metrics: PrometheusHandle,
     /// Access control as resolved from the configuration (token digests only).
     pub auth: AuthConfig,
@@ -39,11 +49,11 @@ impl AppState {
         engine: Arc<dyn PlanEngine>,
         worker: Arc<Worker>,
         wake: Arc<Notify>,
-        config: ServeArgs,
+        config: HttpConfig,
         metrics: PrometheusHandle,
         auth: AuthConfig,
     ) -> Self {
-        let downloads = DownloadCache::new(config.download_cache_mb.saturating_mul(1 << 20));
+        let downloads = DownloadCache::new(config.download_cache_bytes);
         Self(Arc::new(Shared {
             store,
             engine,

@@ -1,6 +1,6 @@
 //! `GET /v1/jobs/{id}/vda5050`: the plan of a succeeded job as a VDA 5050 2.0.0 order,
-//! generated per request from the stored plan model ([`crate::fleet::order_from_plan_with`]
-//! on a blocking thread) with a fresh `headerId` and `timestamp`; `orderId` is the job id.
+//! generated per request from the job's plan record ([`crate::render::vda5050_order`] on a
+//! blocking thread) with a fresh `headerId` and `timestamp`; `orderId` is the job id.
 //!
 //! Query parameters (all optional, VDA 5050 names):
 //! - `manufacturer` (default [`DEFAULT_MANUFACTURER`]) and `mapId` (default
@@ -19,13 +19,10 @@ use super::AppState;
 use super::download_cache::Prepared;
 use super::error::ApiError;
 use super::resource::parse_id;
-use super::results::{missing, require_succeeded};
+use super::results::require_succeeded;
 use crate::auth::Caller;
-use crate::fleet::{
-    DEFAULT_TOLERANCE_M, ExportError, ExportOptions, OrderIds, order_from_plan_with,
-};
-use crate::jobs::artifacts::{PLAN_MODEL_JSON, read_plan_model};
-use crate::jobs::trajectory::TrajectoryTable;
+use crate::fleet::{DEFAULT_TOLERANCE_M, ExportError, ExportOptions, OrderIds};
+use crate::render::{PlanRecord, vda5050_order};
 use crate::validation::{FieldError, ValidationErrors};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
@@ -185,25 +182,11 @@ fn export_error(e: ExportError) -> ApiError {
 
 /// The order as JSON bytes (CPU work: run on a blocking thread).
 fn order_json(
-    document: &serde_json::Value,
-    plan_model: &[u8],
-    trajectory: &TrajectoryTable,
+    record: &PlanRecord,
     ids: &OrderIds,
     options: &ExportOptions,
 ) -> Result<Vec<u8>, ApiError> {
-    // The document passed the engine's limits when it was submitted.
-    let limits = crate::job::JobLimits {
-        max_tasks: usize::MAX,
-        max_obstacles: usize::MAX,
-    };
-    let job = crate::job::Job::from_json_str(&document.to_string(), &limits)
-        .map_err(|e| ApiError::Internal(format!("stored job no longer valid: {e}")))?;
-    let mut plan = read_plan_model(plan_model).map_err(ApiError::Internal)?;
-    if plan.samples.is_empty() {
-        // The trajectory keeps the samples; the tool pose comes back by FK.
-        plan.samples = trajectory.to_samples(job.robot());
-    }
-    let order = order_from_plan_with(&job, &plan, ids, options).map_err(export_error)?;
+    let order = vda5050_order(record, ids, options).map_err(export_error)?;
     serde_json::to_vec(&order).map_err(|e| ApiError::Internal(e.to_string()))
 }
 
@@ -219,20 +202,7 @@ pub async fn order(
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let params = query.params()?;
     let id = require_succeeded(&state, &caller, &raw_id).await?.id;
-    let model = state
-        .store
-        .artifact(id, PLAN_MODEL_JSON)
-        .await?
-        .ok_or_else(|| {
-            ApiError::NotFound(format!(
-                "job {id} has no plan model to export (its planner keeps none)"
-            ))
-        })?;
-    let document = state
-        .store
-        .job_document(id)
-        .await?
-        .ok_or_else(|| missing(id, "job document"))?;
+    let record = state.downloads.record(&state.store, id).await?;
     let ids = OrderIds {
         header_id: HEADER_ID.fetch_add(1, Ordering::Relaxed),
         timestamp: chrono::Utc::now(),
@@ -243,15 +213,8 @@ pub async fn order(
         map_id: params.map_id,
     };
     let options = params.options;
-    let trajectory = state
-        .store
-        .trajectory(id)
-        .await?
-        .ok_or_else(|| missing(id, "trajectory"))?
-        .table;
     let prepared = tokio::task::spawn_blocking(move || {
-        order_json(&document, &model.body, &trajectory, &ids, &options)
-            .map(|body| Prepared::new("application/json", body))
+        order_json(&record, &ids, &options).map(|body| Prepared::new("application/json", body))
     })
     .await
     .map_err(|e| ApiError::Internal(format!("export task: {e}")))??;

@@ -2,6 +2,7 @@
 //! into the domain types ([`Job`], [`Task`], [`Workspace`], ...), and the limits a service
 //! applies. Field reference: `docs/job-document.md`.
 
+mod canonical;
 mod document;
 mod domain;
 mod footprint;

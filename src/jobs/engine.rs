@@ -2,7 +2,7 @@
 //! a [`PlanEngine`] validates job documents and plans them. This file is on the numerical side
 //! and imports neither axum nor sqlx.
 
-use crate::jobs::trajectory::TrajectoryTable;
+use crate::render::PlanRecord;
 use crate::validation::ValidationErrors;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -12,12 +12,13 @@ use std::time::Duration;
 /// The planner behind the service.
 pub trait PlanEngine: Send + Sync + 'static {
     /// Parse and validate a job document (the JSON request body). `Err(Malformed)` → 400,
-    /// `Err(Invalid)` → 422 listing field errors; `Ok` → the canonical job JSON to store plus
-    /// its seed.
+    /// `Err(Invalid)` → 422 listing field errors; `Ok` → the canonical job document to store
+    /// (every default filled in) plus its seed.
     fn validate(&self, body: &[u8]) -> Result<ValidatedJob, EngineRejection>;
     /// Plan a validated job on the calling (rayon) thread, reporting progress and checking
-    /// [`PlanContext::cancelled`] at least once per optimizer iteration.
-    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanOutput, PlanFailure>;
+    /// [`PlanContext::cancelled`] at least once per optimizer iteration. The record holds the
+    /// job as planned and its result; every representation is rendered from it.
+    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure>;
 }
 
 /// Limits a service applies to each job; the engine is built with them (`max_tasks` is
@@ -58,38 +59,6 @@ pub enum PlanFailure {
     Cancelled,
     #[error("internal error: {0}")]
     Internal(String),
-}
-
-/// Energy totals of one plan [J]; `saving` is the fraction (benchmark − total)/benchmark.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct EnergySummary {
-    pub total_j: f64,
-    pub arm_j: f64,
-    pub platform_j: f64,
-    pub benchmark_j: Option<f64>,
-    pub saving: Option<f64>,
-}
-
-/// Everything a finished plan hands back to the service.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanOutput {
-    /// Body of `GET /v1/jobs/{id}/plan`.
-    pub plan: serde_json::Value,
-    pub trajectory: TrajectoryTable,
-    /// Body of `GET /v1/jobs/{id}/history`.
-    pub history: serde_json::Value,
-    pub energy: EnergySummary,
-    /// Further files kept with the result (plots, exports), served by name.
-    pub artifacts: Vec<Artifact>,
-}
-
-/// A named file stored with a result, e.g. `top-view.svg` (`image/svg+xml`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Artifact {
-    /// Unique per job; `[a-z0-9._-]+`.
-    pub name: String,
-    pub media_type: String,
-    pub body: Vec<u8>,
 }
 
 /// Where a job is, as shown by `GET /v1/jobs/{id}` and its event stream.

@@ -1,18 +1,16 @@
-//! The real engine behind the service: job documents validated into [`crate::job::Job`],
-//! planned by the benchmark planner (5.1) or the two-stage optimizer (Chapter 4), with
-//! progress and cooperative cancellation bridged to the service's [`PlanContext`], and the
-//! plots and plan model of every plan rendered as [`super::artifacts`] on the same thread.
+//! The real engine behind the service: job documents validated into [`crate::job::Job`]
+//! once, stored as the job's canonical document, and planned by [`crate::planning::plan`]
+//! (the benchmark planner of 5.1 or the two-stage optimizer of Chapter 4), with progress and
+//! cooperative cancellation bridged to the service's [`PlanContext`].
 
-use super::artifacts::{PlanFiles, artifacts};
 use super::engine::{
-    EnergySummary, EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, PlanOutput,
-    Progress, ValidatedJob,
+    EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
 };
-use super::trajectory::TrajectoryTable;
-use crate::job::{Job, JobError, PlannerKind};
-use crate::planning::{Plan, PlanControl, PlanError, ProgressSink, plan_benchmark, plan_optimized};
+use crate::job::{Job, JobDocument, JobError, PlannerKind};
+use crate::planning::{PlanControl, PlanError, ProgressSink};
+use crate::render::PlanRecord;
 use crate::validation::{FieldError, ValidationErrors};
-use serde_json::Value;
+use serde::Deserialize;
 
 /// The planning engine of `mmplan serve`.
 #[derive(Debug, Clone)]
@@ -43,67 +41,6 @@ impl PlannerEngine {
             other => EngineRejection::Malformed(other.to_string()),
         })
     }
-}
-
-/// Check that a JSON value holds only finite numbers (serde_json writes NaN as `null`,
-/// which would silently store a hole).
-fn all_finite(v: &Value) -> bool {
-    match v {
-        Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
-        Value::Array(a) => a.iter().all(all_finite),
-        Value::Object(o) => o.values().all(all_finite),
-        _ => true,
-    }
-}
-
-/// Whether every number of the plan that the resource carries is finite (serde_json would
-/// write NaN as `null`, so this is checked on the typed plan, before serialisation).
-fn plan_is_finite(plan: &Plan) -> bool {
-    let e = plan.energy;
-    [
-        e.arm_j,
-        e.platform_j,
-        plan.wheel_path_m,
-        plan.centre_path_m,
-        plan.duration_s,
-    ]
-    .iter()
-    .all(|x| x.is_finite())
-        && plan.segments.iter().all(|s| {
-            [
-                s.start_s,
-                s.duration_s,
-                s.energy.arm_j,
-                s.energy.platform_j,
-                s.lower_bound_j,
-            ]
-            .iter()
-            .all(|x| x.is_finite())
-        })
-        && plan.stops.iter().all(|s| {
-            s.platform
-                .iter()
-                .chain(s.q_start.iter())
-                .all(|x| x.is_finite())
-        })
-}
-
-/// The plan resource: everything but the samples (served by the trajectory endpoint).
-fn plan_resource(plan: &Plan) -> Result<Value, PlanFailure> {
-    if !plan_is_finite(plan) {
-        return Err(PlanFailure::Internal(
-            "plan contains non-finite numbers".into(),
-        ));
-    }
-    let mut v = serde_json::to_value(plan).map_err(|e| PlanFailure::Internal(e.to_string()))?;
-    if let Some(o) = v.as_object_mut() {
-        o.remove("samples");
-        o.insert(
-            "summary".into(),
-            serde_json::to_value(plan.summary()).unwrap_or(Value::Null),
-        );
-    }
-    Ok(v)
 }
 
 /// Forwards optimizer progress to the service and trips the optimizer's cancel token when
@@ -148,82 +85,43 @@ impl PlanEngine for PlannerEngine {
         let text = std::str::from_utf8(body)
             .map_err(|_| EngineRejection::Malformed("body is not UTF-8".into()))?;
         let job = self.parse(text)?;
-        let document: Value =
-            serde_json::from_str(text).map_err(|e| EngineRejection::Malformed(e.to_string()))?;
         let planner = match job.planner().kind() {
             PlannerKind::Benchmark => "benchmark",
             PlannerKind::Optimized => "optimized",
         };
         Ok(ValidatedJob {
-            document,
+            document: serde_json::to_value(job.document()).expect("a job document serialises"),
             seed: job.planner().seed(),
             planner: planner.into(),
         })
     }
 
-    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanOutput, PlanFailure> {
-        let job = self
-            .parse(&job.document.to_string())
-            .map_err(|e| PlanFailure::Internal(format!("stored job no longer valid: {e}")))?;
+    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
+        // The canonical document passed validation (and this service's limits) on submission.
+        let stored = |e: String| PlanFailure::Internal(format!("stored job no longer valid: {e}"));
+        let document =
+            JobDocument::deserialize(&job.document).map_err(|e| stored(e.to_string()))?;
+        let job = Job::from_document(document, &crate::job::JobLimits::NONE)
+            .map_err(|e| stored(e.to_string()))?;
         ctx.report(Progress {
             stage: "planning".into(),
             ..Progress::default()
         });
-        let (plan, optimized) = match job.planner().kind() {
-            PlannerKind::Benchmark => (plan_benchmark(&job).map_err(failure)?, None),
-            PlannerKind::Optimized => {
-                let token = crate::optimize::CancelToken::new();
-                let bridge = Bridge { ctx, token: &token };
-                let control = PlanControl {
-                    cancel: Some(&token),
-                    progress: Some(&bridge),
-                };
-                let out = plan_optimized(&job, control).map_err(failure)?;
-                (out.plan, Some((out.history, out.benchmark)))
-            }
+        let token = crate::optimize::CancelToken::new();
+        let bridge = Bridge { ctx, token: &token };
+        let control = PlanControl {
+            cancel: Some(&token),
+            progress: Some(&bridge),
         };
+        let result = crate::planning::plan(&job, control).map_err(failure)?;
         if ctx.cancelled() {
             return Err(PlanFailure::Cancelled);
         }
-        if !plan.feasible {
+        if !result.plan.feasible {
             return Err(PlanFailure::Infeasible {
-                reason: plan.feasibility.describe(),
+                reason: result.plan.feasibility.describe(),
             });
         }
-        let history = match &optimized {
-            Some((history, _)) => {
-                serde_json::to_value(history).map_err(|e| PlanFailure::Internal(e.to_string()))?
-            }
-            None => serde_json::json!({"stage1": [], "segments": []}),
-        };
-        if !all_finite(&history) {
-            return Err(PlanFailure::Internal(
-                "history contains non-finite numbers".into(),
-            ));
-        }
-        let energy = EnergySummary {
-            total_j: plan.energy.total_j(),
-            arm_j: plan.energy.arm_j,
-            platform_j: plan.energy.platform_j,
-            benchmark_j: plan
-                .optimization
-                .as_ref()
-                .and_then(|o| o.benchmark_energy_j),
-            saving: plan.optimization.as_ref().and_then(|o| o.saving),
-        };
-        let plan_json = plan_resource(&plan)?;
-        let artifacts = artifacts(&PlanFiles {
-            job: &job,
-            plan: &plan,
-            benchmark: optimized.as_ref().and_then(|(_, b)| b.as_ref()),
-            history: optimized.as_ref().map(|(h, _)| h),
-        })?;
-        Ok(PlanOutput {
-            plan: plan_json,
-            trajectory: TrajectoryTable::from_samples(&plan.samples),
-            history,
-            energy,
-            artifacts,
-        })
+        Ok(PlanRecord { job, result })
     }
 }

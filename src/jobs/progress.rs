@@ -3,8 +3,8 @@
 //! to; the worker also reads the latest report to persist it with each heartbeat. Also the
 //! registry of cancel tokens of running jobs.
 
-use crate::jobs::JobId;
 use crate::jobs::engine::{CancelReason, CancelToken, Progress, ProgressSink};
+use crate::store::JobId;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};

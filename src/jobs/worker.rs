@@ -6,12 +6,13 @@
 //! plan (megabytes of trajectory), which would otherwise compete at normal priority with the
 //! threads answering requests. The loops that call it live in `dispatch.rs`.
 
-use crate::jobs::JobId;
 use crate::jobs::engine::{
     CancelReason, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
 };
 use crate::jobs::progress::RunningJobs;
-use crate::store::{EncodedResult, HeartbeatOutcome, JobState, Lease, Store, StoreError};
+use crate::render::RecordError;
+use crate::store::JobId;
+use crate::store::{HeartbeatOutcome, JobState, Lease, Store, StoreError, StoredResult};
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -41,9 +42,9 @@ pub enum JobOutcome {
     Lost(JobId),
 }
 
-/// What the planning thread hands back: the plan encoded for storage (or why it could not
-/// be encoded), or why planning failed.
-type PlanResult = Result<Result<EncodedResult, StoreError>, PlanFailure>;
+/// What the planning thread hands back: the plan record encoded for storage (or why it could
+/// not be encoded), or why planning failed.
+type Planned = Result<Result<StoredResult, RecordError>, PlanFailure>;
 
 /// Claims and runs jobs.
 pub struct Worker {
@@ -98,7 +99,7 @@ impl Worker {
                 std::panic::catch_unwind(AssertUnwindSafe(|| {
                     engine
                         .plan(&job, &ctx)
-                        .map(|output| EncodedResult::encode(&output))
+                        .map(|record| StoredResult::encode(&record))
                 }))
             })
         });
@@ -143,23 +144,10 @@ impl Worker {
         outcome
     }
 
-    /// Store an encoded result (or the reason it could not be encoded).
-    async fn complete(
-        &self,
-        lease: Lease<'_>,
-        encoded: Result<EncodedResult, StoreError>,
-        elapsed_s: f64,
-        progress: Option<&Progress>,
-    ) -> Result<bool, StoreError> {
-        self.store
-            .complete_encoded(lease, &encoded?, elapsed_s, progress)
-            .await
-    }
-
     async fn record(
         &self,
         lease: Lease<'_>,
-        result: Result<std::thread::Result<PlanResult>, tokio::task::JoinError>,
+        result: Result<std::thread::Result<Planned>, tokio::task::JoinError>,
         reason: Option<CancelReason>,
         elapsed_s: f64,
         progress: Option<&Progress>,
@@ -169,17 +157,26 @@ impl Worker {
             return Ok(JobOutcome::Lost(id));
         }
         let failure = match result {
-            Ok(Ok(Ok(encoded))) => match self.complete(lease, encoded, elapsed_s, progress).await {
-                Ok(true) => return Ok(JobOutcome::Succeeded(id)),
-                Ok(false) => return Ok(JobOutcome::Lost(id)),
-                Err(StoreError::NonFinite(what)) => {
-                    format!("the planner produced a non-finite number: {what}")
+            Ok(Ok(Ok(Ok(stored)))) => {
+                match self
+                    .store
+                    .complete(lease, &stored, elapsed_s, progress)
+                    .await
+                {
+                    Ok(true) => return Ok(JobOutcome::Succeeded(id)),
+                    Ok(false) => return Ok(JobOutcome::Lost(id)),
+                    Err(StoreError::NonFinite(what)) => {
+                        format!("the planner produced a non-finite number: {what}")
+                    }
+                    Err(e) => return Err(e),
                 }
-                Err(StoreError::Invalid(what)) => {
-                    format!("the planner produced an invalid result: {what}")
-                }
-                Err(e) => return Err(e),
-            },
+            }
+            Ok(Ok(Ok(Err(RecordError::NonFinite { path })))) => {
+                format!("the planner produced a non-finite number at {path}")
+            }
+            Ok(Ok(Ok(Err(e @ RecordError::Corrupt(_))))) => {
+                format!("the planner produced a result that cannot be stored: {e}")
+            }
             Ok(Ok(Err(PlanFailure::Cancelled))) => match reason {
                 Some(CancelReason::User) => {
                     let owned = self

@@ -6,6 +6,7 @@ mod benchmark;
 mod feasibility;
 pub mod optimized;
 mod plan;
+mod result;
 mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
@@ -13,6 +14,7 @@ pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
 pub use feasibility::{Check, FeasibilityReport, Violation, check_samples};
 pub use optimized::{OptimizedPlan, PlanControl, Progress, ProgressSink, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
+pub use result::{PlanResult, plan};
 pub use stops::{
     TaskConfiguration, TaskConfigurationError, check_task_line, choose_task_configuration,
     task_arm_segments,

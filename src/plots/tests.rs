@@ -1,6 +1,6 @@
 use super::convergence::relative_costs;
 use super::*;
-use crate::job::{Job, PlannerKind};
+use crate::job::Job;
 use crate::math::world_from_platform;
 use crate::optimize::HistoryEntry;
 use crate::planning::optimized::{ConvergenceHistory, SegmentHistory};
@@ -14,9 +14,7 @@ fn case1() -> &'static (Job, Plan) {
     static CASE: OnceLock<(Job, Plan)> = OnceLock::new();
     CASE.get_or_init(|| {
         let text = include_str!("../../examples/thesis-case1.json");
-        let job =
-            crate::cli::plan::parse_job_with_overrides(text, Some(PlannerKind::Benchmark), None)
-                .unwrap();
+        let job = Job::from_json_str(text, &crate::job::JobLimits::default()).unwrap();
         let plan = plan_benchmark(&job).unwrap();
         (job, plan)
     })

@@ -3,8 +3,8 @@
 
 use super::backend::BeginWrite;
 use super::{Store, StoreError, StoreResult, now_text};
-use crate::jobs::JobId;
 use crate::jobs::engine::Progress;
+use crate::store::JobId;
 use serde::{Deserialize, Serialize};
 use sqlx::QueryBuilder;
 

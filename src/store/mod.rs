@@ -11,13 +11,16 @@
 //!   take the same job; a crashed replica's jobs are rescued once their lease expires, and
 //!   start-up recovery touches only expired leases (other replicas' jobs are alive).
 //!
-//! Migrations live in `migrations/sqlite` and `migrations/postgres` with the same versions.
+//! Migrations live in `migrations/sqlite` and `migrations/postgres` with the same versions;
+//! results stored in the earlier four-table format are converted by `legacy.rs` on open.
 
 #[macro_use]
 mod backend;
 #[macro_use]
 mod jobs;
 mod group_commit;
+mod id;
+mod legacy;
 mod metrics;
 mod queue;
 mod results;
@@ -26,10 +29,11 @@ mod results;
 mod test_db;
 
 pub use backend::Dialect;
+pub use id::{BadJobId, JobId};
 pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};
 pub use metrics::{EnergyAggregate, EnergyWindow};
 pub use queue::{ClaimedJob, HeartbeatOutcome, Lease};
-pub use results::{EncodedResult, StoredTrajectory};
+pub use results::StoredResult;
 
 use backend::Backend;
 use std::time::Duration;
@@ -69,9 +73,18 @@ impl Store {
     /// `postgres://…` / `postgresql://…` (the database must exist). `connections` sizes the
     /// reader pool (SQLite) or the whole pool (PostgreSQL, plus two for writes).
     pub async fn open(url: &str, connections: u32) -> StoreResult<Self> {
-        Ok(Self {
+        let store = Self {
             backend: Backend::open(url, connections).await?,
-        })
+        };
+        let (converted, failed) = store.convert_old_results().await?;
+        if converted + failed > 0 {
+            tracing::warn!(
+                converted,
+                failed,
+                "converted results stored by an earlier version into plan records"
+            );
+        }
+        Ok(store)
     }
 
     /// Which backend this store runs on.

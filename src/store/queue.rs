@@ -7,8 +7,8 @@
 use super::backend::BeginWrite;
 use super::jobs::JobState;
 use super::{Store, StoreResult, now_text, time_text};
-use crate::jobs::JobId;
 use crate::jobs::engine::Progress;
+use crate::store::JobId;
 use std::time::Duration;
 
 /// A job handed to a worker.
@@ -78,7 +78,7 @@ impl Store {
         Ok(Some(ClaimedJob {
             id: id
                 .parse()
-                .map_err(|e: crate::jobs::BadJobId| corrupt(e.to_string()))?,
+                .map_err(|e: crate::store::BadJobId| corrupt(e.to_string()))?,
             attempt: attempts as u32,
             document: serde_json::from_str(&document).map_err(|e| corrupt(e.to_string()))?,
             seed: seed as u64,

@@ -1,9 +1,9 @@
 //! Queue guarantees at the storage level: leases, attempts, recovery and the stale-writer guard.
 
 use super::*;
-use crate::jobs::JobId;
-use crate::jobs::engine::{Artifact, EnergySummary, PlanOutput};
-use crate::jobs::trajectory::{TrajectorySample, TrajectoryTable};
+use crate::render::PlanRecord;
+use crate::store::JobId;
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use test_db::TestDatabase;
@@ -35,7 +35,7 @@ macro_rules! on_both_backends {
 on_both_backends!(
     a_worker_whose_job_was_requeued_cannot_write_its_result,
     expired_leases_are_recovered_and_jobs_crashing_too_often_fail,
-    non_finite_results_are_refused_before_anything_is_written,
+    a_non_finite_progress_is_refused_before_anything_is_written,
     the_energy_dashboard_view_aggregates_succeeded_jobs,
     a_cancel_of_a_queued_job_ends_it_and_of_a_running_one_flags_it,
     idempotency_keys_replay_the_same_body_and_refuse_another,
@@ -74,9 +74,8 @@ async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Sto
             .unwrap();
         let last = progress(7);
         let owned = if state == JobState::Succeeded {
-            let encoded = EncodedResult::encode(&output()).unwrap();
             store
-                .complete_encoded(lease, &encoded, 1.0, Some(&last))
+                .complete(lease, &output(), 1.0, Some(&last))
                 .await
                 .unwrap()
         } else {
@@ -111,15 +110,8 @@ async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Sto
 }
 
 async fn queue_one(store: &Store) -> JobId {
-    let job = NewJob {
-        id: JobId::new(),
-        document: serde_json::json!({"planner": "demo", "tasks": [{"x_m": 1.0, "y_m": 0.0}]}),
-        seed: u64::MAX,
-        planner: "demo".into(),
-        idempotency_key: None,
-        body_hash: "h".into(),
-        owner: None,
-    };
+    let mut job = new_job(None, "h", None);
+    job.seed = u64::MAX;
     let id = job.id;
     assert!(matches!(
         store.submit_job(job, 100).await.unwrap(),
@@ -128,45 +120,14 @@ async fn queue_one(store: &Store) -> JobId {
     id
 }
 
-/// Three samples of a 1 m drive along x at 1 m/s.
-fn trajectory() -> TrajectoryTable {
-    TrajectoryTable::new(
-        [0.0, 0.5, 1.0]
-            .into_iter()
-            .map(|t_s: f64| TrajectorySample {
-                segment: 0,
-                time_s: t_s,
-                platform_pose_world: [t_s, 0.0, 0.0],
-                platform_velocity_world: [if t_s < 1.0 { 1.0 } else { 0.0 }, 0.0, 0.0],
-                platform_acceleration_world: [0.0; 3],
-                q_rad: std::array::from_fn(|j| 0.1 * (j + 1) as f64 * t_s.sin()),
-                qd_rad_s: std::array::from_fn(|j| 0.1 * (j + 1) as f64 * t_s.cos()),
-                qdd_rad_s2: std::array::from_fn(|j| -0.1 * (j + 1) as f64 * t_s.sin()),
-                power_arm_w: 5.0,
-                power_platform_w: 40.0,
-            })
-            .collect(),
-    )
+/// A real plan record (thesis case 1, benchmark planner), planned once.
+fn plan_record() -> &'static PlanRecord {
+    static RECORD: OnceLock<PlanRecord> = OnceLock::new();
+    RECORD.get_or_init(crate::render::record::case1_benchmark_record)
 }
 
-fn output() -> PlanOutput {
-    PlanOutput {
-        plan: serde_json::json!({"ok": true}),
-        trajectory: trajectory(),
-        history: serde_json::json!([]),
-        energy: EnergySummary {
-            total_j: 3.0,
-            arm_j: 1.0,
-            platform_j: 2.0,
-            benchmark_j: None,
-            saving: None,
-        },
-        artifacts: vec![Artifact {
-            name: "note.txt".into(),
-            media_type: "text/plain".into(),
-            body: b"kept with the result".to_vec(),
-        }],
-    }
+fn output() -> StoredResult {
+    StoredResult::encode(plan_record()).unwrap()
 }
 
 async fn a_worker_whose_job_was_requeued_cannot_write_its_result(store: &Store) {
@@ -188,27 +149,26 @@ async fn a_worker_whose_job_was_requeued_cannot_write_its_result(store: &Store) 
         store.heartbeat(stale, lease, None).await.unwrap(),
         HeartbeatOutcome::Lost
     );
-    assert!(!store.complete(stale, &output(), 1.0).await.unwrap());
-    assert!(store.plan(id).await.unwrap().is_none(), "nothing written");
+    assert!(!store.complete(stale, &output(), 1.0, None).await.unwrap());
+    assert!(
+        store.plan_record(id).await.unwrap().is_none(),
+        "nothing written"
+    );
     let owner = Lease {
         id,
         attempt: 2,
         owner: "b",
     };
-    assert!(store.complete(owner, &output(), 1.0).await.unwrap());
+    assert!(store.complete(owner, &output(), 1.0, None).await.unwrap());
     assert!(
-        !store.complete(owner, &output(), 1.0).await.unwrap(),
+        !store.complete(owner, &output(), 1.0, None).await.unwrap(),
         "exactly once"
     );
     let record = store.job(id).await.unwrap().unwrap();
     assert_eq!((record.state, record.attempts), (JobState::Succeeded, 2));
-    assert_eq!(
-        store.trajectory(id).await.unwrap().unwrap().table,
-        output().trajectory
-    );
-    let note = store.artifact(id, "note.txt").await.unwrap().unwrap();
-    assert_eq!(note, output().artifacts[0]);
-    assert!(store.artifact(id, "other.txt").await.unwrap().is_none());
+    let stored = store.plan_record(id).await.unwrap().unwrap();
+    assert_eq!(stored.result, plan_record().result);
+    assert_eq!(stored.job.document(), plan_record().job.document());
 }
 
 async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail(store: &Store) {
@@ -228,7 +188,7 @@ async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail(store: &S
     );
 }
 
-async fn non_finite_results_are_refused_before_anything_is_written(store: &Store) {
+async fn a_non_finite_progress_is_refused_before_anything_is_written(store: &Store) {
     let id = queue_one(store).await;
     let claim = store
         .claim_next("a", Duration::from_secs(30))
@@ -240,17 +200,23 @@ async fn non_finite_results_are_refused_before_anything_is_written(store: &Store
         attempt: claim.attempt,
         owner: "a",
     };
-    let mut bad = output();
-    bad.energy.saving = Some(f64::INFINITY);
-    let err = store.complete(lease, &bad, 1.0).await.unwrap_err();
+    let bad = crate::jobs::engine::Progress {
+        best_cost: Some(f64::INFINITY),
+        ..Default::default()
+    };
+    let err = store
+        .complete(lease, &output(), 1.0, Some(&bad))
+        .await
+        .unwrap_err();
     assert!(
-        matches!(err, StoreError::NonFinite(ref m) if m.contains("energy.saving")),
+        matches!(err, StoreError::NonFinite(ref m) if m.contains("progress.best_cost")),
         "{err}"
     );
     assert_eq!(
         store.job(id).await.unwrap().unwrap().state,
         JobState::Running
     );
+    assert!(store.plan_record(id).await.unwrap().is_none());
 }
 
 async fn the_energy_dashboard_view_aggregates_succeeded_jobs(store: &Store) {
@@ -266,15 +232,17 @@ async fn the_energy_dashboard_view_aggregates_succeeded_jobs(store: &Store) {
             attempt: claim.attempt,
             owner,
         };
-        assert!(store.complete(lease, &output(), 2.0).await.unwrap());
+        assert!(store.complete(lease, &output(), 2.0, None).await.unwrap());
     }
     let all = store
         .energy_aggregate(&EnergyWindow::default())
         .await
         .unwrap();
+    let energy = plan_record().result.plan.energy;
     assert_eq!(all.jobs, 2);
-    assert_eq!(all.total_energy_j, 6.0);
-    assert_eq!(all.arm_fraction, Some(1.0 / 3.0));
+    assert!((all.total_energy_j - 2.0 * energy.total_j()).abs() < 1e-9);
+    let arm_fraction = all.arm_fraction.unwrap();
+    assert!((arm_fraction - energy.arm_j / energy.total_j()).abs() < 1e-12);
     assert_eq!(all.mean_saving, None);
     let demo = EnergyWindow {
         planner: Some("other".into()),
@@ -450,7 +418,7 @@ async fn concurrent_claimers_never_take_the_same_job(store: &Store) {
                     attempt: claim.attempt,
                     owner: &owner,
                 };
-                assert!(store.complete(lease, &output(), 0.1).await.unwrap());
+                assert!(store.complete(lease, &output(), 0.1, None).await.unwrap());
                 mine.push(claim.id);
             }
             mine

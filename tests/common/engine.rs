@@ -1,17 +1,17 @@
 //! `TestEngine`: a deterministic **test double** of the planner. Its job document is
 //! `{"tasks": [[x_m, y_m], ...], "seed": 1, "iterations": 3, "sleep_ms": 0,
 //!   "panic": false, "infeasible": false, "nan": false}` (unknown fields rejected). It
-//! "plans" straight lines through the tasks, reports one progress event per iteration,
+//! "plans" straight lines through the tasks (a synthetic record of thesis case 1's job, see
+//! `tests/support/demo_engine.rs`), reports one progress event per iteration,
 //! checks the cancel token each iteration, and can be told to sleep, panic, fail or emit NaN.
 
-use super::demo_engine::straight_line_trajectory;
+use super::demo_engine::{record_of, straight_line_trajectory};
 use mmplan::jobs::engine::{
-    EnergySummary, EngineRejection, PlanContext, PlanEngine, PlanFailure, PlanOutput, Progress,
-    ValidatedJob,
+    EngineRejection, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
 };
+use mmplan::render::PlanRecord;
 use mmplan::validation::{ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 use std::time::Duration;
 
 pub const MAX_TASKS: usize = 8;
@@ -80,7 +80,7 @@ impl PlanEngine for TestEngine {
         })
     }
 
-    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanOutput, PlanFailure> {
+    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
         let doc: TestJob = serde_json::from_value(job.document.clone()).unwrap();
         for iteration in 1..=u64::from(doc.iterations) {
             if ctx.cancelled() {
@@ -104,24 +104,10 @@ impl PlanEngine for TestEngine {
                 reason: "tasks[0] cannot be reached".into(),
             });
         }
-        let mut trajectory = straight_line_trajectory(&doc.tasks, 0.25);
+        let mut record = record_of(&straight_line_trajectory(&doc.tasks, 0.25), job.seed);
         if doc.nan {
-            trajectory.samples[0].q_rad[2] = f64::NAN;
+            record.result.plan.samples[0].q[2] = f64::NAN;
         }
-        let arm_j = trajectory.duration_s() * 5.0;
-        let platform_j = trajectory.duration_s() * 40.0;
-        Ok(PlanOutput {
-            plan: json!({ "seed": job.seed, "tasks": doc.tasks.len(), "total_j": arm_j + platform_j }),
-            history: json!({ "stages": [{ "stage": "test", "best_cost": [11.0, 10.5] }] }),
-            energy: EnergySummary {
-                total_j: arm_j + platform_j,
-                arm_j,
-                platform_j,
-                benchmark_j: Some(2.0 * (arm_j + platform_j)),
-                saving: Some(0.5),
-            },
-            trajectory,
-            artifacts: Vec::new(),
-        })
+        Ok(record)
     }
 }

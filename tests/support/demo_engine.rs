@@ -8,14 +8,17 @@
 //! "iterations": 10, "iteration_ms": 50}` (unknown fields rejected).
 #![allow(dead_code)]
 
+use mmplan::dynamics::Energy;
+use mmplan::job::{Job, PlannerKind};
 use mmplan::jobs::engine::{
-    EnergySummary, EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, PlanOutput,
-    Progress, ValidatedJob,
+    EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
 };
-use mmplan::jobs::trajectory::{TrajectorySample, TrajectoryTable};
+use mmplan::planning::optimized::ConvergenceHistory;
+use mmplan::planning::{FeasibilityReport, Plan, PlanResult};
+use mmplan::render::{PlanRecord, TrajectorySample, TrajectoryTable};
+use mmplan::trajectory::{SegmentKind, SegmentSummary};
 use mmplan::validation::{FieldError, ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 use std::time::Duration;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -96,6 +99,110 @@ pub fn straight_line_trajectory(points_m: &[[f64; 2]], dt_s: f64) -> TrajectoryT
     TrajectoryTable::new(samples)
 }
 
+/// One platform move per drive of `table` (its samples of one segment index).
+fn segments_of(table: &TrajectoryTable) -> Vec<SegmentSummary> {
+    let mut segments: Vec<SegmentSummary> = Vec::new();
+    for (i, s) in table.samples.iter().enumerate() {
+        match segments.last_mut() {
+            Some(last) if last.task == s.segment as usize => {
+                last.samples[1] = i;
+                last.duration_s = s.time_s - last.start_s;
+            }
+            _ => segments.push(SegmentSummary {
+                task: s.segment as usize,
+                kind: SegmentKind::PlatformMove,
+                start_s: s.time_s,
+                duration_s: 0.0,
+                energy: Energy::default(),
+                lower_bound_j: 0.0,
+                samples: [i, i],
+            }),
+        }
+    }
+    for seg in &mut segments {
+        seg.energy = Energy {
+            arm_j: 5.0 * seg.duration_s,
+            platform_j: 40.0 * seg.duration_s,
+        };
+    }
+    segments
+}
+
+/// The job every synthetic record belongs to: thesis case 1 moved so that the platform
+/// starts at the origin, heading along x (where the straight lines start).
+pub fn record_job() -> Job {
+    let text = include_str!("../../examples/thesis-case1.json");
+    let limits = mmplan::job::JobLimits::default();
+    let mut doc = Job::from_json_str(text, &limits)
+        .expect("case 1 is valid")
+        .document();
+    let (dx, dy) = (doc.start.x_m, doc.start.y_m);
+    doc.workspace.x_min_m -= dx;
+    doc.workspace.x_max_m -= dx;
+    doc.workspace.y_min_m -= dy;
+    doc.workspace.y_max_m -= dy;
+    for o in &mut doc.obstacles {
+        o.center_m[0] -= dx;
+        o.center_m[1] -= dy;
+    }
+    for t in &mut doc.tasks {
+        t.position_m[0] -= dx;
+        t.position_m[1] -= dy;
+    }
+    doc.start.x_m = 0.0;
+    doc.start.y_m = 0.0;
+    doc.start.theta_rad = 0.0;
+    Job::from_document(doc, &limits).expect("case 1 moved is valid")
+}
+
+/// A record whose plan drives `table`; energies 5 W (arm) and 40 W (platform) over its
+/// duration, and a benchmark plan of twice the energy (a saving of one half).
+pub fn record_of(table: &TrajectoryTable, seed: u64) -> PlanRecord {
+    let job = record_job();
+    let duration_s = table.duration_s();
+    let energy = Energy {
+        arm_j: duration_s * 5.0,
+        platform_j: duration_s * 40.0,
+    };
+    let plan = Plan {
+        planner: PlannerKind::Benchmark,
+        seed,
+        solver_version: "test".into(),
+        feasible: true,
+        energy,
+        wheel_path_m: 4.0 * duration_s,
+        centre_path_m: duration_s,
+        duration_s,
+        stops: Vec::new(),
+        segments: segments_of(table),
+        feasibility: FeasibilityReport {
+            feasible: true,
+            samples_checked: table.samples.len(),
+            violations: Vec::new(),
+            min_sigma_on_task_lines: 1.0,
+            min_edge_force_n: 100.0,
+            max_task_line_deviation_m: 0.0,
+        },
+        optimization: None,
+        samples: table.to_samples(job.robot()),
+    };
+    let benchmark = Plan {
+        energy: Energy {
+            arm_j: 2.0 * energy.arm_j,
+            platform_j: 2.0 * energy.platform_j,
+        },
+        ..plan.clone()
+    };
+    PlanRecord {
+        job,
+        result: PlanResult {
+            plan,
+            history: ConvergenceHistory::default(),
+            benchmark: Some(benchmark),
+        },
+    }
+}
+
 fn invalid(field: &str, rule: impl Into<String>) -> EngineRejection {
     EngineRejection::Invalid(ValidationErrors(vec![FieldError {
         field: field.to_string(),
@@ -139,7 +246,7 @@ impl PlanEngine for DemoEngine {
         })
     }
 
-    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanOutput, PlanFailure> {
+    fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
         let doc: DemoJob = serde_json::from_value(job.document.clone())
             .map_err(|e| PlanFailure::Internal(format!("stored document: {e}")))?;
         let segments = doc.tasks.len() as u32;
@@ -158,23 +265,6 @@ impl PlanEngine for DemoEngine {
             });
         }
         let points: Vec<[f64; 2]> = doc.tasks.iter().map(|t| [t.x_m, t.y_m]).collect();
-        let trajectory = straight_line_trajectory(&points, 0.1);
-        let platform_j = 40.0 * trajectory.duration_s();
-        let arm_j = 5.0 * trajectory.duration_s();
-        let total_j = arm_j + platform_j;
-        Ok(PlanOutput {
-            plan: json!({ "planner": "demo", "seed": job.seed, "segments": segments,
-                          "energy_j": { "total": total_j, "arm": arm_j, "platform": platform_j } }),
-            history: json!({ "stages": [{ "stage": "demo", "best_cost": [100.0, 50.0] }] }),
-            energy: EnergySummary {
-                total_j,
-                arm_j,
-                platform_j,
-                benchmark_j: Some(total_j * 1.25),
-                saving: Some(0.2),
-            },
-            trajectory,
-            artifacts: Vec::new(),
-        })
+        Ok(record_of(&straight_line_trajectory(&points, 0.1), job.seed))
     }
 }

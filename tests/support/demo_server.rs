@@ -26,7 +26,7 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let engine = Arc::new(demo_engine::DemoEngine::new(cli.args.job_limits()));
-    match mmplan::config::serve_with_engine(cli.args, engine) {
+    match mmplan::app::serve_with_engine(cli.args, engine) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("demo-server: {e:#}");

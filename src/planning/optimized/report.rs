@@ -77,7 +77,7 @@ pub struct SegmentHistory {
 }
 
 /// Convergence histories of both stages.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ConvergenceHistory {
     pub stage1: Vec<HistoryEntry>,
     pub segments: Vec<SegmentHistory>,

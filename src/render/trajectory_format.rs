@@ -1,7 +1,7 @@
 //! Renderings of a [`TrajectoryTable`] for download: JSON (the table itself), CSV (header row,
 //! SI units) and the ROS `trajectory_msgs/JointTrajectory` field layout.
 
-use crate::jobs::trajectory::{TrajectorySample, TrajectoryTable};
+use super::trajectory::{TrajectorySample, TrajectoryTable};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
@@ -30,6 +30,11 @@ impl TrajectoryFormat {
             Self::Csv => "trajectory.csv",
             Self::Ros => "trajectory.ros",
         }
+    }
+
+    /// A plan's samples in this format.
+    pub fn render(self, samples: &[crate::trajectory::Sample]) -> Vec<u8> {
+        render(&TrajectoryTable::from_samples(samples), self)
     }
 
     /// The `?format=` names: `json`, `csv`, `ros`.
@@ -149,7 +154,7 @@ pub fn ros_layout(table: &TrajectoryTable) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::jobs::trajectory::sample_at;
+    use crate::render::trajectory::sample_at;
 
     fn table() -> TrajectoryTable {
         TrajectoryTable::new(vec![sample_at(0, 0.0), sample_at(1, 1.25)])

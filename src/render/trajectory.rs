@@ -6,7 +6,6 @@ use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::Sample;
-use crate::validation::Validator;
 use nalgebra::{Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +77,8 @@ impl TrajectoryTable {
 
     /// The plan's samples again, for the robot `model` the plan was made for: every stored
     /// field copied, the tool pose in the world computed by forward kinematics (3.6)–(3.9) as
-    /// when the plan was sampled, so `to_samples(from_samples(s)) == s` bit for bit.
+    /// when the plan was sampled, so `to_samples(from_samples(s)) == s` bit for bit (how
+    /// results stored as a table are read back into a plan).
     pub fn to_samples(&self, model: &RobotModel) -> Vec<Sample> {
         let mut data = RobotData::new(model);
         self.samples
@@ -104,39 +104,6 @@ impl TrajectoryTable {
                 }
             })
             .collect()
-    }
-
-    /// Check the table before it is stored: every number finite (NaN/∞ would be written as
-    /// `null`) and time non-decreasing. Paths like `samples[12].q_rad[3]`.
-    pub fn validate(&self) -> Result<(), crate::validation::ValidationErrors> {
-        let mut v = Validator::new();
-        let mut previous_time_s = f64::NEG_INFINITY;
-        for (i, s) in self.samples.iter().enumerate() {
-            let p = format!("samples[{i}]");
-            if v.finite(format!("{p}.time_s"), s.time_s) {
-                v.check(
-                    s.time_s >= previous_time_s,
-                    format!("{p}.time_s"),
-                    "must not decrease",
-                );
-                previous_time_s = s.time_s;
-            }
-            v.all_finite(&format!("{p}.platform_pose_world"), &s.platform_pose_world);
-            v.all_finite(
-                &format!("{p}.platform_velocity_world"),
-                &s.platform_velocity_world,
-            );
-            v.all_finite(
-                &format!("{p}.platform_acceleration_world"),
-                &s.platform_acceleration_world,
-            );
-            v.all_finite(&format!("{p}.q_rad"), &s.q_rad);
-            v.all_finite(&format!("{p}.qd_rad_s"), &s.qd_rad_s);
-            v.all_finite(&format!("{p}.qdd_rad_s2"), &s.qdd_rad_s2);
-            v.finite(format!("{p}.power_arm_w"), s.power_arm_w);
-            v.finite(format!("{p}.power_platform_w"), s.power_platform_w);
-        }
-        v.finish(())
     }
 
     /// Duration of the whole trajectory [s] (0 when empty).
@@ -169,34 +136,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_finite_table_in_time_order_is_valid() {
-        let t = TrajectoryTable::new(vec![sample_at(0, 0.0), sample_at(0, 0.5)]);
-        assert!(t.validate().is_ok());
+    fn the_duration_runs_from_the_first_to_the_last_sample() {
+        let t = TrajectoryTable::new(vec![sample_at(0, 0.25), sample_at(0, 0.75)]);
         assert_eq!(t.duration_s(), 0.5);
-    }
-
-    #[test]
-    fn nan_and_time_going_back_are_named_by_path() {
-        let mut late = sample_at(0, 1.0);
-        late.q_rad[3] = f64::NAN;
-        let t = TrajectoryTable::new(vec![late, sample_at(1, 0.5)]);
-        let err = t.validate().unwrap_err().to_string();
-        assert!(err.contains("samples[0].q_rad[3]: must be finite"), "{err}");
-        assert!(
-            err.contains("samples[1].time_s: must not decrease"),
-            "{err}"
-        );
+        assert_eq!(TrajectoryTable::new(Vec::new()).duration_s(), 0.0);
     }
 
     #[test]
     fn a_plans_samples_come_back_bit_for_bit_from_its_table() {
         let text = include_str!("../../examples/thesis-case1.json");
-        let job = crate::cli::plan::parse_job_with_overrides(
-            text,
-            Some(crate::job::PlannerKind::Benchmark),
-            None,
-        )
-        .unwrap();
+        let job = crate::job::Job::from_json_str(text, &crate::job::JobLimits::default()).unwrap();
         let plan = crate::planning::plan_benchmark(&job).unwrap();
         let table = TrajectoryTable::from_samples(&plan.samples);
         assert_eq!(table.samples.len(), plan.samples.len());

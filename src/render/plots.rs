@@ -1,0 +1,106 @@
+//! The plots of a finished plan (`GET /v1/jobs/{id}/plots/{name}`):
+//!
+//! - [`TOP_VIEW_SVG`]: the workspace from above with the footprint at every stop (Figure 5.4);
+//! - [`ENERGY_SVG`]: cumulative energy over time, arm vs platform; an optimizer plan is drawn
+//!   next to the benchmark plan it is compared with (Figures 5.5–5.6), a benchmark plan alone;
+//! - [`CONVERGENCE_SVG`]: optimizer plans only (Figures 5.3, 5.9) — the benchmark planner
+//!   runs no optimization.
+//!
+//! A plot that cannot be drawn is an error of that plot alone: the plan and trajectory, which
+//! the robot needs, are served regardless.
+
+use super::record::PlanRecord;
+use crate::job::PlannerKind;
+use crate::plots::{PlotError, convergence, energy_over_time, top_view};
+
+/// Top view of the workspace, stops and paths.
+pub const TOP_VIEW_SVG: &str = "top-view.svg";
+/// Cumulative energy over time.
+pub const ENERGY_SVG: &str = "energy.svg";
+/// Optimizer convergence per stage and segment.
+pub const CONVERGENCE_SVG: &str = "convergence.svg";
+/// Every plot a job may have, in the order the dashboard shows them.
+pub const PLOTS: [&str; 3] = [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG];
+/// Media type of the plots.
+pub const SVG_MEDIA_TYPE: &str = "image/svg+xml";
+
+/// Whether the plan of `record` has the plot `name` (one of [`PLOTS`]).
+pub fn has_plot(record: &PlanRecord, name: &str) -> bool {
+    match name {
+        TOP_VIEW_SVG | ENERGY_SVG => true,
+        CONVERGENCE_SVG => record.result.plan.planner == PlannerKind::Optimized,
+        _ => false,
+    }
+}
+
+/// The SVG of plot `name`, or `None` when the plan has no such plot.
+pub fn plot(record: &PlanRecord, name: &str) -> Option<Result<String, PlotError>> {
+    if !has_plot(record, name) {
+        return None;
+    }
+    let result = &record.result;
+    Some(match name {
+        TOP_VIEW_SVG => top_view(&record.job, &result.plan),
+        ENERGY_SVG => match (result.plan.planner, &result.benchmark) {
+            (PlannerKind::Optimized, Some(benchmark)) => {
+                energy_over_time(&[("benchmark", benchmark), ("optimized", &result.plan)])
+            }
+            (PlannerKind::Optimized, None) => energy_over_time(&[("optimized", &result.plan)]),
+            (PlannerKind::Benchmark, _) => energy_over_time(&[("benchmark", &result.plan)]),
+        },
+        _ => convergence(&result.history),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::{Job, JobLimits};
+    use crate::planning::PlanControl;
+
+    fn case1(kind: PlannerKind, max_iterations: u32) -> PlanRecord {
+        let text = include_str!("../../examples/thesis-case1.json");
+        let mut document = Job::from_json_str(text, &JobLimits::default())
+            .unwrap()
+            .document();
+        document.planner.kind = kind;
+        document.planner.max_iterations = max_iterations;
+        let job = Job::from_document(document, &JobLimits::default()).unwrap();
+        let result = crate::planning::plan(&job, PlanControl::default()).unwrap();
+        PlanRecord { job, result }
+    }
+
+    fn is_svg(svg: &str) {
+        roxmltree::Document::parse(svg).unwrap();
+    }
+
+    #[test]
+    fn a_benchmark_plan_has_a_top_view_and_an_energy_plot_but_no_convergence() {
+        let record = case1(PlannerKind::Benchmark, 400);
+        for name in [TOP_VIEW_SVG, ENERGY_SVG] {
+            is_svg(&plot(&record, name).unwrap().unwrap());
+        }
+        assert!(plot(&record, CONVERGENCE_SVG).is_none());
+        assert!(plot(&record, "other.svg").is_none());
+    }
+
+    #[test]
+    fn an_optimizer_plan_has_all_three_plots_and_draws_its_benchmark_beside_it() {
+        let record = case1(PlannerKind::Optimized, 5);
+        assert!(record.result.benchmark.is_some());
+        for name in PLOTS {
+            is_svg(&plot(&record, name).unwrap().unwrap());
+        }
+        let energy = plot(&record, ENERGY_SVG).unwrap().unwrap();
+        assert!(energy.contains("benchmark") && energy.contains("optimized"));
+    }
+
+    #[test]
+    fn plots_are_deterministic() {
+        let record = case1(PlannerKind::Benchmark, 400);
+        assert_eq!(
+            plot(&record, TOP_VIEW_SVG).unwrap(),
+            plot(&record, TOP_VIEW_SVG).unwrap()
+        );
+    }
+}
