@@ -34,7 +34,7 @@ enum Command {
     /// Run the planning service (HTTP API, job queue, SQLite storage).
     Serve(mmplan::config::ServeArgs),
     /// Access-control helpers: `token hash` prints the SHA-256 of a token read on stdin.
-    Token(mmplan::cli::token::TokenArgs),
+    Token(mmplan::auth::command::TokenArgs),
 }
 
 fn load_model(path: Option<&std::path::Path>) -> Result<RobotModel, String> {
@@ -70,7 +70,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => mmplan::cli::plan::run(&args),
         Command::Reproduce(args) => mmplan::cli::reproduce::run(&args),
         Command::Token(args) => {
-            mmplan::cli::token::run(&args, std::io::stdin().lock(), std::io::stdout().lock())
+            mmplan::auth::command::run(&args, std::io::stdin().lock(), std::io::stdout().lock())
         }
     };
     match result {

@@ -6,6 +6,7 @@
 //! Roles: `submit` may submit and cancel jobs and read its own jobs and their results; `read`
 //! may read everything but change nothing; `admin` may do everything.
 
+pub mod command;
 pub mod mode;
 pub mod rate_limit;
 pub mod tokens;

@@ -1,7 +1,7 @@
-//! Command-line front ends. Each subcommand lives in its own module; `main.rs` only parses
+//! Command-line front ends of the planning core (`mmplan model`, `plan`, `reproduce`; `serve`
+//! and `token` belong to the service, in `app` and `auth::command`). `main.rs` only parses
 //! arguments and dispatches.
 
 pub mod model;
 pub mod plan;
 pub mod reproduce;
-pub mod token;

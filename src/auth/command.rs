@@ -3,7 +3,7 @@
 //! environment variables. With `--name` and `--role` it prints the whole inline entry for
 //! `MMPLAN_TOKENS` (`name:role:sha256hex`).
 
-use crate::auth::{Role, hash_token};
+use super::{Role, hash_token};
 use clap::{Args, Subcommand, ValueEnum};
 use std::io::{Read, Write};
 
