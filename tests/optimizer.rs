@@ -298,7 +298,7 @@ fn cancelling_from_the_observer_stops_within_one_iteration() {
         .cancel_token(token)
         .observer(move |e: &HistoryEntry| {
             if e.iteration == 3 {
-                t.cancel();
+                t.cancel(CancelReason::User);
             }
         })
         .run()

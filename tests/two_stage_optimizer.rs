@@ -65,7 +65,7 @@ fn the_same_job_and_seed_give_a_bit_identical_plan_with_one_or_two_threads() {
 fn cancellation_stops_the_optimizer() {
     let job = load(2, 400, InitialChoice::Fixed);
     let token = mmplan::optimize::CancelToken::new();
-    token.cancel();
+    token.cancel(mmplan::optimize::CancelReason::User);
     let control = PlanControl {
         cancel: Some(&token),
         progress: None,

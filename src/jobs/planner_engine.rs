@@ -115,20 +115,27 @@ struct Bridge<'a> {
 
 impl ProgressSink for Bridge<'_> {
     fn report(&self, p: &crate::planning::Progress) {
-        if self.ctx.cancelled() {
-            self.token.cancel();
+        if let Some(reason) = self.ctx.cancel_token().reason() {
+            self.token.cancel(match reason {
+                super::engine::CancelReason::User => crate::optimize::CancelReason::User,
+                super::engine::CancelReason::TimeBudget => {
+                    crate::optimize::CancelReason::TimeBudget
+                }
+                super::engine::CancelReason::Shutdown => crate::optimize::CancelReason::Shutdown,
+                super::engine::CancelReason::LeaseLost => crate::optimize::CancelReason::LeaseLost,
+            });
         }
-        let stage = if p.stage == 1 {
-            "stop_optimization"
-        } else {
-            "segment_optimization"
+        let stage = match p.stage {
+            crate::planning::Stage::Planning => "planning",
+            crate::planning::Stage::StopOptimization => "stop_optimization",
+            crate::planning::Stage::SegmentOptimization => "segment_optimization",
         };
         self.ctx.report(Progress {
             stage: stage.into(),
-            segment: (p.stage == 2).then_some(p.segment as u32 + 1),
-            segments: (p.stage == 2).then_some(p.segments as u32),
+            segment: p.segment,
+            segments: p.segments,
             iteration: p.iteration,
-            best_cost: (!p.penalized && p.best_cost.is_finite()).then_some(p.best_cost),
+            best_cost: p.best_cost,
             evaluations: p.evaluations,
         });
     }

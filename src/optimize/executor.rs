@@ -6,6 +6,7 @@
 //! convergence, then the cap, then the deadline. Time only decides *when* to stop, never what
 //! is searched, so a run that is not cut by its deadline is bit-identical on any machine.
 
+use super::cancel::CancelToken;
 use super::config::InitialSolution;
 use super::error::OptimizeError;
 use super::evaluation::Evaluation;
@@ -13,7 +14,7 @@ use super::observer::{HistoryEntry, HistoryRecorder, Observer};
 use super::problem::Problem;
 use super::rng::StreamKey;
 use super::solver::{GeneticSolver, IterationReport};
-use super::termination::{CancelToken, ExecutorConfig, TerminationReason};
+use super::termination::{ExecutorConfig, TerminationReason};
 use super::variables::Candidate;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;

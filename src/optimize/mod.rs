@@ -39,6 +39,7 @@
 //! ```
 
 mod breed;
+mod cancel;
 mod config;
 mod error;
 mod evaluation;
@@ -54,6 +55,7 @@ mod termination;
 mod variables;
 mod variation;
 
+pub use cancel::{CancelReason, CancelToken};
 pub use config::{
     DEFAULT_VARIABLES_PER_VARIATION, DEFAULT_VARIATION_FRACTION, InitialSolution, SolverConfig,
 };
@@ -70,9 +72,7 @@ pub use rng::{
     unit_f64,
 };
 pub use solver::{GeneticSolver, IterationReport};
-pub use termination::{
-    CancelToken, DEFAULT_N_MAX, DEFAULT_N_STOP, ExecutorConfig, TerminationReason,
-};
+pub use termination::{DEFAULT_N_MAX, DEFAULT_N_STOP, ExecutorConfig, TerminationReason};
 pub use variables::{Candidate, SearchBounds, VariableSpec, check_variables, fill_values};
 pub use variation::{StepDistribution, VariationContext, clamp_offset, variation_step, vary};
 

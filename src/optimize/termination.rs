@@ -1,8 +1,6 @@
-//! Why a run stopped, the cooperative cancellation token, and the stopping parameters.
+//! Why a run stopped, and the stopping parameters.
 
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// Why the executor stopped. Check [`crate::optimize::OptimizationResult::is_feasible`] for
@@ -20,25 +18,6 @@ pub enum TerminationReason {
     TimeBudget,
     /// The cancellation token was set (checked once per iteration, before it starts).
     Cancelled,
-}
-
-/// A cheap, clonable cancellation flag shared between the job owner and the executor.
-#[derive(Debug, Clone, Default)]
-pub struct CancelToken(Arc<AtomicBool>);
-
-impl CancelToken {
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Ask the run to stop; it does so before its next iteration.
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::Release);
-    }
-
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::Acquire)
-    }
 }
 
 /// Default iteration cap. The thesis leaves `n_max` open (NOTES "left open").
@@ -70,15 +49,6 @@ impl Default for ExecutorConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_cancelled_token_is_seen_by_every_clone() {
-        let a = CancelToken::new();
-        let b = a.clone();
-        assert!(!b.is_cancelled());
-        a.cancel();
-        assert!(b.is_cancelled());
-    }
 
     #[test]
     fn the_default_stopping_criterion_is_the_thesis_40_iterations() {

@@ -3,6 +3,7 @@
 
 mod assemble;
 mod benchmark;
+mod control;
 mod feasibility;
 pub mod optimized;
 mod plan;
@@ -10,8 +11,9 @@ mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
+pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use feasibility::{Check, FeasibilityReport, Violation, check_samples};
-pub use optimized::{OptimizedPlan, PlanControl, Progress, ProgressSink, plan_optimized};
+pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use stops::{
     TaskConfiguration, TaskConfigurationError, check_task_line, choose_task_configuration,

@@ -17,13 +17,14 @@ pub use report::{
 pub use stage1::{Stage1, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
 
+use super::control::{PlanControl, Progress};
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
 use crate::optimize::{
-    CancelToken, Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution,
-    OptimizationResult, SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
+    Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution, OptimizationResult,
+    SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
 };
 use crate::trajectory::{
     QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, platform_move_duration_s,
@@ -31,33 +32,6 @@ use crate::trajectory::{
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
-
-/// Where the optimizer is, for progress displays and job status.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Progress {
-    /// 1 or 2.
-    pub stage: u8,
-    /// Segment index (stage 2) and the number of segments; 0 of 1 in stage 1.
-    pub segment: usize,
-    pub segments: usize,
-    pub iteration: u64,
-    pub best_cost: f64,
-    pub penalized: bool,
-    /// Evaluations so far in this run (stage 1, or this segment's run in stage 2).
-    pub evaluations: u64,
-}
-
-/// Receives progress reports (from several threads in stage 2).
-pub trait ProgressSink: Sync {
-    fn report(&self, progress: &Progress);
-}
-
-/// Cancellation and progress for a run.
-#[derive(Default, Clone, Copy)]
-pub struct PlanControl<'a> {
-    pub cancel: Option<&'a CancelToken>,
-    pub progress: Option<&'a dyn ProgressSink>,
-}
 
 /// A plan with its convergence histories.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,19 +96,7 @@ fn run_stage1(
         initial,
         executor_config(job, budget),
         control,
-        |e| {
-            if let Some(p) = control.progress {
-                p.report(&Progress {
-                    stage: 1,
-                    segment: 0,
-                    segments: 1,
-                    iteration: e.iteration,
-                    best_cost: e.best_cost,
-                    penalized: e.penalized,
-                    evaluations: e.evaluations,
-                });
-            }
-        },
+        |e| control.report(&Progress::stop_optimization(e)),
     )?;
     Ok((problem.decode(&result.best_x), result))
 }
@@ -273,19 +235,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
                     initial,
                     executor_config(job, remaining),
                     control,
-                    |e| {
-                        if let Some(p) = control.progress {
-                            p.report(&Progress {
-                                stage: 2,
-                                segment: k,
-                                segments: n,
-                                iteration: e.iteration,
-                                best_cost: e.best_cost,
-                                penalized: e.penalized,
-                                evaluations: e.evaluations,
-                            });
-                        }
-                    },
+                    |e| control.report(&Progress::segment_optimization(e, k, n)),
                 )?;
                 let best = problem.decode(&result.best_x);
                 let first = result.history.iter().find(|e| !e.penalized);
@@ -319,6 +269,9 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         segments.push(s);
         reports.push(r);
         histories.push(h);
+    }
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
     }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
     let benchmark_plan = plan_benchmark(job).ok().filter(|b| b.feasible);
