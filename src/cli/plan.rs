@@ -1,8 +1,9 @@
 //! `mmplan plan JOB.json`: plan a job file and print a summary table (or `--json`), writing
 //! the full plan with `-o`.
 
-use crate::job::{Job, JobLimits, PlannerKind};
-use crate::planning::{Plan, plan_benchmark};
+use crate::job::{InitialSolution, Job, JobLimits, PlannerKind};
+use crate::planning::optimized::ConvergenceHistory;
+use crate::planning::{Plan, PlanControl, plan};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -54,8 +55,16 @@ impl From<PlannerChoice> for PlannerKind {
     }
 }
 
-/// Parse and validate a job document, first overriding its planner kind and seed (the
-/// overridden document goes through the same validation).
+impl From<InitialChoice> for InitialSolution {
+    fn from(c: InitialChoice) -> Self {
+        match c {
+            InitialChoice::Fixed => InitialSolution::Fixed,
+            InitialChoice::Random => InitialSolution::Random,
+        }
+    }
+}
+
+/// Parse and validate a job document, then override its planner kind and seed.
 pub fn parse_job_with_overrides(
     text: &str,
     planner: Option<PlannerKind>,
@@ -79,40 +88,27 @@ pub struct Overrides {
     pub initial: Option<InitialChoice>,
 }
 
+impl Overrides {
+    /// The job with these overrides applied to its planner options.
+    pub fn apply(&self, job: Job) -> Result<Job, String> {
+        let mut options = *job.planner();
+        if let Some(kind) = self.planner {
+            options = options.with_kind(kind);
+        }
+        if let Some(seed) = self.seed {
+            options = options.with_seed(seed);
+        }
+        if let Some(initial) = self.initial {
+            options = options.with_initial(initial.into());
+        }
+        job.with_planner(options).map_err(|e| e.to_string())
+    }
+}
+
 /// Parse and validate a job document with `overrides` applied to its planner options.
 pub fn parse_job_with(text: &str, overrides: &Overrides) -> Result<Job, String> {
-    let Overrides {
-        planner,
-        seed,
-        initial,
-    } = *overrides;
-    let mut doc: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
-    if planner.is_some() || seed.is_some() || initial.is_some() {
-        let obj = doc
-            .as_object_mut()
-            .ok_or("the job document must be a JSON object")?;
-        let p = obj
-            .entry("planner")
-            .or_insert_with(|| serde_json::json!({}));
-        let p = p.as_object_mut().ok_or("planner: must be an object")?;
-        if let Some(kind) = planner {
-            p.insert(
-                "kind".into(),
-                serde_json::to_value(kind).map_err(|e| e.to_string())?,
-            );
-        }
-        if let Some(seed) = seed {
-            p.insert("seed".into(), seed.into());
-        }
-        if let Some(initial) = initial {
-            let name = match initial {
-                InitialChoice::Fixed => "fixed",
-                InitialChoice::Random => "random",
-            };
-            p.insert("initial".into(), name.into());
-        }
-    }
-    Job::from_json_str(&doc.to_string(), &JobLimits::default()).map_err(|e| e.to_string())
+    let job = Job::from_json_str(text, &JobLimits::default()).map_err(|e| e.to_string())?;
+    overrides.apply(job)
 }
 
 /// Load and validate a job file, applying command-line overrides.
@@ -133,17 +129,12 @@ pub fn plan_job(job: &Job) -> Result<Plan, String> {
 }
 
 /// Plan a job; the optimizer also returns its convergence histories.
-pub fn plan_job_with_history(
-    job: &Job,
-) -> Result<(Plan, Option<crate::planning::optimized::ConvergenceHistory>), String> {
-    match job.planner().kind() {
-        PlannerKind::Benchmark => plan_benchmark(job)
-            .map(|p| (p, None))
-            .map_err(|e| e.to_string()),
-        PlannerKind::Optimized => crate::planning::plan_optimized(job, Default::default())
-            .map(|o| (o.plan, Some(o.history)))
-            .map_err(|e| e.to_string()),
-    }
+pub fn plan_job_with_history(job: &Job) -> Result<(Plan, Option<ConvergenceHistory>), String> {
+    let result = plan(job, PlanControl::default()).map_err(|e| e.to_string())?;
+    Ok(match job.planner().kind() {
+        PlannerKind::Benchmark => (result.plan, None),
+        PlannerKind::Optimized => (result.plan, Some(result.history)),
+    })
 }
 
 /// The human-readable summary table.
@@ -209,6 +200,7 @@ pub fn run(args: &PlanArgs) -> Result<(), String> {
     let job = load_job(args)?;
     let (plan, history) = plan_job_with_history(&job)?;
     if let Some(path) = &args.history {
+        // `null` for the benchmark planner, which keeps no history.
         let text = serde_json::to_string(&history).map_err(|e| e.to_string())?;
         std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     }

@@ -3,8 +3,8 @@
 //! random initial solutions) — with our numbers beside the thesis'.
 
 use super::plan::{InitialChoice, Overrides, parse_job_with};
-use crate::job::PlannerKind;
-use crate::planning::{Plan, PlanControl, plan_benchmark, plan_optimized};
+use crate::job::{Job, PlannerKind, Stage1Cost};
+use crate::planning::{Plan, PlanControl, plan};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -59,23 +59,32 @@ fn load(
     case: u32,
     planner: PlannerKind,
     initial: InitialChoice,
-) -> Result<crate::job::Job, String> {
+) -> Result<Job, String> {
     let path = args.cases.join(format!("thesis-case{case}.json"));
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    if args.no_speed_shaping {
-        doc["planner"]["speed_shaping"] = false.into();
-    }
-    if args.stage1_cost == Stage1CostChoice::Energy {
-        doc["planner"]["stage1_cost"] = "energy".into();
-    }
     let overrides = Overrides {
         planner: Some(planner),
         seed: Some(args.seed),
         initial: Some(initial),
     };
-    parse_job_with(&doc.to_string(), &overrides).map_err(|e| format!("{}: {e}", path.display()))
+    let job = parse_job_with(&text, &overrides).map_err(|e| format!("{}: {e}", path.display()))?;
+    let stage1_cost = match args.stage1_cost {
+        Stage1CostChoice::PathLength => job.planner().stage1_cost(),
+        Stage1CostChoice::Energy => Stage1Cost::Energy,
+    };
+    let options = job
+        .planner()
+        .with_speed_shaping(job.planner().speed_shaping() && !args.no_speed_shaping)
+        .with_stage1_cost(stage1_cost);
+    job.with_planner(options)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Plan case `case` of the thesis.
+fn plan_case(job: &Job, case: u32) -> Result<Plan, String> {
+    plan(job, PlanControl::default())
+        .map(|r| r.plan)
+        .map_err(|e| format!("case {case}: {e}"))
 }
 
 fn initial_energy(plan: &Plan) -> Option<f64> {
@@ -103,31 +112,20 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
     let mut random: Vec<(u32, Plan)> = Vec::new();
     for case in 1..=6u32 {
         bar.set_message(format!("case {case}"));
-        let plan = if case == 1 || case == 4 {
-            plan_benchmark(&load(
-                args,
-                case,
-                PlannerKind::Benchmark,
-                InitialChoice::Fixed,
-            )?)
-            .map_err(|e| e.to_string())?
+        // Cases 1 and 4 are the benchmarks of Table 5.4.
+        let planner = if case == 1 || case == 4 {
+            PlannerKind::Benchmark
         } else {
-            plan_optimized(
-                &load(args, case, PlannerKind::Optimized, InitialChoice::Fixed)?,
-                PlanControl::default(),
-            )
-            .map_err(|e| format!("case {case}: {e}"))?
-            .plan
+            PlannerKind::Optimized
         };
+        let plan = plan_case(&load(args, case, planner, InitialChoice::Fixed)?, case)?;
         plans.push(plan);
         bar.inc(1);
     }
     for case in [2u32, 3, 5, 6] {
         bar.set_message(format!("case {case}, random initial"));
         let job = load(args, case, PlannerKind::Optimized, InitialChoice::Random)?;
-        let plan = plan_optimized(&job, PlanControl::default())
-            .map_err(|e| format!("case {case}: {e}"))?
-            .plan;
+        let plan = plan_case(&job, case)?;
         random.push((case, plan));
         bar.inc(1);
     }

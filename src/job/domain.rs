@@ -259,6 +259,34 @@ impl PlannerOptions {
     pub fn speed_shaping(&self) -> bool {
         self.speed_shaping
     }
+
+    // Options every value of which is valid, so that they can be set without validation.
+
+    /// The same options with planner `kind`.
+    pub fn with_kind(mut self, kind: PlannerKind) -> Self {
+        self.kind = kind;
+        self
+    }
+    /// The same options with `seed`.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// The same options with the initial solution `initial`.
+    pub fn with_initial(mut self, initial: InitialSolution) -> Self {
+        self.initial = initial;
+        self
+    }
+    /// The same options with speed shaping on or off.
+    pub fn with_speed_shaping(mut self, speed_shaping: bool) -> Self {
+        self.speed_shaping = speed_shaping;
+        self
+    }
+    /// The same options with stage-1 cost `cost`.
+    pub fn with_stage1_cost(mut self, cost: Stage1Cost) -> Self {
+        self.stage1_cost = cost;
+        self
+    }
 }
 
 impl Default for PlannerOptions {

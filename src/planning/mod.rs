@@ -7,6 +7,7 @@ mod control;
 mod feasibility;
 pub mod optimized;
 mod plan;
+mod planner;
 mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
@@ -15,6 +16,7 @@ pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use feasibility::{Check, FeasibilityReport, Violation, check_samples};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
+pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
 pub use stops::{
     TaskConfiguration, TaskConfigurationError, check_task_line, choose_task_configuration,
     task_arm_segments,

@@ -18,8 +18,9 @@ pub use stage1::{Stage1, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
 
 use super::control::{PlanControl, Progress};
+use super::planner::{PlanResult, energy_saving};
 use super::stops::arm_segments_at_stop;
-use super::{Plan, PlanError, assemble_plan, plan_benchmark};
+use super::{PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
 use crate::optimize::{
@@ -33,15 +34,8 @@ use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-/// A plan with its convergence histories.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OptimizedPlan {
-    pub plan: Plan,
-    pub history: ConvergenceHistory,
-    /// The benchmark plan of the same job that the saving is measured against (`None` when
-    /// the benchmark planner found no feasible plan).
-    pub benchmark: Option<Plan>,
-}
+/// The result of [`plan_optimized`].
+pub type OptimizedPlan = PlanResult;
 
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
     ExecutorConfig {
@@ -288,11 +282,11 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         },
         segments: reports,
         benchmark_energy_j: benchmark,
-        saving: benchmark.map(|b| (b - total) / b),
+        saving: benchmark.map(|b| energy_saving(b, total)),
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
     });
-    Ok(OptimizedPlan {
+    Ok(PlanResult {
         plan,
         history: ConvergenceHistory {
             stage1: stage1.history,

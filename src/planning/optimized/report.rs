@@ -76,8 +76,8 @@ pub struct SegmentHistory {
     pub entries: Vec<HistoryEntry>,
 }
 
-/// Convergence histories of both stages.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Convergence histories of both stages (empty by default).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ConvergenceHistory {
     pub stage1: Vec<HistoryEntry>,
     pub segments: Vec<SegmentHistory>,

@@ -1,0 +1,133 @@
+//! One entry point for every planner: [`plan`] runs the planner a job names and hands back
+//! the plan with what the planner records beside it.
+
+use super::control::{PlanControl, Progress};
+use super::optimized::{ConvergenceHistory, plan_optimized};
+use super::{Plan, PlanError, plan_benchmark};
+use crate::job::{Job, PlannerKind};
+
+/// A planned job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanResult {
+    pub plan: Plan,
+    /// The optimizer's convergence histories per stage and segment; empty for the benchmark
+    /// planner.
+    pub history: ConvergenceHistory,
+    /// Optimizer jobs: the benchmark plan of the same job that the saving is measured
+    /// against (`None` when the benchmark planner found no feasible plan, and for benchmark
+    /// jobs).
+    pub benchmark: Option<Plan>,
+}
+
+/// An optimized plan against the benchmark plan of the same job.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchmarkComparison {
+    /// Total energy of the benchmark plan [J].
+    pub benchmark_j: f64,
+    /// Total energy of the plan [J].
+    pub plan_j: f64,
+    /// `(benchmark − plan) / benchmark`.
+    pub saving: f64,
+}
+
+/// The fraction of `benchmark_j` saved by a plan of `plan_j` [J].
+pub fn energy_saving(benchmark_j: f64, plan_j: f64) -> f64 {
+    (benchmark_j - plan_j) / benchmark_j
+}
+
+impl PlanResult {
+    /// The plan against its benchmark; `None` without a (feasible) benchmark plan.
+    pub fn benchmark_comparison(&self) -> Option<BenchmarkComparison> {
+        let benchmark_j = self.benchmark.as_ref()?.energy.total_j();
+        let plan_j = self.plan.energy.total_j();
+        Some(BenchmarkComparison {
+            benchmark_j,
+            plan_j,
+            saving: energy_saving(benchmark_j, plan_j),
+        })
+    }
+}
+
+/// Plan `job` with the planner it names: the benchmark planner (5.1) or the two-stage
+/// optimizer (Chapter 4). Reports [`super::Stage::Planning`] first; a job cancelled before
+/// it starts, or while the optimizer runs, ends in [`PlanError::Cancelled`].
+pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError> {
+    control.report(&Progress::default());
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
+    }
+    match job.planner().kind() {
+        PlannerKind::Benchmark => Ok(PlanResult {
+            plan: plan_benchmark(job)?,
+            history: ConvergenceHistory::default(),
+            benchmark: None,
+        }),
+        PlannerKind::Optimized => plan_optimized(job, control),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::{CancelReason, CancelToken};
+    use crate::planning::{ProgressSink, Stage};
+    use std::sync::Mutex;
+
+    fn case1() -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(path).unwrap();
+        Job::from_json_str(&text, &crate::job::JobLimits::default()).unwrap()
+    }
+
+    struct Recorder(Mutex<Vec<Progress>>);
+    impl ProgressSink for Recorder {
+        fn report(&self, progress: &Progress) {
+            self.0.lock().unwrap().push(progress.clone());
+        }
+    }
+
+    #[test]
+    fn a_benchmark_job_is_planned_by_the_benchmark_planner_without_history() {
+        let job = case1();
+        assert_eq!(job.planner().kind(), PlannerKind::Benchmark);
+        let sink = Recorder(Mutex::new(Vec::new()));
+        let control = PlanControl {
+            cancel: None,
+            progress: Some(&sink),
+        };
+        let result = plan(&job, control).unwrap();
+        assert_eq!(result.plan, plan_benchmark(&job).unwrap());
+        assert_eq!(result.history, ConvergenceHistory::default());
+        assert_eq!(result.benchmark, None);
+        assert_eq!(result.benchmark_comparison(), None);
+        let seen = sink.0.into_inner().unwrap();
+        assert_eq!(seen.len(), 1);
+        assert_eq!(seen[0].stage, Stage::Planning);
+    }
+
+    #[test]
+    fn a_job_cancelled_before_it_starts_is_not_planned() {
+        let token = CancelToken::new();
+        token.cancel(CancelReason::Shutdown);
+        let control = PlanControl {
+            cancel: Some(&token),
+            progress: None,
+        };
+        assert_eq!(plan(&case1(), control), Err(PlanError::Cancelled));
+    }
+
+    #[test]
+    fn the_comparison_measures_the_saving_against_the_benchmark_plan() {
+        let job = case1();
+        let benchmark = plan_benchmark(&job).unwrap();
+        let result = PlanResult {
+            plan: benchmark.clone(),
+            history: ConvergenceHistory::default(),
+            benchmark: Some(benchmark),
+        };
+        let c = result.benchmark_comparison().unwrap();
+        assert_eq!(c.benchmark_j, c.plan_j);
+        assert_eq!(c.saving, 0.0);
+        assert_eq!(energy_saving(200.0, 150.0), 0.25);
+    }
+}
