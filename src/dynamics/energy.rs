@@ -1,6 +1,7 @@
 //! Power without regeneration and its integral over a sampled trajectory (4.32)–(4.42).
 
 use super::rnea::Coords;
+use crate::robot::N_JOINTS;
 
 /// Signed mechanical power of each actuator group: `[F·ṙ, τ_z θ̇, τ_1 q̇_1 .. τ_6 q̇_6]` [W].
 pub type PowerTerms = [f64; 8];
@@ -11,7 +12,7 @@ pub fn power_terms(tau: &Coords, qd: &Coords) -> PowerTerms {
     let mut p = [0.0; 8];
     p[0] = tau[0] * qd[0] + tau[1] * qd[1];
     p[1] = tau[2] * qd[2];
-    for i in 0..6 {
+    for i in 0..N_JOINTS {
         p[2 + i] = tau[3 + i] * qd[3 + i];
     }
     p

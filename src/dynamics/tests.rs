@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::kinematics::forward_kinematics;
-use crate::robot::RobotModel;
+use crate::robot::{N_JOINTS, RobotModel};
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use std::f64::consts::FRAC_PI_2;
@@ -66,7 +66,7 @@ fn mechanical_energy(model: &RobotModel, t: f64) -> f64 {
             d.world_from_platform * nalgebra::Point3::from(model.platform.com_in_platform),
             d.world_from_platform.rotation,
         )];
-        for j in 0..6 {
+        for j in 0..N_JOINTS {
             let f = d.world_from_frame[j + 1];
             bodies.push((
                 f * nalgebra::Point3::from(model.bodies[j].com_in_body),
@@ -180,7 +180,7 @@ fn at_rest_each_pair_of_opposite_edges_carries_the_total_weight() {
         let mut d = model.create_data();
         forward_kinematics(&model, &mut d, &Vector3::zeros(), &q);
         let mut moment_x = 0.0; // Σ m · x_com in the platform frame
-        for j in 0..6 {
+        for j in 0..N_JOINTS {
             let p = d.world_from_frame[j + 1] * nalgebra::Point3::from(model.bodies[j].com_in_body);
             moment_x += model.bodies[j].mass_kg * p.x;
         }

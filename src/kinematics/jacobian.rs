@@ -89,7 +89,7 @@ mod tests {
     fn numeric_jacobian(model: &RobotModel, q: &Vector6<f64>) -> Matrix6<f64> {
         let h = 1e-6;
         let mut j = Matrix6::zeros();
-        for i in 0..6 {
+        for i in 0..N_JOINTS {
             let mut qp = *q;
             let mut qm = *q;
             qp[i] += h;

@@ -6,6 +6,7 @@ use crate::collision::CollisionWorld;
 use crate::dynamics::Energy;
 use crate::job::{Job, PlannerKind};
 use crate::kinematics::inverse_kinematics;
+use crate::robot::N_JOINTS;
 use crate::trajectory::{
     Sample, SegmentKind, SegmentMotion, SegmentStart, SegmentSummary, sample_segment,
 };
@@ -54,7 +55,7 @@ fn arm_potential_j(
     q: &nalgebra::Vector6<f64>,
 ) -> f64 {
     crate::kinematics::forward_kinematics(model, data, platform, q);
-    (0..6)
+    (0..N_JOINTS)
         .map(|j| {
             let b = &model.bodies[j];
             let z = (data.world_from_frame[j + 1] * nalgebra::Point3::from(b.com_in_body)).z;
@@ -169,7 +170,7 @@ pub fn assemble_plan(
                     .and_then(|sols| {
                         sols.iter()
                             .find(|x| {
-                                (0..6)
+                                (0..N_JOINTS)
                                     .all(|i| crate::math::wrap_pi(x.q[i] - q_start[i]).abs() < 1e-6)
                             })
                             .map(|x| x.branch)

@@ -66,7 +66,7 @@ fn platform_segment(
     a_max: f64,
 ) -> Option<Segment> {
     let tf = platform_move_duration_s(model, &from, &to, a_max);
-    (tf > 1e-9).then(|| Segment {
+    (tf > crate::trajectory::MIN_MOVE_DURATION_S).then(|| Segment {
         task,
         kind: SegmentKind::PlatformMove,
         motion: SegmentMotion::Platform {

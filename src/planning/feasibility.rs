@@ -7,6 +7,7 @@ use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
 use crate::job::Job;
 use crate::kinematics::{compute_jacobian, forward_kinematics, min_singular_value};
 use crate::math::rotation_log;
+use crate::robot::N_JOINTS;
 use crate::trajectory::{Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary};
 use serde::{Deserialize, Serialize};
 
@@ -152,7 +153,7 @@ pub fn check_samples(
         let seg = &segments[s.segment];
         let excess = model.limit_excess(&s.q);
         if excess > 0.0 {
-            let joint = (0..6)
+            let joint = (0..N_JOINTS)
                 .max_by(|&a, &b| {
                     let e = |i: usize| (model.q_lower[i] - s.q[i]).max(s.q[i] - model.q_upper[i]);
                     e(a).total_cmp(&e(b))

@@ -8,7 +8,7 @@ use crate::kinematics::{
     IkBranch, IkError, forward_kinematics, inverse_kinematics_world, min_singular_value,
 };
 use crate::math::wrap_pi;
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{TaskLine, TaskLineError};
 use nalgebra::{Vector3, Vector6};
 
@@ -99,7 +99,7 @@ pub fn choose_task_configuration(
     // Try the branches nearest to `q_near` first: the first feasible one is the answer.
     let mut order: [(f64, usize); 8] = [(f64::INFINITY, 0); 8];
     for (k, s) in sols.iter().enumerate() {
-        let dist = (0..6)
+        let dist = (0..N_JOINTS)
             .map(|i| wrap_pi(s.q[i] - q_near[i]).abs())
             .fold(0.0, f64::max);
         order[k] = (dist, k);

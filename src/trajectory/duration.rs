@@ -3,6 +3,9 @@
 use crate::robot::RobotModel;
 use nalgebra::{Vector3, Vector6};
 
+/// A move shorter than this [s] is no move: the planners leave it out of the plan.
+pub const MIN_MOVE_DURATION_S: f64 = 1e-9;
+
 /// The rest-to-rest cubic `q0 + Δ(3τ² − 2τ³)` peaks at acceleration `6Δ/tf²`, hence
 /// `tf = √(6 Δ / a_max)` (4.29) with NOTES 8.
 pub fn rest_to_rest_duration_s(distance: f64, a_max: f64) -> f64 {

@@ -9,7 +9,8 @@ mod task_line;
 mod time_law;
 
 pub use duration::{
-    arm_move_duration_s, platform_move_duration_s, rest_to_rest_duration_s, task_line_duration_s,
+    MIN_MOVE_DURATION_S, arm_move_duration_s, platform_move_duration_s, rest_to_rest_duration_s,
+    task_line_duration_s,
 };
 pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};

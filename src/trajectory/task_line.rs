@@ -7,7 +7,7 @@ use crate::kinematics::{
     world_from_base,
 };
 use crate::math::{Pose, wrap_pi};
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use nalgebra::{Translation3, Vector3, Vector6};
 
 /// Why the joints cannot follow the task line.
@@ -104,7 +104,7 @@ impl TaskLine {
         // Nearest solution on the tracked branch; a jump of more than 0.5 rad in one sample
         // means the branch was lost through a singularity.
         let dist = |q: &Vector6<f64>| {
-            (0..6)
+            (0..N_JOINTS)
                 .map(|i| wrap_pi(q[i] - q_prev[i]).abs())
                 .fold(0.0, f64::max)
         };

@@ -17,6 +17,14 @@ pub use report::{
 pub use stage1::{Stage1, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
 
+/// Appendix B: samples per variable of the platform stops, the platform paths and the time
+/// laws.
+pub const VARIABLE_SAMPLES: u32 = 501;
+/// Appendix B: samples per path coefficient of an arm move.
+pub const ARM_PATH_SAMPLES: u32 = 10001;
+/// Appendix B: platform path coefficients p5 lie in [−20, 20].
+pub const PLATFORM_P5_MAX: f64 = 20.0;
+
 use super::control::{PlanControl, Progress};
 use super::planner::{PlanResult, energy_saving};
 use super::stops::arm_segments_at_stop;
@@ -24,11 +32,12 @@ use super::{PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
 use crate::optimize::{
-    Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution, OptimizationResult,
-    SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
+    DEFAULT_N_STOP, Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution,
+    OptimizationResult, SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
 };
 use crate::trajectory::{
-    QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, platform_move_duration_s,
+    MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
+    platform_move_duration_s,
 };
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
@@ -40,7 +49,7 @@ pub type OptimizedPlan = PlanResult;
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
     ExecutorConfig {
         n_max: u64::from(job.planner().max_iterations()),
-        n_stop: 40,
+        n_stop: DEFAULT_N_STOP,
         time_budget: Some(budget),
     }
 }
@@ -112,7 +121,7 @@ fn initial_segments(
             reason: "no arm-base position found from which joint 1 can follow the task line".into(),
         })?;
         let tf = platform_move_duration_s(model, &here, &stop, a_max);
-        if tf > 1e-9 {
+        if tf > MIN_MOVE_DURATION_S {
             segments.push(Segment {
                 task: i,
                 kind: SegmentKind::PlatformMove,
@@ -215,7 +224,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
                         let mut idx = given;
                         let mut rng = seed_stream(seed, 2, k as u32, 0, u32::MAX);
                         let last = idx.len() - 1;
-                        idx[last] = uniform_below(&mut rng, 501) as u32;
+                        idx[last] = uniform_below(&mut rng, u64::from(VARIABLE_SAMPLES)) as u32;
                         InitialSolution::Given(idx)
                     }
                     (InitialKind::Random, _) => InitialSolution::Random,

@@ -42,6 +42,18 @@ impl PenaltyScale {
         graded(self.configuration, depth_m / 0.1)
     }
 
+    /// The energy estimate of the arm's moves at a stop could not be computed: the top of
+    /// the arm-position band, so that such a stop never ranks as feasible.
+    pub fn arm_estimate_failed(&self) -> f64 {
+        graded(self.arm_position, 1.0)
+    }
+
+    /// The energy estimate of a platform path could not be computed: the top of the path
+    /// band, so that such a path never ranks as feasible.
+    pub fn path_estimate_failed(&self) -> f64 {
+        graded(self.path, 1.0)
+    }
+
     /// The arm cannot perform the task from this base; worse kinds rank higher.
     pub fn arm_position(&self, e: &TaskConfigurationError) -> f64 {
         let (kind, amount) = match e {

@@ -4,6 +4,7 @@
 
 use super::geometry::{TaskGeometry, platform_for};
 use super::penalty::PenaltyScale;
+use super::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 use crate::collision::CollisionWorld;
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
@@ -14,12 +15,11 @@ use crate::optimize::{
 use crate::planning::stops::{TaskConfigurationError, choose_task_configuration};
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::{
-    QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, arm_move_duration_s,
-    platform_move_duration_s, segment_energy,
+    MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
+    arm_move_duration_s, platform_move_duration_s, segment_energy,
 };
+use moka::sync::Cache;
 use nalgebra::{Vector3, Vector6};
-use std::collections::HashMap;
-use std::sync::Mutex;
 
 /// Variables per task: o1 (θ_m), o2 (radius), o3 (θ_mrp), then p5 of x, y, θ of the path
 /// leading to the stop (4.4), (4.7), (4.12).
@@ -28,9 +28,8 @@ pub const VARS_PER_TASK: usize = 6;
 /// Samples of the energy estimates of `Stage1Cost::Energy`.
 const ESTIMATE_SAMPLES: usize = 41;
 
-/// Appendix B: 501 samples per variable, path coefficients in [−20, 20].
-const SAMPLES: u32 = 501;
-const P5_MAX: f64 = 20.0;
+/// Most (task, stop) outcomes kept by the arm-check cache of one stage-1 run.
+const ARM_CACHE_CAPACITY: u64 = 16_384;
 
 /// A task index and the bit patterns of a stop `[x, y, θ]`.
 type StopKey = (usize, [u64; 3]);
@@ -45,10 +44,10 @@ pub struct Stage1<'a> {
     penalties: PenaltyScale,
     /// Minimise estimated energy instead of path length (`Stage1Cost::Energy`).
     energy_cost: bool,
-    /// Arm-base feasibility per (task, stop) — a pure function, so caching keeps results
-    /// independent of the thread schedule.
-    /// Per stop: the arm-position penalty, or the estimated arm energy when feasible.
-    arm_cache: Mutex<HashMap<StopKey, Result<f64, f64>>>,
+    /// Per (task, stop): the arm-position penalty, or the estimated arm energy when feasible.
+    /// It memoizes a pure function, so results do not depend on the thread schedule or on
+    /// what the bounded cache has evicted; lookups take no lock shared by the workers.
+    arm_cache: Cache<StopKey, Result<f64, f64>>,
 }
 
 /// Per-worker scratch.
@@ -73,8 +72,8 @@ impl<'a> Stage1<'a> {
             .iter()
             .map(|t| TaskGeometry::new(model, job.workspace(), t))
             .collect();
-        let unit = VariableSpec::new(0.0, 1.0, SAMPLES);
-        let p5 = VariableSpec::new(-P5_MAX, P5_MAX, SAMPLES);
+        let unit = VariableSpec::new(0.0, 1.0, VARIABLE_SAMPLES);
+        let p5 = VariableSpec::new(-PLATFORM_P5_MAX, PLATFORM_P5_MAX, VARIABLE_SAMPLES);
         let variables = geometry
             .iter()
             .flat_map(|_| [unit, unit, unit, p5, p5, p5])
@@ -87,7 +86,7 @@ impl<'a> Stage1<'a> {
             path_samples: 41,
             penalties: PenaltyScale::new(job.tasks().len()),
             energy_cost: job.planner().stage1_cost() == crate::job::Stage1Cost::Energy,
-            arm_cache: Mutex::new(HashMap::new()),
+            arm_cache: Cache::new(ARM_CACHE_CAPACITY),
         }
     }
 
@@ -126,8 +125,8 @@ impl<'a> Stage1<'a> {
         data: &mut RobotData,
     ) -> Result<f64, f64> {
         let key = (task, [stop.x.to_bits(), stop.y.to_bits(), stop.z.to_bits()]);
-        if let Some(hit) = self.arm_cache.lock().expect("cache lock").get(&key) {
-            return *hit;
+        if let Some(hit) = self.arm_cache.get(&key) {
+            return hit;
         }
         let model = self.model();
         let result = choose_task_configuration(
@@ -141,46 +140,53 @@ impl<'a> Stage1<'a> {
         );
         let outcome = match result {
             Err(e) => Err(self.penalties.arm_position(&e)),
-            Ok(config) if self.energy_cost => {
-                // The arm moves to and from the task start with the thesis' initial solution.
-                let a_max = self.job.planner().a_max_m_s2();
-                let tf = arm_move_duration_s(model, &model.q_rest, &config.q_start, a_max);
-                let mut e = 0.0;
-                for (from, to) in [
-                    (model.q_rest, config.q_start),
-                    (config.q_start, model.q_rest),
-                ] {
-                    let seg = Segment {
-                        task,
-                        kind: SegmentKind::ArmToTask,
-                        motion: SegmentMotion::Arm {
-                            platform: *stop,
-                            path: QuarticPath::new(from, to, Vector6::zeros()),
-                        },
-                        time_law: TimeLaw::linear(tf),
-                    };
-                    e += segment_energy(model, data, &seg, ESTIMATE_SAMPLES, &from)
-                        .map(|x| x.total_j())
-                        .unwrap_or(0.0);
-                }
-                Ok(e)
-            }
+            Ok(config) if self.energy_cost => self
+                .arm_energy(task, stop, &config.q_start, data)
+                .ok_or_else(|| self.penalties.arm_estimate_failed()),
             Ok(_) => Ok(0.0),
         };
-        self.arm_cache
-            .lock()
-            .expect("cache lock")
-            .insert(key, outcome);
+        self.arm_cache.insert(key, outcome);
         outcome
     }
 
-    /// Estimated energy of the platform path `path` with the thesis' initial time law [J].
-    fn platform_energy(&self, path: &QuarticPath<3>, data: &mut RobotData) -> f64 {
+    /// Estimated energy of the arm's moves from rest to the task start `q_start` and back
+    /// with the thesis' initial solution [J]; `None` when it cannot be computed.
+    fn arm_energy(
+        &self,
+        task: usize,
+        stop: &Vector3<f64>,
+        q_start: &Vector6<f64>,
+        data: &mut RobotData,
+    ) -> Option<f64> {
+        let model = self.model();
+        let a_max = self.job.planner().a_max_m_s2();
+        let tf = arm_move_duration_s(model, &model.q_rest, q_start, a_max);
+        let mut e = 0.0;
+        for (from, to) in [(model.q_rest, *q_start), (*q_start, model.q_rest)] {
+            let seg = Segment {
+                task,
+                kind: SegmentKind::ArmToTask,
+                motion: SegmentMotion::Arm {
+                    platform: *stop,
+                    path: QuarticPath::new(from, to, Vector6::zeros()),
+                },
+                time_law: TimeLaw::linear(tf),
+            };
+            e += segment_energy(model, data, &seg, ESTIMATE_SAMPLES, &from)
+                .ok()?
+                .total_j();
+        }
+        e.is_finite().then_some(e)
+    }
+
+    /// Estimated energy of the platform path `path` with the thesis' initial time law [J];
+    /// `None` when it cannot be computed.
+    fn platform_energy(&self, path: &QuarticPath<3>, data: &mut RobotData) -> Option<f64> {
         let model = self.model();
         let (from, to) = (path.eval(0.0).0, path.eval(1.0).0);
         let tf = platform_move_duration_s(model, &from, &to, self.job.planner().a_max_m_s2());
-        if tf <= 1e-9 {
-            return 0.0;
+        if tf <= MIN_MOVE_DURATION_S {
+            return Some(0.0);
         }
         let seg = Segment {
             task: 0,
@@ -192,8 +198,9 @@ impl<'a> Stage1<'a> {
             time_law: TimeLaw::linear(tf),
         };
         segment_energy(model, data, &seg, ESTIMATE_SAMPLES, &model.q_rest)
+            .ok()
             .map(|x| x.total_j())
-            .unwrap_or(0.0)
+            .filter(|e| e.is_finite())
     }
 
     /// Deepest penetration of the platform (with the arm at rest) at `pose` [m].
@@ -283,8 +290,10 @@ impl Problem for Stage1<'_> {
                                 score.penalty =
                                     self.penalties.path(worst, hits as f64 / (n - 1) as f64);
                             } else if self.energy_cost {
-                                score.cost = self.platform_energy(&path, &mut scratch.data)
-                                    + arm.unwrap_or(0.0);
+                                match self.platform_energy(&path, &mut scratch.data) {
+                                    Some(e) => score.cost = e + arm.unwrap_or(0.0),
+                                    None => score.penalty = self.penalties.path_estimate_failed(),
+                                }
                             } else {
                                 score.cost = len;
                             }

@@ -11,16 +11,12 @@ use crate::dynamics::{EnergyAccumulator, edge_normal_forces, power_terms, rnea, 
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
 use crate::optimize::{Evaluation, Problem, VariableSpec};
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, segment_state};
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 
-/// Appendix B: arm paths sampled by 10001 values, platform paths and s(t) by 501.
-const ARM_SAMPLES: u32 = 10001;
-const SAMPLES: u32 = 501;
-/// Platform path coefficients in [−20, 20] (Appendix B).
-const PLATFORM_P5_MAX: f64 = 20.0;
+use super::{ARM_PATH_SAMPLES, PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 /// Range of the speed-shaping coefficient c of [`QuarticPath::with_shape`] (an extension
 /// beyond the thesis' variables, its 6.2: higher-order polynomials); c = 0 is the thesis'
 /// quartic and the middle of the range, so the fixed initial solution is the thesis' one.
@@ -89,7 +85,7 @@ pub fn check_segment(
             .tipping_deficit_n
             .max(tipping_deficit(&edges, tipping_margin));
         let qa = Vector6::from_fn(|i, _| q[3 + i]);
-        for i in 0..6 {
+        for i in 0..N_JOINTS {
             let excess = (model.q_lower[i] - qa[i]).max(qa[i] - model.q_upper[i]);
             if excess > 0.0 {
                 out.joint_limit_penalty += 1000.0 * (PI / 18.0 + excess).powi(2) * dt;
@@ -138,23 +134,23 @@ impl<'a> SegmentProblem<'a> {
         q_hint: Vector6<f64>,
     ) -> Self {
         let model = job.robot().as_ref();
-        let b3 = VariableSpec::new(-1.0, 1.0, SAMPLES);
+        let b3 = VariableSpec::new(-1.0, 1.0, VARIABLE_SAMPLES);
         // Without speed shaping the c variable has a single sample at 0 (the thesis' path).
         let shape = if job.planner().speed_shaping() {
-            VariableSpec::new(-SHAPE_MAX, SHAPE_MAX, SAMPLES)
+            VariableSpec::new(-SHAPE_MAX, SHAPE_MAX, VARIABLE_SAMPLES)
         } else {
             VariableSpec::new(0.0, 0.0, 1)
         };
         let variables = match &template.motion {
             SegmentMotion::Platform { .. } => {
-                let p5 = VariableSpec::new(-PLATFORM_P5_MAX, PLATFORM_P5_MAX, SAMPLES);
+                let p5 = VariableSpec::new(-PLATFORM_P5_MAX, PLATFORM_P5_MAX, VARIABLE_SAMPLES);
                 vec![p5, p5, p5, shape, b3]
             }
             SegmentMotion::Arm { .. } => {
-                let mut v: Vec<VariableSpec> = (0..6)
+                let mut v: Vec<VariableSpec> = (0..N_JOINTS)
                     .map(|i| {
                         let range = (model.q_upper[i] - model.q_lower[i]) / 0.0625;
-                        VariableSpec::new(-range, range, ARM_SAMPLES)
+                        VariableSpec::new(-range, range, ARM_PATH_SAMPLES)
                     })
                     .collect();
                 v.push(shape);
