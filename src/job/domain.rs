@@ -223,7 +223,7 @@ impl PlannerOptions {
     pub fn initial(&self) -> InitialSolution {
         self.initial
     }
-    /// Wall-clock budget [s], in (0, 3600].
+    /// Wall-clock budget [s], in (0, [`super::MAX_TIME_BUDGET_S`]].
     pub fn time_budget_s(&self) -> f64 {
         self.time_budget_s
     }
@@ -231,7 +231,7 @@ impl PlannerOptions {
     pub fn a_max_m_s2(&self) -> f64 {
         self.a_max_m_s2
     }
-    /// Samples per trajectory segment, in 11..=2001.
+    /// Samples per trajectory segment, in [`super::SAMPLES_PER_SEGMENT`].
     pub fn samples_per_segment(&self) -> usize {
         self.samples_per_segment
     }
@@ -247,7 +247,7 @@ impl PlannerOptions {
     pub fn benchmark_safe_distance_m(&self) -> Option<f64> {
         self.benchmark_safe_distance_m
     }
-    /// Iteration cap n_max, in 1..=100000.
+    /// Iteration cap n_max, in [`super::MAX_ITERATIONS`].
     pub fn max_iterations(&self) -> u32 {
         self.max_iterations
     }

@@ -5,6 +5,7 @@
 mod document;
 mod domain;
 mod footprint;
+mod limits;
 mod parts;
 mod reach;
 mod validate;
@@ -18,6 +19,10 @@ pub use document::{
 };
 pub use domain::{
     BoxObstacle, InitialSolution, Job, PlannerKind, PlannerOptions, Stage1Cost, Task, Workspace,
+};
+pub use limits::{
+    GEOMETRY_TOLERANCE_M, MAX_ITERATIONS, MAX_OBSTACLES, MAX_TASKS, MAX_TIME_BUDGET_S,
+    SAMPLES_PER_SEGMENT,
 };
 pub use parts::MAX_APPROACH_DISTANCE_M;
 pub use validate::{JobError, JobLimits, default_robot};

@@ -3,6 +3,7 @@
 
 use super::document::{ObstacleDoc, PlannerOptionsDoc, TaskDoc, WorkspaceDoc};
 use super::domain::{BoxObstacle, PlannerOptions, Task, Workspace};
+use super::limits::{MAX_ITERATIONS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT};
 use crate::validation::{ValidationErrors, Validator};
 use nalgebra::{Vector2, Vector3};
 
@@ -97,16 +98,21 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
         let mut v = Validator::new();
         if v.positive("time_budget_s", d.time_budget_s) {
             v.check(
-                d.time_budget_s <= 3600.0,
+                d.time_budget_s <= MAX_TIME_BUDGET_S,
                 "time_budget_s",
-                "must be at most 3600 s",
+                format!("must be at most {MAX_TIME_BUDGET_S} s"),
             );
         }
         v.positive("a_max_m_s2", d.a_max_m_s2);
         v.check(
-            (11..=2001).contains(&d.samples_per_segment),
+            SAMPLES_PER_SEGMENT.contains(&d.samples_per_segment),
             "samples_per_segment",
-            format!("must be between 11 and 2001 (is {})", d.samples_per_segment),
+            format!(
+                "must be between {} and {} (is {})",
+                SAMPLES_PER_SEGMENT.start(),
+                SAMPLES_PER_SEGMENT.end(),
+                d.samples_per_segment
+            ),
         );
         if v.non_negative("singularity_margin", d.singularity_margin) {
             v.check(
@@ -120,9 +126,14 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             v.positive("benchmark_safe_distance_m", s);
         }
         v.check(
-            (1..=100_000).contains(&d.max_iterations),
+            MAX_ITERATIONS.contains(&d.max_iterations),
             "max_iterations",
-            format!("must be between 1 and 100000 (is {})", d.max_iterations),
+            format!(
+                "must be between {} and {} (is {})",
+                MAX_ITERATIONS.start(),
+                MAX_ITERATIONS.end(),
+                d.max_iterations
+            ),
         );
         v.finish(PlannerOptions {
             kind: d.kind,

@@ -4,6 +4,7 @@
 use super::document::JobDocument;
 use super::domain::{BoxObstacle, Job, PlannerOptions, Task, Workspace};
 use super::footprint::{obstacle_rect, platform_rect, workspace_rect};
+use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
 use super::reach::{footprint_fits, reach_shortfall_m};
 use crate::collision::CollisionWorld;
 use crate::kinematics::forward_kinematics;
@@ -15,17 +16,17 @@ use std::sync::{Arc, OnceLock};
 /// Size limits of one job (a service protects itself with them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct JobLimits {
-    /// Most tasks a job may have; default 64.
+    /// Most tasks a job may have; default [`MAX_TASKS`].
     pub max_tasks: usize,
-    /// Most obstacles a job may have; default 256.
+    /// Most obstacles a job may have; default [`MAX_OBSTACLES`].
     pub max_obstacles: usize,
 }
 
 impl Default for JobLimits {
     fn default() -> Self {
         JobLimits {
-            max_tasks: 64,
-            max_obstacles: 256,
+            max_tasks: MAX_TASKS,
+            max_obstacles: MAX_OBSTACLES,
         }
     }
 }
@@ -147,7 +148,7 @@ impl Job {
                 .map(|c| ws.distance_outside_xy_m(c.x, c.y))
                 .fold(0.0, f64::max);
             let inside = v.check(
-                outside <= 1e-9,
+                outside <= GEOMETRY_TOLERANCE_M,
                 "start",
                 format!(
                     "the platform footprint must lie entirely inside the workspace \
@@ -175,7 +176,7 @@ impl Job {
                 if let Some((ws, m)) = room {
                     let beyond = reach_shortfall_m(m, ws, &task);
                     v.check(
-                        beyond <= 1e-9,
+                        beyond <= GEOMETRY_TOLERANCE_M,
                         format!("tasks[{i}].position_m"),
                         format!(
                             "unreachable from every platform position inside the workspace \
