@@ -2,7 +2,6 @@
 //! global allocator (this test binary only) checks it for clear, touching and penetrating
 //! configurations against walls, obstacles, the floor and the platform.
 
-use mmplan::collision::CollisionWorld;
 use mmplan::job::{Job, JobLimits};
 use mmplan::kinematics::forward_kinematics;
 use mmplan::math::world_from_platform;
@@ -42,7 +41,7 @@ fn platform_and_arm_queries_do_not_allocate() {
         &JobLimits::default(),
     )
     .unwrap();
-    let world = CollisionWorld::from_job(&job);
+    let world = job.collision_world();
     let model = job.robot();
     let mut data = model.create_data();
     let poses = [

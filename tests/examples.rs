@@ -1,7 +1,6 @@
 //! The six thesis cases of Section 5.2 in `examples/` parse and validate into jobs with the
 //! tasks of Tables 5.1–5.2, the obstacles of Table 5.3 and the planner kind of each case.
 
-use mmplan::collision::CollisionWorld;
 use mmplan::job::{Job, JobLimits, PlannerKind};
 use mmplan::kinematics::forward_kinematics;
 use std::f64::consts::FRAC_PI_2;
@@ -77,7 +76,7 @@ fn every_case_starts_collision_free_in_the_rest_pose() {
     for case in 1..=6 {
         let job = load(case);
         let model = job.robot();
-        let world = CollisionWorld::from_job(&job);
+        let world = job.collision_world();
         let mut data = model.create_data();
         forward_kinematics(model, &mut data, &job.start_platform(), &model.q_rest);
         let p = world.robot_penetration(model, &data);

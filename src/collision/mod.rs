@@ -11,7 +11,7 @@ mod primitives;
 mod world;
 
 pub use hit::{Edge, Hit, Object, Penetration, RobotPart};
-pub use world::CollisionWorld;
+pub use world::{CollisionWorld, FloorBox, Walls};
 
 #[cfg(test)]
 mod tests;

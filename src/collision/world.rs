@@ -4,12 +4,30 @@ use super::hit::{Edge, Object, Penetration, RobotPart};
 use super::primitives::{
     aabbs_overlap, box_aabb, box_box_depth_m, capsule_box_depth_m, capsule_floor_depth_m,
 };
-use crate::job::{BoxObstacle, Job, Workspace};
 use crate::math::Pose;
 use crate::robot::{RobotData, RobotModel};
 use nalgebra::{Point3, Rotation3, Translation3, Vector3};
 
 type Aabb = (Point3<f64>, Point3<f64>);
+
+/// The walls standing just outside the four edges of the rectangle
+/// `[x_min, x_max] × [y_min, y_max]` [m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Walls {
+    pub x_min_m: f64,
+    pub x_max_m: f64,
+    pub y_min_m: f64,
+    pub y_max_m: f64,
+    pub height_m: f64,
+    pub thickness_m: f64,
+}
+
+/// A box standing on the floor: the pose of its centre and its half extents [m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorBox {
+    pub world_from_box: Pose,
+    pub half_extents_m: Vector3<f64>,
+}
 
 /// One static box of the world.
 #[derive(Debug, Clone)]
@@ -48,12 +66,14 @@ pub struct CollisionWorld {
 impl CollisionWorld {
     /// Walls of the workspace's height and thickness, each long enough to overlap its
     /// neighbours at the corners, then one box per obstacle (`Object::Obstacle(i)`).
-    pub fn new(workspace: &Workspace, obstacles: &[BoxObstacle]) -> Self {
-        let (t, h) = (workspace.wall_thickness_m(), workspace.wall_height_m());
-        let cx = 0.5 * (workspace.x_min_m() + workspace.x_max_m());
-        let cy = 0.5 * (workspace.y_min_m() + workspace.y_max_m());
-        let along_y = Vector3::new(0.5 * t, 0.5 * workspace.depth_y_m() + t, 0.5 * h);
-        let along_x = Vector3::new(0.5 * workspace.width_x_m() + t, 0.5 * t, 0.5 * h);
+    pub fn new(walls: &Walls, obstacles: impl IntoIterator<Item = FloorBox>) -> Self {
+        let (t, h) = (walls.thickness_m, walls.height_m);
+        let cx = 0.5 * (walls.x_min_m + walls.x_max_m);
+        let cy = 0.5 * (walls.y_min_m + walls.y_max_m);
+        let depth_y = walls.y_max_m - walls.y_min_m;
+        let width_x = walls.x_max_m - walls.x_min_m;
+        let along_y = Vector3::new(0.5 * t, 0.5 * depth_y + t, 0.5 * h);
+        let along_x = Vector3::new(0.5 * width_x + t, 0.5 * t, 0.5 * h);
         let wall = |edge, x: f64, y: f64, half| {
             StaticBox::new(
                 Object::Wall(edge),
@@ -62,20 +82,17 @@ impl CollisionWorld {
             )
         };
         let mut boxes = vec![
-            wall(Edge::XMin, workspace.x_min_m() - 0.5 * t, cy, along_y),
-            wall(Edge::XMax, workspace.x_max_m() + 0.5 * t, cy, along_y),
-            wall(Edge::YMin, cx, workspace.y_min_m() - 0.5 * t, along_x),
-            wall(Edge::YMax, cx, workspace.y_max_m() + 0.5 * t, along_x),
+            wall(Edge::XMin, walls.x_min_m - 0.5 * t, cy, along_y),
+            wall(Edge::XMax, walls.x_max_m + 0.5 * t, cy, along_y),
+            wall(Edge::YMin, cx, walls.y_min_m - 0.5 * t, along_x),
+            wall(Edge::YMax, cx, walls.y_max_m + 0.5 * t, along_x),
         ];
-        boxes.extend(obstacles.iter().enumerate().map(|(i, o)| {
-            StaticBox::new(Object::Obstacle(i), o.world_from_box(), o.half_extents_m())
-        }));
+        boxes.extend(
+            obstacles.into_iter().enumerate().map(|(i, o)| {
+                StaticBox::new(Object::Obstacle(i), o.world_from_box, o.half_extents_m)
+            }),
+        );
         CollisionWorld { boxes }
-    }
-
-    /// The world of a validated job.
-    pub fn from_job(job: &Job) -> Self {
-        Self::new(job.workspace(), job.obstacles())
     }
 
     /// The pose and half extents of every static box, walls first (for plots and debugging).

@@ -2,11 +2,20 @@
 //! validation in `validate.rs` builds them, so a value of these types always satisfies the
 //! rules listed there (finite numbers, ordered bounds, reachable tasks, ...).
 
+use crate::collision::{CollisionWorld, FloorBox, Walls};
 use crate::math::Pose;
 use crate::robot::RobotModel;
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// The collision world of `workspace`'s walls and `obstacles`.
+pub fn collision_world(workspace: &Workspace, obstacles: &[BoxObstacle]) -> CollisionWorld {
+    CollisionWorld::new(
+        &workspace.walls(),
+        obstacles.iter().map(BoxObstacle::floor_box),
+    )
+}
 
 /// Which planner runs the job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -98,6 +107,17 @@ impl Workspace {
             .max_by(|a, b| a.0.dot(direction).total_cmp(&b.0.dot(direction)))
             .expect("four edges")
     }
+    /// The walls standing around the workspace.
+    pub fn walls(&self) -> Walls {
+        Walls {
+            x_min_m: self.x_min_m,
+            x_max_m: self.x_max_m,
+            y_min_m: self.y_min_m,
+            y_max_m: self.y_max_m,
+            height_m: self.wall_height_m,
+            thickness_m: self.wall_thickness_m,
+        }
+    }
     /// How far (x, y) lies outside the rectangle [m]; 0 inside.
     pub fn distance_outside_xy_m(&self, x_m: f64, y_m: f64) -> f64 {
         let dx = (self.x_min_m - x_m).max(x_m - self.x_max_m).max(0.0);
@@ -128,6 +148,13 @@ impl BoxObstacle {
     }
     pub fn half_extents_m(&self) -> Vector3<f64> {
         self.size_m * 0.5
+    }
+    /// The box as collision geometry.
+    pub fn floor_box(&self) -> FloorBox {
+        FloorBox {
+            world_from_box: self.world_from_box(),
+            half_extents_m: self.half_extents_m(),
+        }
     }
     /// Pose of the box centre (half its height above the floor) in the world.
     pub fn world_from_box(&self) -> Pose {
@@ -328,6 +355,10 @@ impl Job {
     }
     pub fn planner(&self) -> &PlannerOptions {
         &self.planner
+    }
+    /// The collision world of the job: its walls and obstacles.
+    pub fn collision_world(&self) -> CollisionWorld {
+        collision_world(&self.workspace, &self.obstacles)
     }
     /// The same job with other (independently validated) planner options.
     ///

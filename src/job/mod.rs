@@ -19,6 +19,7 @@ pub use document::{
 };
 pub use domain::{
     BoxObstacle, InitialSolution, Job, PlannerKind, PlannerOptions, Stage1Cost, Task, Workspace,
+    collision_world,
 };
 pub use limits::{
     GEOMETRY_TOLERANCE_M, MAX_ITERATIONS, MAX_OBSTACLES, MAX_TASKS, MAX_TIME_BUDGET_S,

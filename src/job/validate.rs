@@ -6,7 +6,6 @@ use super::domain::{BoxObstacle, Job, PlannerOptions, Task, Workspace};
 use super::footprint::{obstacle_rect, platform_rect, workspace_rect};
 use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
 use super::reach::{footprint_fits, reach_shortfall_m};
-use crate::collision::CollisionWorld;
 use crate::kinematics::forward_kinematics;
 use crate::robot::RobotModel;
 use crate::validation::{FieldError, ValidationErrors, Validator};
@@ -225,7 +224,7 @@ fn check_rest_pose_at_start(
     obstacles: &[BoxObstacle],
     start_platform: &Vector3<f64>,
 ) {
-    let world = CollisionWorld::new(ws, obstacles);
+    let world = super::domain::collision_world(ws, obstacles);
     let mut data = model.create_data();
     forward_kinematics(model, &mut data, start_platform, &model.q_rest);
     let p = world.arm_penetration(model, &data);

@@ -121,7 +121,7 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
             .unwrap_or(BenchmarkRules::default().safe_distance_m),
         ..BenchmarkRules::default()
     };
-    let world = CollisionWorld::new(job.workspace(), job.obstacles());
+    let world = job.collision_world();
     let segments = benchmark_segments(job, &rules, &world)?;
     assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
 }

@@ -182,7 +182,7 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
 pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
     let started = Instant::now();
     let budget = Duration::from_secs_f64(job.planner().time_budget_s());
-    let world = CollisionWorld::new(job.workspace(), job.obstacles());
+    let world = job.collision_world();
     let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
     if !stage1.is_feasible() {
