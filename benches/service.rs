@@ -9,7 +9,7 @@
 //!   (once per job and format; later downloads come from the cache).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mmplan::jobs::engine::{JobLimits, PlanContext, PlanEngine};
+use mmplan::jobs::engine::{PlanContext, PlanEngine, ServiceLimits};
 use mmplan::jobs::planner_engine::PlannerEngine;
 use mmplan::render::{PlanRecord, TrajectoryFormat};
 use mmplan::store::StoredResult;
@@ -17,7 +17,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 fn benches(c: &mut Criterion) {
-    let limits = JobLimits {
+    let limits = ServiceLimits {
         max_tasks: 50,
         time_budget: Duration::from_secs(60),
     };

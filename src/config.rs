@@ -3,7 +3,7 @@
 
 use crate::auth::{AuthMode, AuthSettings};
 use crate::http::HttpConfig;
-use crate::jobs::engine::JobLimits;
+use crate::jobs::engine::ServiceLimits;
 use crate::jobs::thread_priority::PlannerPriority;
 use clap::{Args, ValueEnum};
 use std::net::SocketAddr;
@@ -25,6 +25,14 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("`{s}` must be a positive number of seconds"))
+    }
+}
+
+fn max_tasks(s: &str) -> Result<usize, String> {
+    let limit = crate::job::MAX_TASKS;
+    match s.parse::<usize>() {
+        Ok(n) if (1..=limit).contains(&n) => Ok(n),
+        _ => Err(format!("`{s}` must be a number of tasks from 1 to {limit}")),
     }
 }
 
@@ -76,8 +84,8 @@ pub struct ServeArgs {
     /// Wall-clock budget of one job in seconds; a job over it fails.
     #[arg(long = "job-time-budget-seconds", env = "MMPLAN_JOB_TIME_BUDGET", default_value = "300", value_parser = positive_seconds)]
     pub job_time_budget_s: f64,
-    /// Most tasks in one job.
-    #[arg(long, env = "MMPLAN_MAX_TASKS", default_value_t = 50)]
+    /// Most tasks in one job (at most the document limit, which is also the default).
+    #[arg(long, env = "MMPLAN_MAX_TASKS", default_value_t = crate::job::MAX_TASKS, value_parser = max_tasks)]
     pub max_tasks: usize,
     /// Seconds a worker owns a claimed job without a heartbeat.
     #[arg(long = "lease-seconds", env = "MMPLAN_LEASE_SECONDS", default_value = "30", value_parser = positive_seconds)]
@@ -126,8 +134,8 @@ impl ServeArgs {
         args
     }
 
-    pub fn job_limits(&self) -> JobLimits {
-        JobLimits {
+    pub fn job_limits(&self) -> ServiceLimits {
+        ServiceLimits {
             max_tasks: self.max_tasks,
             time_budget: Duration::from_secs_f64(self.job_time_budget_s),
         }

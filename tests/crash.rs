@@ -6,7 +6,7 @@ mod common;
 
 use common::demo_engine::DemoEngine;
 use common::process::{ServerProcess, get_json, job_state as state_of};
-use mmplan::jobs::engine::{EngineRejection, JobLimits, PlanContext, PlanEngine};
+use mmplan::jobs::engine::{EngineRejection, PlanContext, PlanEngine, ServiceLimits};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;
@@ -143,7 +143,7 @@ async fn sigterm_requeues_a_long_job_and_exits_well_within_25_seconds() {
 }
 
 fn demo_engine() -> DemoEngine {
-    DemoEngine::new(JobLimits {
+    DemoEngine::new(ServiceLimits {
         max_tasks: 3,
         time_budget: Duration::from_secs(5),
     })

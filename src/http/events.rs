@@ -7,7 +7,7 @@ use super::AppState;
 use super::error::ApiError;
 use super::resource::{job_json, parse_id, visible_job};
 use crate::auth::Caller;
-use crate::jobs::engine::Progress;
+use crate::planning::Progress;
 use crate::store::JobId;
 use axum::extract::{Path, State};
 use axum::response::sse::{Event, KeepAlive, Sse};

@@ -3,7 +3,7 @@
 use super::AppState;
 use super::error::ApiError;
 use crate::auth::Caller;
-use crate::jobs::engine::Progress;
+use crate::planning::Progress;
 use crate::store::JobId;
 use crate::store::JobRecord;
 use serde_json::{Value, json};

@@ -2,11 +2,20 @@
 //! validation in `validate.rs` builds them, so a value of these types always satisfies the
 //! rules listed there (finite numbers, ordered bounds, reachable tasks, ...).
 
+use crate::collision::{CollisionWorld, FloorBox, Walls};
 use crate::math::Pose;
 use crate::robot::RobotModel;
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// The collision world of `workspace`'s walls and `obstacles`.
+pub fn collision_world(workspace: &Workspace, obstacles: &[BoxObstacle]) -> CollisionWorld {
+    CollisionWorld::new(
+        &workspace.walls(),
+        obstacles.iter().map(BoxObstacle::floor_box),
+    )
+}
 
 /// Which planner runs the job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -98,6 +107,17 @@ impl Workspace {
             .max_by(|a, b| a.0.dot(direction).total_cmp(&b.0.dot(direction)))
             .expect("four edges")
     }
+    /// The walls standing around the workspace.
+    pub fn walls(&self) -> Walls {
+        Walls {
+            x_min_m: self.x_min_m,
+            x_max_m: self.x_max_m,
+            y_min_m: self.y_min_m,
+            y_max_m: self.y_max_m,
+            height_m: self.wall_height_m,
+            thickness_m: self.wall_thickness_m,
+        }
+    }
     /// How far (x, y) lies outside the rectangle [m]; 0 inside.
     pub fn distance_outside_xy_m(&self, x_m: f64, y_m: f64) -> f64 {
         let dx = (self.x_min_m - x_m).max(x_m - self.x_max_m).max(0.0);
@@ -128,6 +148,13 @@ impl BoxObstacle {
     }
     pub fn half_extents_m(&self) -> Vector3<f64> {
         self.size_m * 0.5
+    }
+    /// The box as collision geometry.
+    pub fn floor_box(&self) -> FloorBox {
+        FloorBox {
+            world_from_box: self.world_from_box(),
+            half_extents_m: self.half_extents_m(),
+        }
     }
     /// Pose of the box centre (half its height above the floor) in the world.
     pub fn world_from_box(&self) -> Pose {
@@ -223,7 +250,7 @@ impl PlannerOptions {
     pub fn initial(&self) -> InitialSolution {
         self.initial
     }
-    /// Wall-clock budget [s], in (0, 3600].
+    /// Wall-clock budget [s], in (0, [`super::MAX_TIME_BUDGET_S`]].
     pub fn time_budget_s(&self) -> f64 {
         self.time_budget_s
     }
@@ -231,7 +258,7 @@ impl PlannerOptions {
     pub fn a_max_m_s2(&self) -> f64 {
         self.a_max_m_s2
     }
-    /// Samples per trajectory segment, in 11..=2001.
+    /// Samples per trajectory segment, in [`super::SAMPLES_PER_SEGMENT`].
     pub fn samples_per_segment(&self) -> usize {
         self.samples_per_segment
     }
@@ -247,7 +274,7 @@ impl PlannerOptions {
     pub fn benchmark_safe_distance_m(&self) -> Option<f64> {
         self.benchmark_safe_distance_m
     }
-    /// Iteration cap n_max, in 1..=100000.
+    /// Iteration cap n_max, in [`super::MAX_ITERATIONS`].
     pub fn max_iterations(&self) -> u32 {
         self.max_iterations
     }
@@ -258,6 +285,34 @@ impl PlannerOptions {
     /// Whether stage 2 may reshape speed profiles (the quintic term c).
     pub fn speed_shaping(&self) -> bool {
         self.speed_shaping
+    }
+
+    // Options every value of which is valid, so that they can be set without validation.
+
+    /// The same options with planner `kind`.
+    pub fn with_kind(mut self, kind: PlannerKind) -> Self {
+        self.kind = kind;
+        self
+    }
+    /// The same options with `seed`.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// The same options with the initial solution `initial`.
+    pub fn with_initial(mut self, initial: InitialSolution) -> Self {
+        self.initial = initial;
+        self
+    }
+    /// The same options with speed shaping on or off.
+    pub fn with_speed_shaping(mut self, speed_shaping: bool) -> Self {
+        self.speed_shaping = speed_shaping;
+        self
+    }
+    /// The same options with stage-1 cost `cost`.
+    pub fn with_stage1_cost(mut self, cost: Stage1Cost) -> Self {
+        self.stage1_cost = cost;
+        self
     }
 }
 
@@ -300,6 +355,10 @@ impl Job {
     }
     pub fn planner(&self) -> &PlannerOptions {
         &self.planner
+    }
+    /// The collision world of the job: its walls and obstacles.
+    pub fn collision_world(&self) -> CollisionWorld {
+        collision_world(&self.workspace, &self.obstacles)
     }
     /// The same job with other (independently validated) planner options.
     ///

@@ -2,11 +2,11 @@
 //! a [`PlanEngine`] validates job documents and plans them. This file is on the numerical side
 //! and imports neither axum nor sqlx.
 
+use crate::optimize::CancelToken;
+use crate::planning::{PlanControl, Progress, ProgressSink};
 use crate::render::PlanRecord;
 use crate::validation::ValidationErrors;
-use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU8, Ordering};
 use std::time::Duration;
 
 /// The planner behind the service.
@@ -24,7 +24,7 @@ pub trait PlanEngine: Send + Sync + 'static {
 /// Limits a service applies to each job; the engine is built with them (`max_tasks` is
 /// checked by `validate`) and the time budget is also enforced by the service's cancel token.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct JobLimits {
+pub struct ServiceLimits {
     pub max_tasks: usize,
     pub time_budget: Duration,
 }
@@ -61,67 +61,6 @@ pub enum PlanFailure {
     Internal(String),
 }
 
-/// Where a job is, as shown by `GET /v1/jobs/{id}` and its event stream.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct Progress {
-    /// e.g. `validating`, `benchmark`, `stop_optimization`, `trajectory`.
-    pub stage: String,
-    /// Segment k (1-based) of `segments`, when the stage works per segment.
-    pub segment: Option<u32>,
-    pub segments: Option<u32>,
-    pub iteration: u64,
-    /// Best cost so far [J], when the stage optimizes one.
-    pub best_cost: Option<f64>,
-    /// Cost-function evaluations so far in this job (for the evaluations/s metric).
-    pub evaluations: u64,
-}
-
-/// Receives progress reports from a running job (implemented by the service).
-pub trait ProgressSink: Send + Sync {
-    fn report(&self, progress: Progress);
-}
-
-/// Why a job was asked to stop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum CancelReason {
-    /// `POST /v1/jobs/{id}/cancel`.
-    User = 1,
-    /// The per-job time budget ran out.
-    TimeBudget = 2,
-    /// The service is shutting down; the job will be re-queued.
-    Shutdown = 3,
-    /// This worker no longer owns the job (its lease was taken over).
-    LeaseLost = 4,
-}
-
-/// A shared, cheap-to-clone cancellation flag; the first reason set wins.
-#[derive(Debug, Clone, Default)]
-pub struct CancelToken(Arc<AtomicU8>);
-
-impl CancelToken {
-    pub fn new() -> Self {
-        Self::default()
-    }
-    pub fn cancel(&self, reason: CancelReason) {
-        let _ = self
-            .0
-            .compare_exchange(0, reason as u8, Ordering::SeqCst, Ordering::SeqCst);
-    }
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::SeqCst) != 0
-    }
-    pub fn reason(&self) -> Option<CancelReason> {
-        match self.0.load(Ordering::SeqCst) {
-            1 => Some(CancelReason::User),
-            2 => Some(CancelReason::TimeBudget),
-            3 => Some(CancelReason::Shutdown),
-            4 => Some(CancelReason::LeaseLost),
-            _ => None,
-        }
-    }
-}
-
 /// What a running job sees of the service: a progress sink, a cancel token and its budget.
 pub struct PlanContext {
     sink: Arc<dyn ProgressSink>,
@@ -141,12 +80,19 @@ impl PlanContext {
     pub fn detached(time_budget: Duration) -> Self {
         struct Discard;
         impl ProgressSink for Discard {
-            fn report(&self, _: Progress) {}
+            fn report(&self, _: &Progress) {}
         }
         Self::new(Arc::new(Discard), CancelToken::new(), time_budget)
     }
-    pub fn report(&self, progress: Progress) {
+    pub fn report(&self, progress: &Progress) {
         self.sink.report(progress);
+    }
+    /// The planner's view of this context: its cancel token and progress sink.
+    pub fn control(&self) -> PlanControl<'_> {
+        PlanControl {
+            cancel: Some(&self.cancel),
+            progress: Some(self.sink.as_ref()),
+        }
     }
     /// True once the job should stop; the engine then returns `Err(PlanFailure::Cancelled)`.
     pub fn cancelled(&self) -> bool {
@@ -166,20 +112,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_first_cancel_reason_wins() {
-        let token = CancelToken::new();
-        assert!(!token.is_cancelled());
-        token.cancel(CancelReason::User);
-        token.cancel(CancelReason::Shutdown);
-        assert_eq!(token.reason(), Some(CancelReason::User));
-        assert!(token.clone().is_cancelled());
-    }
-
-    #[test]
     fn a_detached_context_is_never_cancelled() {
         let ctx = PlanContext::detached(Duration::from_secs(1));
-        ctx.report(Progress::default());
+        ctx.report(&Progress::default());
         assert!(!ctx.cancelled());
+        assert!(!ctx.control().is_cancelled());
         assert_eq!(ctx.time_budget(), Duration::from_secs(1));
     }
 }

@@ -1,13 +1,13 @@
 //! The real engine behind the service: job documents validated into [`crate::job::Job`]
 //! once, stored as the job's canonical document, and planned by [`crate::planning::plan`]
-//! (the benchmark planner of 5.1 or the two-stage optimizer of Chapter 4), with progress and
-//! cooperative cancellation bridged to the service's [`PlanContext`].
+//! (the benchmark planner of 5.1 or the two-stage optimizer of Chapter 4), reporting progress
+//! to the service and stopping on its cancel token through the job's [`PlanContext`].
 
 use super::engine::{
-    EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
+    EngineRejection, PlanContext, PlanEngine, PlanFailure, ServiceLimits, ValidatedJob,
 };
 use crate::job::{Job, JobDocument, JobError, PlannerKind};
-use crate::planning::{PlanControl, PlanError, ProgressSink};
+use crate::planning::PlanError;
 use crate::render::PlanRecord;
 use crate::validation::{FieldError, ValidationErrors};
 use serde::Deserialize;
@@ -19,7 +19,7 @@ pub struct PlannerEngine {
 }
 
 impl PlannerEngine {
-    pub fn new(limits: JobLimits) -> Self {
+    pub fn new(limits: ServiceLimits) -> Self {
         PlannerEngine {
             limits: crate::job::JobLimits {
                 max_tasks: limits.max_tasks,
@@ -40,34 +40,6 @@ impl PlannerEngine {
             }
             other => EngineRejection::Malformed(other.to_string()),
         })
-    }
-}
-
-/// Forwards optimizer progress to the service and trips the optimizer's cancel token when
-/// the service cancels the job (checked after every iteration of every run).
-struct Bridge<'a> {
-    ctx: &'a PlanContext,
-    token: &'a crate::optimize::CancelToken,
-}
-
-impl ProgressSink for Bridge<'_> {
-    fn report(&self, p: &crate::planning::Progress) {
-        if self.ctx.cancelled() {
-            self.token.cancel();
-        }
-        let stage = if p.stage == 1 {
-            "stop_optimization"
-        } else {
-            "segment_optimization"
-        };
-        self.ctx.report(Progress {
-            stage: stage.into(),
-            segment: (p.stage == 2).then_some(p.segment as u32 + 1),
-            segments: (p.stage == 2).then_some(p.segments as u32),
-            iteration: p.iteration,
-            best_cost: (!p.penalized && p.best_cost.is_finite()).then_some(p.best_cost),
-            evaluations: p.evaluations,
-        });
     }
 }
 
@@ -103,17 +75,7 @@ impl PlanEngine for PlannerEngine {
             JobDocument::deserialize(&job.document).map_err(|e| stored(e.to_string()))?;
         let job = Job::from_document(document, &crate::job::JobLimits::NONE)
             .map_err(|e| stored(e.to_string()))?;
-        ctx.report(Progress {
-            stage: "planning".into(),
-            ..Progress::default()
-        });
-        let token = crate::optimize::CancelToken::new();
-        let bridge = Bridge { ctx, token: &token };
-        let control = PlanControl {
-            cancel: Some(&token),
-            progress: Some(&bridge),
-        };
-        let result = crate::planning::plan(&job, control).map_err(failure)?;
+        let result = crate::planning::plan(&job, ctx.control()).map_err(failure)?;
         if ctx.cancelled() {
             return Err(PlanFailure::Cancelled);
         }

@@ -3,7 +3,8 @@
 //! to; the worker also reads the latest report to persist it with each heartbeat. Also the
 //! registry of cancel tokens of running jobs.
 
-use crate::jobs::engine::{CancelReason, CancelToken, Progress, ProgressSink};
+use crate::optimize::{CancelReason, CancelToken};
+use crate::planning::{Progress, ProgressSink};
 use crate::store::JobId;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,7 +25,8 @@ impl JobProgress {
 
 impl ProgressSink for JobProgress {
     /// A non-finite `best_cost` is dropped (it would be served as `null` and cannot be stored).
-    fn report(&self, mut progress: Progress) {
+    fn report(&self, progress: &Progress) {
+        let mut progress = progress.clone();
         if progress.best_cost.is_some_and(|c| !c.is_finite()) {
             progress.best_cost = None;
         }
@@ -141,8 +143,8 @@ mod tests {
         let id = JobId::new();
         let (sink, cancel) = jobs.start(id, 1);
         let mut rx = jobs.subscribe(id).unwrap();
-        sink.report(Progress {
-            stage: "s".into(),
+        sink.report(&Progress {
+            stage: crate::planning::Stage::StopOptimization,
             iteration: 3,
             ..Progress::default()
         });
@@ -160,7 +162,7 @@ mod tests {
     fn a_non_finite_best_cost_is_not_reported() {
         let jobs = RunningJobs::new();
         let (sink, _) = jobs.start(JobId::new(), 1);
-        sink.report(Progress {
+        sink.report(&Progress {
             best_cost: Some(f64::NAN),
             ..Progress::default()
         });

@@ -66,7 +66,7 @@ fn platform_segment(
     a_max: f64,
 ) -> Option<Segment> {
     let tf = platform_move_duration_s(model, &from, &to, a_max);
-    (tf > 1e-9).then(|| Segment {
+    (tf > crate::trajectory::MIN_MOVE_DURATION_S).then(|| Segment {
         task,
         kind: SegmentKind::PlatformMove,
         motion: SegmentMotion::Platform {
@@ -121,7 +121,7 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
             .unwrap_or(BenchmarkRules::default().safe_distance_m),
         ..BenchmarkRules::default()
     };
-    let world = CollisionWorld::new(job.workspace(), job.obstacles());
+    let world = job.collision_world();
     let segments = benchmark_segments(job, &rules, &world)?;
     assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
 }

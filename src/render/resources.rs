@@ -18,12 +18,13 @@ pub struct EnergySummary {
 /// The energy figures of a result (the energy metrics of dashboards).
 pub fn energy_summary(result: &PlanResult) -> EnergySummary {
     let e = result.plan.energy;
+    let comparison = result.benchmark_comparison();
     EnergySummary {
         total_j: e.total_j(),
         arm_j: e.arm_j,
         platform_j: e.platform_j,
-        benchmark_j: result.benchmark_energy_j(),
-        saving: result.saving(),
+        benchmark_j: comparison.map(|c| c.benchmark_j),
+        saving: comparison.map(|c| c.saving).filter(|s| s.is_finite()),
     }
 }
 

@@ -3,7 +3,7 @@
 
 use super::backend::BeginWrite;
 use super::{Store, StoreError, StoreResult, now_text};
-use crate::jobs::engine::Progress;
+use crate::planning::Progress;
 use crate::store::JobId;
 use serde::{Deserialize, Serialize};
 use sqlx::QueryBuilder;

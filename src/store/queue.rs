@@ -7,7 +7,7 @@
 use super::backend::BeginWrite;
 use super::jobs::JobState;
 use super::{Store, StoreResult, now_text, time_text};
-use crate::jobs::engine::Progress;
+use crate::planning::Progress;
 use crate::store::JobId;
 use std::time::Duration;
 

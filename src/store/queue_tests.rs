@@ -49,8 +49,8 @@ on_both_backends!(
 
 async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Store) {
     let lease_time = Duration::from_secs(30);
-    let progress = |iteration| crate::jobs::engine::Progress {
-        stage: "stop_optimization".into(),
+    let progress = |iteration| crate::planning::Progress {
+        stage: crate::planning::Stage::StopOptimization,
         segment: Some(2),
         segments: Some(3),
         iteration,
@@ -200,7 +200,7 @@ async fn a_non_finite_progress_is_refused_before_anything_is_written(store: &Sto
         attempt: claim.attempt,
         owner: "a",
     };
-    let bad = crate::jobs::engine::Progress {
+    let bad = crate::planning::Progress {
         best_cost: Some(f64::INFINITY),
         ..Default::default()
     };

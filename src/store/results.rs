@@ -6,7 +6,7 @@
 use super::backend::BeginWrite;
 use super::queue::Lease;
 use super::{JobId, Store, StoreError, StoreResult, now_text};
-use crate::jobs::engine::Progress;
+use crate::planning::Progress;
 use crate::render::{EnergySummary, PlanRecord, RecordError, energy_summary};
 
 /// Serialise progress for storage, refusing NaN/∞ (they would be written as `null`).

@@ -6,9 +6,8 @@
 //! checks the cancel token each iteration, and can be told to sleep, panic, fail or emit NaN.
 
 use super::demo_engine::{record_of, straight_line_trajectory};
-use mmplan::jobs::engine::{
-    EngineRejection, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
-};
+use mmplan::jobs::engine::{EngineRejection, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
+use mmplan::planning::{Progress, Stage};
 use mmplan::render::PlanRecord;
 use mmplan::validation::{ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};
@@ -87,8 +86,8 @@ impl PlanEngine for TestEngine {
                 return Err(PlanFailure::Cancelled);
             }
             std::thread::sleep(Duration::from_millis(doc.sleep_ms));
-            ctx.report(Progress {
-                stage: "test".into(),
+            ctx.report(&Progress {
+                stage: Stage::SegmentOptimization,
                 segment: Some(1),
                 segments: Some(doc.tasks.len() as u32),
                 iteration,

@@ -11,10 +11,11 @@
 use mmplan::dynamics::Energy;
 use mmplan::job::{Job, PlannerKind};
 use mmplan::jobs::engine::{
-    EngineRejection, JobLimits, PlanContext, PlanEngine, PlanFailure, Progress, ValidatedJob,
+    EngineRejection, PlanContext, PlanEngine, PlanFailure, ServiceLimits, ValidatedJob,
 };
 use mmplan::planning::optimized::ConvergenceHistory;
 use mmplan::planning::{FeasibilityReport, Plan, PlanResult};
+use mmplan::planning::{Progress, Stage};
 use mmplan::render::{PlanRecord, TrajectorySample, TrajectoryTable};
 use mmplan::trajectory::{SegmentKind, SegmentSummary};
 use mmplan::validation::{FieldError, ValidationErrors, Validator};
@@ -52,11 +53,11 @@ fn default_iterations() -> u32 {
 /// The demo engine.
 #[derive(Debug, Clone)]
 pub struct DemoEngine {
-    limits: JobLimits,
+    limits: ServiceLimits,
 }
 
 impl DemoEngine {
-    pub fn new(limits: JobLimits) -> Self {
+    pub fn new(limits: ServiceLimits) -> Self {
         Self { limits }
     }
 }
@@ -255,8 +256,8 @@ impl PlanEngine for DemoEngine {
                 return Err(PlanFailure::Cancelled);
             }
             std::thread::sleep(Duration::from_millis(doc.iteration_ms));
-            ctx.report(Progress {
-                stage: "demo".into(),
+            ctx.report(&Progress {
+                stage: Stage::SegmentOptimization,
                 segment: Some((iteration % u64::from(segments)) as u32 + 1),
                 segments: Some(segments),
                 iteration,

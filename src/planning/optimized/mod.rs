@@ -17,62 +17,39 @@ pub use report::{
 pub use stage1::{Stage1, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
 
+/// Appendix B: samples per variable of the platform stops, the platform paths and the time
+/// laws.
+pub const VARIABLE_SAMPLES: u32 = 501;
+/// Appendix B: samples per path coefficient of an arm move.
+pub const ARM_PATH_SAMPLES: u32 = 10001;
+/// Appendix B: platform path coefficients p5 lie in [−20, 20].
+pub const PLATFORM_P5_MAX: f64 = 20.0;
+
+use super::control::{PlanControl, Progress};
+use super::planner::{PlanResult, energy_saving};
 use super::stops::arm_segments_at_stop;
-use super::{Plan, PlanError, assemble_plan, plan_benchmark};
+use super::{PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
 use crate::optimize::{
-    CancelToken, Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution,
+    DEFAULT_N_STOP, Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution,
     OptimizationResult, SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
 };
 use crate::trajectory::{
-    QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, platform_move_duration_s,
+    MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
+    platform_move_duration_s,
 };
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-/// Where the optimizer is, for progress displays and job status.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Progress {
-    /// 1 or 2.
-    pub stage: u8,
-    /// Segment index (stage 2) and the number of segments; 0 of 1 in stage 1.
-    pub segment: usize,
-    pub segments: usize,
-    pub iteration: u64,
-    pub best_cost: f64,
-    pub penalized: bool,
-    /// Evaluations so far in this run (stage 1, or this segment's run in stage 2).
-    pub evaluations: u64,
-}
-
-/// Receives progress reports (from several threads in stage 2).
-pub trait ProgressSink: Sync {
-    fn report(&self, progress: &Progress);
-}
-
-/// Cancellation and progress for a run.
-#[derive(Default, Clone, Copy)]
-pub struct PlanControl<'a> {
-    pub cancel: Option<&'a CancelToken>,
-    pub progress: Option<&'a dyn ProgressSink>,
-}
-
-/// A plan with its convergence histories.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OptimizedPlan {
-    pub plan: Plan,
-    pub history: ConvergenceHistory,
-    /// The benchmark plan of the same job that the saving is measured against (`None` when
-    /// the benchmark planner found no feasible plan).
-    pub benchmark: Option<Plan>,
-}
+/// The result of [`plan_optimized`].
+pub type OptimizedPlan = PlanResult;
 
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
     ExecutorConfig {
         n_max: u64::from(job.planner().max_iterations()),
-        n_stop: 40,
+        n_stop: DEFAULT_N_STOP,
         time_budget: Some(budget),
     }
 }
@@ -122,19 +99,7 @@ fn run_stage1(
         initial,
         executor_config(job, budget),
         control,
-        |e| {
-            if let Some(p) = control.progress {
-                p.report(&Progress {
-                    stage: 1,
-                    segment: 0,
-                    segments: 1,
-                    iteration: e.iteration,
-                    best_cost: e.best_cost,
-                    penalized: e.penalized,
-                    evaluations: e.evaluations,
-                });
-            }
-        },
+        |e| control.report(&Progress::stop_optimization(e)),
     )?;
     Ok((problem.decode(&result.best_x), result))
 }
@@ -156,7 +121,7 @@ fn initial_segments(
             reason: "no arm-base position found from which joint 1 can follow the task line".into(),
         })?;
         let tf = platform_move_duration_s(model, &here, &stop, a_max);
-        if tf > 1e-9 {
+        if tf > MIN_MOVE_DURATION_S {
             segments.push(Segment {
                 task: i,
                 kind: SegmentKind::PlatformMove,
@@ -217,7 +182,7 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
 pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
     let started = Instant::now();
     let budget = Duration::from_secs_f64(job.planner().time_budget_s());
-    let world = CollisionWorld::new(job.workspace(), job.obstacles());
+    let world = job.collision_world();
     let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
     if !stage1.is_feasible() {
@@ -259,7 +224,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
                         let mut idx = given;
                         let mut rng = seed_stream(seed, 2, k as u32, 0, u32::MAX);
                         let last = idx.len() - 1;
-                        idx[last] = uniform_below(&mut rng, 501) as u32;
+                        idx[last] = uniform_below(&mut rng, u64::from(VARIABLE_SAMPLES)) as u32;
                         InitialSolution::Given(idx)
                     }
                     (InitialKind::Random, _) => InitialSolution::Random,
@@ -273,19 +238,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
                     initial,
                     executor_config(job, remaining),
                     control,
-                    |e| {
-                        if let Some(p) = control.progress {
-                            p.report(&Progress {
-                                stage: 2,
-                                segment: k,
-                                segments: n,
-                                iteration: e.iteration,
-                                best_cost: e.best_cost,
-                                penalized: e.penalized,
-                                evaluations: e.evaluations,
-                            });
-                        }
-                    },
+                    |e| control.report(&Progress::segment_optimization(e, k, n)),
                 )?;
                 let best = problem.decode(&result.best_x);
                 let first = result.history.iter().find(|e| !e.penalized);
@@ -320,6 +273,9 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         reports.push(r);
         histories.push(h);
     }
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
+    }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
     let benchmark_plan = plan_benchmark(job).ok().filter(|b| b.feasible);
     let benchmark = benchmark_plan.as_ref().map(|b| b.energy.total_j());
@@ -335,11 +291,11 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         },
         segments: reports,
         benchmark_energy_j: benchmark,
-        saving: benchmark.map(|b| (b - total) / b),
+        saving: benchmark.map(|b| energy_saving(b, total)),
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
     });
-    Ok(OptimizedPlan {
+    Ok(PlanResult {
         plan,
         history: ConvergenceHistory {
             stage1: stage1.history,
