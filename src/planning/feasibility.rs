@@ -4,11 +4,11 @@
 
 use crate::collision::CollisionWorld;
 use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
-use crate::job::Job;
+use crate::job::{Job, PlannerOptions};
 use crate::kinematics::{compute_jacobian, forward_kinematics, min_singular_value};
 use crate::math::rotation_log;
-use crate::robot::N_JOINTS;
-use crate::trajectory::{Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary};
+use crate::robot::{N_JOINTS, RobotData, RobotModel};
+use crate::trajectory::{Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine};
 use serde::{Deserialize, Serialize};
 
 /// The checks of the feasibility pass.
@@ -109,16 +109,52 @@ pub fn check_samples(
     summaries: &[SegmentSummary],
     world: &CollisionWorld,
 ) -> FeasibilityReport {
-    let model = job.robot().as_ref();
-    let opts = job.planner();
-    let mut data = model.create_data();
-    let mut worst: Vec<Violation> = Vec::new();
-    let mut min_sigma = f64::INFINITY;
-    let mut min_edge = f64::INFINITY;
-    let mut max_dev: f64 = 0.0;
-    let mut record = |check: Check, amount: f64, sample: usize, s: &Sample, detail: String| {
-        let seg = &summaries[s.segment];
-        match worst.iter_mut().find(|v| v.check == check) {
+    let mut pass = FeasibilityPass::new(job, summaries, world);
+    for (k, s) in samples.iter().enumerate() {
+        pass.check_joint_limits(k, s);
+        pass.check_tipping(k, s);
+        pass.check_collisions(k, s);
+        if let SegmentMotion::Line { line, .. } = &segments[s.segment].motion {
+            pass.check_task_line(k, s, line);
+        }
+    }
+    pass.finish(samples.len())
+}
+
+/// The state of the feasibility pass: the worst violation per check and the margins so far.
+struct FeasibilityPass<'a> {
+    model: &'a RobotModel,
+    options: &'a PlannerOptions,
+    summaries: &'a [SegmentSummary],
+    world: &'a CollisionWorld,
+    data: RobotData,
+    worst: Vec<Violation>,
+    min_sigma: f64,
+    min_edge: f64,
+    max_dev: f64,
+}
+
+impl<'a> FeasibilityPass<'a> {
+    fn new(job: &'a Job, summaries: &'a [SegmentSummary], world: &'a CollisionWorld) -> Self {
+        let model = job.robot().as_ref();
+        FeasibilityPass {
+            model,
+            options: job.planner(),
+            summaries,
+            world,
+            data: model.create_data(),
+            worst: Vec::new(),
+            min_sigma: f64::INFINITY,
+            min_edge: f64::INFINITY,
+            max_dev: 0.0,
+        }
+    }
+
+    /// Count a violation of `check` by `amount` at sample `sample`; keep it if it is the
+    /// worst of its check.
+    fn record(&mut self, check: Check, amount: f64, sample: usize, s: &Sample, detail: String) {
+        let seg = &self.summaries[s.segment];
+        match self.worst.iter_mut().find(|v| v.check == check) {
             Some(v) => {
                 v.samples_violating += 1;
                 if amount > v.amount {
@@ -135,7 +171,7 @@ pub fn check_samples(
                     };
                 }
             }
-            None => worst.push(Violation {
+            None => self.worst.push(Violation {
                 check,
                 amount,
                 unit: check.unit().into(),
@@ -148,9 +184,11 @@ pub fn check_samples(
                 samples_violating: 1,
             }),
         }
-    };
-    for (k, s) in samples.iter().enumerate() {
-        let seg = &segments[s.segment];
+    }
+
+    /// Joint limits of Table B.3, naming the joint furthest beyond its limit.
+    fn check_joint_limits(&mut self, k: usize, s: &Sample) {
+        let model = self.model;
         let excess = model.limit_excess(&s.q);
         if excess > 0.0 {
             let joint = (0..N_JOINTS)
@@ -159,14 +197,14 @@ pub fn check_samples(
                     e(a).total_cmp(&e(b))
                 })
                 .unwrap_or(0);
-            record(
-                Check::JointLimits,
-                excess,
-                k,
-                s,
-                format!("joint {}", joint + 1),
-            );
+            let detail = format!("joint {}", joint + 1);
+            self.record(Check::JointLimits, excess, k, s, detail);
         }
+    }
+
+    /// Wheel normal forces from the Newton–Euler model against the tipping margin
+    /// (Appendix A).
+    fn check_tipping(&mut self, k: usize, s: &Sample) {
         let mut q = Coords::zeros();
         let mut qd = Coords::zeros();
         let mut qdd = Coords::zeros();
@@ -177,23 +215,25 @@ pub fn check_samples(
         qdd.fixed_rows_mut::<3>(0)
             .copy_from(&s.platform_acceleration);
         qdd.fixed_rows_mut::<6>(3).copy_from(&s.qdd);
-        rnea(model, &mut data, &q, &qd, &qdd);
-        let edges = edge_normal_forces(model, &data);
-        min_edge = edges.iter().cloned().fold(min_edge, f64::min);
-        let deficit = tipping_deficit(&edges, opts.tipping_margin_n());
+        rnea(self.model, &mut self.data, &q, &qd, &qdd);
+        let edges = edge_normal_forces(self.model, &self.data);
+        self.min_edge = edges.iter().cloned().fold(self.min_edge, f64::min);
+        let deficit = tipping_deficit(&edges, self.options.tipping_margin_n());
         if deficit > 0.0 {
-            record(
-                Check::Tipping,
-                deficit,
-                k,
-                s,
-                format!("edge forces {edges:.1?} N"),
-            );
+            let detail = format!("edge forces {edges:.1?} N");
+            self.record(Check::Tipping, deficit, k, s, detail);
         }
-        forward_kinematics(model, &mut data, &s.platform, &s.q);
-        let pp = world.platform_penetration(model, &data.world_from_platform);
+    }
+
+    /// Platform and arm against the walls, the obstacles and the floor; leaves the forward
+    /// kinematics of the sample in `self.data`.
+    fn check_collisions(&mut self, k: usize, s: &Sample) {
+        forward_kinematics(self.model, &mut self.data, &s.platform, &s.q);
+        let pp = self
+            .world
+            .platform_penetration(self.model, &self.data.world_from_platform);
         if pp.depth_m > 0.0 {
-            record(
+            self.record(
                 Check::PlatformCollision,
                 pp.depth_m,
                 k,
@@ -201,9 +241,9 @@ pub fn check_samples(
                 format!("{:?}", pp.hit),
             );
         }
-        let ap = world.arm_penetration(model, &data);
+        let ap = self.world.arm_penetration(self.model, &self.data);
         if ap.depth_m > 0.0 {
-            record(
+            self.record(
                 Check::ArmCollision,
                 ap.depth_m,
                 k,
@@ -211,50 +251,44 @@ pub fn check_samples(
                 format!("{:?}", ap.hit),
             );
         }
-        if let SegmentMotion::Line { line, .. } = &seg.motion {
-            compute_jacobian(model, &mut data);
-            let sigma = min_singular_value(&data.jacobian);
-            min_sigma = min_sigma.min(sigma);
-            if sigma < opts.singularity_margin() {
-                record(
-                    Check::Singularity,
-                    opts.singularity_margin() - sigma,
-                    k,
-                    s,
-                    format!("σ_min = {sigma:.4}"),
-                );
-            }
-            // Distance from the straight segment and orientation error, in frame 0.
-            let tool = data.base_from_frame[6];
-            let a = line.base_from_start.translation.vector;
-            let ab = line.end_in_base - a;
-            let t = ((tool.translation.vector - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-            let dist = (tool.translation.vector - (a + ab * t)).norm();
-            let rot =
-                rotation_log(&(line.base_from_start.rotation.inverse() * tool.rotation)).norm();
-            max_dev = max_dev.max(dist);
-            if dist > TASK_LINE_TOLERANCE || rot > TASK_LINE_TOLERANCE {
-                record(
-                    Check::TaskLine,
-                    dist.max(rot),
-                    k,
-                    s,
-                    format!("{dist:.2e} m, {rot:.2e} rad"),
-                );
-            }
+    }
+
+    /// On a task line: the singularity margin, and the tool's distance from the straight
+    /// segment and orientation error in frame 0 (4.1)–(4.2). Needs the forward kinematics of
+    /// the sample in `self.data`.
+    fn check_task_line(&mut self, k: usize, s: &Sample, line: &TaskLine) {
+        compute_jacobian(self.model, &mut self.data);
+        let sigma = min_singular_value(&self.data.jacobian);
+        self.min_sigma = self.min_sigma.min(sigma);
+        let margin = self.options.singularity_margin();
+        if sigma < margin {
+            let detail = format!("σ_min = {sigma:.4}");
+            self.record(Check::Singularity, margin - sigma, k, s, detail);
+        }
+        let tool = self.data.base_from_frame[6];
+        let a = line.base_from_start.translation.vector;
+        let ab = line.end_in_base - a;
+        let t = ((tool.translation.vector - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        let dist = (tool.translation.vector - (a + ab * t)).norm();
+        let rot = rotation_log(&(line.base_from_start.rotation.inverse() * tool.rotation)).norm();
+        self.max_dev = self.max_dev.max(dist);
+        if dist > TASK_LINE_TOLERANCE || rot > TASK_LINE_TOLERANCE {
+            let detail = format!("{dist:.2e} m, {rot:.2e} rad");
+            self.record(Check::TaskLine, dist.max(rot), k, s, detail);
         }
     }
-    worst.sort_by_key(|v| v.check as u8);
-    FeasibilityReport {
-        feasible: worst.is_empty(),
-        samples_checked: samples.len(),
-        violations: worst,
-        min_sigma_on_task_lines: if min_sigma.is_finite() {
-            min_sigma
-        } else {
-            0.0
-        },
-        min_edge_force_n: if min_edge.is_finite() { min_edge } else { 0.0 },
-        max_task_line_deviation_m: max_dev,
+
+    /// The report over `samples_checked` samples, violations in the order of [`Check`].
+    fn finish(mut self, samples_checked: usize) -> FeasibilityReport {
+        self.worst.sort_by_key(|v| v.check as u8);
+        let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
+        FeasibilityReport {
+            feasible: self.worst.is_empty(),
+            samples_checked,
+            violations: self.worst,
+            min_sigma_on_task_lines: finite_or_zero(self.min_sigma),
+            min_edge_force_n: finite_or_zero(self.min_edge),
+            max_task_line_deviation_m: self.max_dev,
+        }
     }
 }

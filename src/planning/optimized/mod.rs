@@ -28,7 +28,7 @@ pub const PLATFORM_P5_MAX: f64 = 20.0;
 use super::control::{PlanControl, Progress};
 use super::planner::{PlanResult, energy_saving};
 use super::stops::arm_segments_at_stop;
-use super::{PlanError, assemble_plan, plan_benchmark};
+use super::{Plan, PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
 use crate::optimize::{
@@ -178,109 +178,137 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
     Ok(hints)
 }
 
-/// Plan `job` with the two-stage optimizer.
-pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
-    let started = Instant::now();
-    let budget = Duration::from_secs_f64(job.planner().time_budget_s());
-    let world = job.collision_world();
-    let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
-    let stage1_s = started.elapsed().as_secs_f64();
-    if !stage1.is_feasible() {
-        return Err(PlanError::Task {
-            task: stage1
-                .best_eval
-                .segment_costs
-                .as_ref()
-                .and_then(|s| s.iter().position(|x| x.penalty > 0.0))
-                .unwrap_or(0),
-            reason: format!(
-                "stage 1 found no feasible platform stops and path ({:?})",
-                stage1.termination
-            ),
-        });
+/// Stage 1 must end with a feasible solution; otherwise the error names the first task
+/// whose stop or path is still penalized.
+fn require_feasible_stage1(stage1: &OptimizationResult) -> Result<(), PlanError> {
+    if stage1.is_feasible() {
+        return Ok(());
     }
-    let templates = initial_segments(job, &world, &decoded)?;
-    let hints = q_hints(job, &templates)?;
-    let remaining = budget.saturating_sub(started.elapsed());
-    let n = templates.len();
-    let seed = job.planner().seed();
-    let outcomes: Vec<Result<(Segment, SegmentOptimization, SegmentHistory), PlanError>> =
-        templates
-            .par_iter()
-            .enumerate()
-            .map(|(k, template)| {
-                let problem = SegmentProblem::new(job, &world, *template, hints[k]);
-                let p5 = match &template.motion {
-                    SegmentMotion::Platform { .. } => {
-                        decoded.path_p5[template.task].as_slice().to_vec()
-                    }
-                    _ => Vec::new(),
-                };
-                let given = problem.template_indices(&p5);
-                let initial = match (job.planner().initial(), &template.motion) {
-                    (InitialKind::Fixed, _) => InitialSolution::Given(given),
-                    (InitialKind::Random, SegmentMotion::Platform { .. }) => {
-                        // Paths from stage 1, a random time law (5.6).
-                        let mut idx = given;
-                        let mut rng = seed_stream(seed, 2, k as u32, 0, u32::MAX);
-                        let last = idx.len() - 1;
-                        idx[last] = uniform_below(&mut rng, u64::from(VARIABLE_SAMPLES)) as u32;
-                        InitialSolution::Given(idx)
-                    }
-                    (InitialKind::Random, _) => InitialSolution::Random,
-                };
-                let mut data = problem.model().create_data();
-                let key = StreamKey::new(seed, 2, k as u32);
-                let result = run_executor(
-                    &problem,
-                    SolverConfig::stage2(),
-                    key,
-                    initial,
-                    executor_config(job, remaining),
-                    control,
-                    |e| control.report(&Progress::segment_optimization(e, k, n)),
-                )?;
-                let best = problem.decode(&result.best_x);
-                let first = result.history.iter().find(|e| !e.penalized);
-                let optimized = problem.check(&best, &mut data);
-                let report = SegmentOptimization {
-                    segment: k,
-                    task: template.task,
-                    kind: template.kind,
-                    termination: result.termination,
-                    iterations: result.iterations,
-                    evaluations: result.evaluations,
-                    variables: result.best_x.clone(),
-                    initial_energy_j: first.map(|e| e.best_cost),
-                    optimized_energy_j: optimized.energy_j,
-                    feasible: result.is_feasible(),
-                };
-                let history = SegmentHistory {
-                    segment: k,
-                    task: template.task,
-                    kind: template.kind,
-                    entries: result.history,
-                };
-                Ok((best, report, history))
-            })
-            .collect();
-    let mut segments = Vec::with_capacity(n);
-    let mut reports = Vec::with_capacity(n);
-    let mut histories = Vec::with_capacity(n);
-    for o in outcomes {
-        let (s, r, h) = o?;
-        segments.push(s);
-        reports.push(r);
-        histories.push(h);
+    Err(PlanError::Task {
+        task: stage1
+            .best_eval
+            .segment_costs
+            .as_ref()
+            .and_then(|s| s.iter().position(|x| x.penalty > 0.0))
+            .unwrap_or(0),
+        reason: format!(
+            "stage 1 found no feasible platform stops and path ({:?})",
+            stage1.termination
+        ),
+    })
+}
+
+/// The initial solution of segment `k`'s stage-2 run: the template's variables (the
+/// stage-1 path for platform moves) for C(i,F); for C(i,R) the stage-1 path with a random
+/// time law for platform moves, uniformly random variables otherwise (5.6).
+fn segment_initial_solution(
+    job: &Job,
+    problem: &SegmentProblem<'_>,
+    decoded: &Stage1Decoded,
+    template: &Segment,
+    k: usize,
+) -> InitialSolution {
+    let p5 = match &template.motion {
+        SegmentMotion::Platform { .. } => decoded.path_p5[template.task].as_slice().to_vec(),
+        _ => Vec::new(),
+    };
+    let given = problem.template_indices(&p5);
+    match (job.planner().initial(), &template.motion) {
+        (InitialKind::Fixed, _) => InitialSolution::Given(given),
+        (InitialKind::Random, SegmentMotion::Platform { .. }) => {
+            let mut idx = given;
+            let mut rng = seed_stream(job.planner().seed(), 2, k as u32, 0, u32::MAX);
+            let last = idx.len() - 1;
+            idx[last] = uniform_below(&mut rng, u64::from(VARIABLE_SAMPLES)) as u32;
+            InitialSolution::Given(idx)
+        }
+        (InitialKind::Random, _) => InitialSolution::Random,
     }
-    if control.is_cancelled() {
-        return Err(PlanError::Cancelled);
-    }
-    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
-    let benchmark_plan = plan_benchmark(job).ok().filter(|b| b.feasible);
-    let benchmark = benchmark_plan.as_ref().map(|b| b.energy.total_j());
-    let total = plan.energy.total_j();
-    plan.optimization = Some(OptimizationReport {
+}
+
+/// One segment's stage-2 outcome: the optimized segment, its report and its history.
+type SegmentOutcome = (Segment, SegmentOptimization, SegmentHistory);
+
+/// What stage 2 works from: the stage-1 result, the segment templates through its stops and
+/// the arm configuration before each segment.
+struct Stage2Input<'a> {
+    world: &'a CollisionWorld,
+    decoded: &'a Stage1Decoded,
+    templates: &'a [Segment],
+    hints: &'a [Vector6<f64>],
+    budget: Duration,
+}
+
+/// Stage 2 for segment `k` of `input.templates`.
+fn optimize_segment(
+    job: &Job,
+    input: &Stage2Input<'_>,
+    k: usize,
+    control: PlanControl<'_>,
+) -> Result<SegmentOutcome, PlanError> {
+    let template = &input.templates[k];
+    let n = input.templates.len();
+    let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
+    let initial = segment_initial_solution(job, &problem, input.decoded, template, k);
+    let key = StreamKey::new(job.planner().seed(), 2, k as u32);
+    let result = run_executor(
+        &problem,
+        SolverConfig::stage2(),
+        key,
+        initial,
+        executor_config(job, input.budget),
+        control,
+        |e| control.report(&Progress::segment_optimization(e, k, n)),
+    )?;
+    let best = problem.decode(&result.best_x);
+    let first = result.history.iter().find(|e| !e.penalized);
+    let mut data = problem.model().create_data();
+    let optimized = problem.check(&best, &mut data);
+    let report = SegmentOptimization {
+        segment: k,
+        task: template.task,
+        kind: template.kind,
+        termination: result.termination,
+        iterations: result.iterations,
+        evaluations: result.evaluations,
+        variables: result.best_x.clone(),
+        initial_energy_j: first.map(|e| e.best_cost),
+        optimized_energy_j: optimized.energy_j,
+        feasible: result.is_feasible(),
+    };
+    let history = SegmentHistory {
+        segment: k,
+        task: template.task,
+        kind: template.kind,
+        entries: result.history,
+    };
+    Ok((best, report, history))
+}
+
+/// Stage 2 for every segment, in parallel; the outcomes in segment order (the first error,
+/// in segment order, if any).
+fn run_stage2(
+    job: &Job,
+    input: &Stage2Input<'_>,
+    control: PlanControl<'_>,
+) -> Result<Vec<SegmentOutcome>, PlanError> {
+    let outcomes: Vec<Result<SegmentOutcome, PlanError>> = (0..input.templates.len())
+        .into_par_iter()
+        .map(|k| optimize_segment(job, input, k, control))
+        .collect();
+    outcomes.into_iter().collect()
+}
+
+/// The optimizer's record of a plan of total energy `total_j` against `benchmark`.
+fn optimization_report(
+    job: &Job,
+    stage1: &OptimizationResult,
+    segments: Vec<SegmentOptimization>,
+    benchmark: Option<&Plan>,
+    total_j: f64,
+) -> OptimizationReport {
+    let benchmark_j = benchmark.map(|b| b.energy.total_j());
+    OptimizationReport {
         initial: job.planner().initial(),
         stage1: StageReport {
             termination: stage1.termination,
@@ -289,11 +317,55 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
             variables: stage1.best_x.clone(),
             cost: stage1.best_eval.cost,
         },
-        segments: reports,
-        benchmark_energy_j: benchmark,
-        saving: benchmark.map(|b| energy_saving(b, total)),
+        segments,
+        benchmark_energy_j: benchmark_j,
+        saving: benchmark_j.map(|b| energy_saving(b, total_j)),
+        wall_time_s: 0.0,
+        stage1_wall_time_s: 0.0,
+    }
+}
+
+/// Plan `job` with the two-stage optimizer: stage 1 on half the time budget, stage 2 on
+/// what is left, then the plan assembled and checked and compared with the benchmark plan.
+pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
+    let started = Instant::now();
+    let budget = Duration::from_secs_f64(job.planner().time_budget_s());
+    let world = job.collision_world();
+    let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
+    let stage1_s = started.elapsed().as_secs_f64();
+    require_feasible_stage1(&stage1)?;
+    let templates = initial_segments(job, &world, &decoded)?;
+    let hints = q_hints(job, &templates)?;
+    let input = Stage2Input {
+        world: &world,
+        decoded: &decoded,
+        templates: &templates,
+        hints: &hints,
+        budget: budget.saturating_sub(started.elapsed()),
+    };
+    let outcomes = run_stage2(job, &input, control)?;
+    let n = outcomes.len();
+    let (mut segments, mut reports, mut histories) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for (s, r, h) in outcomes {
+        segments.push(s);
+        reports.push(r);
+        histories.push(h);
+    }
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
+    }
+    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    let benchmark = plan_benchmark(job).ok().filter(|b| b.feasible);
+    let total_j = plan.energy.total_j();
+    let report = optimization_report(job, &stage1, reports, benchmark.as_ref(), total_j);
+    plan.optimization = Some(OptimizationReport {
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
+        ..report
     });
     Ok(PlanResult {
         plan,
@@ -301,7 +373,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
             stage1: stage1.history,
             segments: histories,
         },
-        benchmark: benchmark_plan,
+        benchmark,
     })
 }
 
