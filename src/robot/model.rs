@@ -1,6 +1,6 @@
 //! [`RobotModel`]: the immutable, validated, derived form of a [`RobotSpec`].
 
-use super::spec::RobotSpec;
+use super::spec::{PlatformSpec, RobotSpec};
 use super::{N_JOINTS, RobotData};
 use crate::math::Pose;
 use crate::validation::{ValidationErrors, Validator};
@@ -111,251 +111,18 @@ impl RobotModel {
     /// Validate `spec` and derive the model. Every broken rule is reported with its field path.
     pub fn from_spec(spec: RobotSpec) -> Result<Self, ModelError> {
         let mut v = Validator::new();
-        let p = &spec.platform;
-        v.positive("platform.length_x_m", p.length_x_m);
-        v.positive("platform.width_y_m", p.width_y_m);
-        v.positive("platform.height_m", p.height_m);
-        v.positive("platform.mass_kg", p.mass_kg);
-        if v.all_finite("platform.arm_base_m", &p.arm_base_m) && v.is_ok() {
-            v.check(
-                p.arm_base_m[0].abs() <= p.length_x_m / 2.0
-                    && p.arm_base_m[1].abs() <= p.width_y_m / 2.0,
-                "platform.arm_base_m",
-                "must lie on the platform footprint",
-            );
-        }
-        v.non_negative("gravity_m_s2", spec.gravity_m_s2);
-        v.non_negative("wheel_friction_n_s_per_m", spec.wheel_friction_n_s_per_m);
-
-        let dh_ok = v.length("dh", spec.dh.len(), N_JOINTS);
-        if dh_ok {
-            for (i, row) in spec.dh.iter().enumerate() {
-                let f = |name: &str| format!("dh[{i}].{name}");
-                v.finite(f("d_m"), row.d_m);
-                v.finite(f("a_m"), row.a_m);
-                v.finite(f("theta_offset_rad"), row.theta_offset_rad);
-                if v.finite(f("alpha_rad"), row.alpha_rad) {
-                    v.check(
-                        (row.alpha_rad - ALPHA_FAMILY[i]).abs() < 1e-9,
-                        f("alpha_rad"),
-                        format!(
-                            "must be {:.6} for the supported arm family (spherical wrist, closed-form IK)",
-                            ALPHA_FAMILY[i]
-                        ),
-                    );
-                }
-            }
-            // Structure required by the closed-form inverse kinematics (3.20)–(3.30).
-            for (i, name, value) in [
-                (0, "a_m", spec.dh[0].a_m),
-                (1, "d_m", spec.dh[1].d_m),
-                (2, "d_m", spec.dh[2].d_m),
-                (2, "a_m", spec.dh[2].a_m),
-                (3, "a_m", spec.dh[3].a_m),
-                (4, "d_m", spec.dh[4].d_m),
-                (4, "a_m", spec.dh[4].a_m),
-                (5, "a_m", spec.dh[5].a_m),
-            ] {
-                v.check(
-                    value == 0.0,
-                    format!("dh[{i}].{name}"),
-                    "must be 0 for the supported arm family",
-                );
-            }
-            for (i, name, value) in [
-                (0, "d_m", spec.dh[0].d_m),
-                (1, "a_m", spec.dh[1].a_m),
-                (3, "d_m", spec.dh[3].d_m),
-                (5, "d_m", spec.dh[5].d_m),
-            ] {
-                v.positive(format!("dh[{i}].{name}"), value);
-            }
-        }
-
-        let limits_ok = v.length("joint_limits", spec.joint_limits.len(), N_JOINTS);
-        if limits_ok {
-            for (i, l) in spec.joint_limits.iter().enumerate() {
-                let lo = v.finite(format!("joint_limits[{i}].lower_rad"), l.lower_rad);
-                let hi = v.finite(format!("joint_limits[{i}].upper_rad"), l.upper_rad);
-                if lo && hi {
-                    v.check(
-                        l.lower_rad < l.upper_rad,
-                        format!("joint_limits[{i}]"),
-                        "lower_rad must be less than upper_rad",
-                    );
-                    v.check(
-                        l.upper_rad - l.lower_rad <= TAU + 1e-9,
-                        format!("joint_limits[{i}]"),
-                        "range must not exceed one full turn (2π)",
-                    );
-                }
-            }
-        }
-        if v.length("rest_q_rad", spec.rest_q_rad.len(), N_JOINTS)
-            && v.all_finite("rest_q_rad", &spec.rest_q_rad)
-            && limits_ok
-        {
-            for (i, (q, l)) in spec.rest_q_rad.iter().zip(&spec.joint_limits).enumerate() {
-                v.check(
-                    *q >= l.lower_rad && *q <= l.upper_rad,
-                    format!("rest_q_rad[{i}]"),
-                    "must lie within joint_limits",
-                );
-            }
-        }
-        for (k, link) in spec.links.iter().enumerate() {
-            let f = |name: &str| format!("links[{k}].{name}");
-            v.positive(f("length_m"), link.length_m);
-            v.positive(f("radius_m"), link.radius_m);
-            v.positive(f("mass_kg"), link.mass_kg);
-            v.check(
-                (1..=N_JOINTS).contains(&link.body),
-                f("body"),
-                "must be a frame index from 1 to 6",
-            );
-            v.check(
-                link.from_frame <= N_JOINTS,
-                f("from_frame"),
-                "must be a frame index from 0 to 6",
-            );
-            v.check(
-                link.to_frame <= N_JOINTS,
-                f("to_frame"),
-                "must be a frame index from 0 to 6",
-            );
-            v.check(
-                link.from_frame != link.to_frame,
-                f("to_frame"),
-                "must differ from from_frame",
-            );
-        }
+        check_platform_spec(&mut v, &spec);
+        check_dh_spec(&mut v, &spec);
+        check_joint_spec(&mut v, &spec);
+        check_link_specs(&mut v, &spec);
         if !v.is_ok() {
             return Err(ValidationErrors(v.into_errors()));
         }
-
-        let dh: [DhJoint; N_JOINTS] = std::array::from_fn(|i| {
-            let r = spec.dh[i];
-            let (sa, ca) = r.alpha_rad.sin_cos();
-            // Snap the ±π/2 and 0 twists so that cos/sin are exact.
-            let (sa, ca) = (sa.round_if_close(), ca.round_if_close());
-            DhJoint {
-                d_m: r.d_m,
-                a_m: r.a_m,
-                alpha_rad: r.alpha_rad,
-                cos_alpha: ca,
-                sin_alpha: sa,
-                theta_offset_rad: r.theta_offset_rad,
-                child_offset_in_child: Vector3::new(r.a_m, r.d_m * sa, r.d_m * ca),
-            }
-        });
-
-        // Links: endpoints must be fixed in the body frame; check at two configurations.
-        let base_from_frames = |q: &Vector6<f64>| {
-            let mut t = [Pose::identity(); N_JOINTS + 1];
-            for i in 0..N_JOINTS {
-                t[i + 1] = t[i] * dh[i].parent_from_child(q[i]);
-            }
-            t
-        };
-        let qa = Vector6::zeros();
-        let qb = Vector6::new(0.7, -1.1, 1.9, 0.4, -0.8, 1.3);
-        let (ta, tb) = (base_from_frames(&qa), base_from_frames(&qb));
-        let mut links = Vec::new();
-        let mut v = Validator::new();
-        for (k, link) in spec.links.iter().enumerate() {
-            let in_body = |t: &[Pose; 7], frame: usize| {
-                t[link.body].inverse_transform_point(&Point3::from(t[frame].translation.vector))
-            };
-            let (a1, b1) = (in_body(&ta, link.from_frame), in_body(&ta, link.to_frame));
-            let (a2, b2) = (in_body(&tb, link.from_frame), in_body(&tb, link.to_frame));
-            if (a1 - a2).norm() > 1e-9 || (b1 - b2).norm() > 1e-9 {
-                v.fail(
-                    format!("links[{k}].body"),
-                    "both frame origins must be fixed in the body the link is attached to",
-                );
-                continue;
-            }
-            let dist = (b1 - a1).norm();
-            if (dist - link.length_m).abs() > 1e-6 {
-                v.fail(
-                    format!("links[{k}].length_m"),
-                    format!("must equal the distance between the frame origins ({dist:.6} m)"),
-                );
-                continue;
-            }
-            links.push(LinkGeometry {
-                name: link.name.clone(),
-                body: link.body,
-                start_in_body: a1,
-                end_in_body: b1,
-                radius_m: link.radius_m,
-            });
-        }
-        if !v.is_ok() {
-            return Err(ValidationErrors(v.into_errors()));
-        }
-
-        // Lump the links of each body: mass, centre of mass, inertia (B.2) with parallel axes.
-        let bodies: [Body; N_JOINTS] = std::array::from_fn(|j| {
-            let members: Vec<(&LinkGeometry, f64, f64)> = links
-                .iter()
-                .zip(&spec.links)
-                .filter(|(g, _)| g.body == j + 1)
-                .map(|(g, s)| (g, s.mass_kg, s.length_m))
-                .collect();
-            let mass: f64 = members.iter().map(|m| m.1).sum();
-            if mass == 0.0 {
-                return Body {
-                    mass_kg: 0.0,
-                    com_in_body: Vector3::zeros(),
-                    inertia_com: Matrix3::zeros(),
-                };
-            }
-            let com = members
-                .iter()
-                .map(|(g, m, _)| (g.start_in_body.coords + g.end_in_body.coords) * (0.5 * m))
-                .sum::<Vector3<f64>>()
-                / mass;
-            let mut inertia = Matrix3::zeros();
-            for (g, m, len) in &members {
-                let u = (g.end_in_body - g.start_in_body) / *len;
-                let r = g.radius_m;
-                let transverse = m * (len * len + r * r) / 12.0; // (B.2)
-                let axial = 0.5 * m * r * r; // (B.2)
-                let own =
-                    Matrix3::identity() * transverse + u * u.transpose() * (axial - transverse);
-                let d = (g.start_in_body.coords + g.end_in_body.coords) * 0.5 - com;
-                inertia += own + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * *m;
-            }
-            Body {
-                mass_kg: mass,
-                com_in_body: com,
-                inertia_com: inertia,
-            }
-        });
-
-        let (lx, ly, h, m) = (p.length_x_m, p.width_y_m, p.height_m, p.mass_kg);
-        let (hx, hy) = (lx / 2.0, ly / 2.0);
-        let platform = Platform {
-            half_x_m: hx,
-            half_y_m: hy,
-            height_m: h,
-            mass_kg: m,
-            com_in_platform: Vector3::new(0.0, 0.0, h / 2.0),
-            // (B.1)
-            inertia_com: Matrix3::from_diagonal(&Vector3::new(
-                m * (h * h + ly * ly) / 12.0,
-                m * (lx * lx + h * h) / 12.0,
-                m * (lx * lx + ly * ly) / 12.0,
-            )),
-            wheels_in_platform: [
-                Vector3::new(-hx, -hy, 0.0),
-                Vector3::new(hx, -hy, 0.0),
-                Vector3::new(hx, hy, 0.0),
-                Vector3::new(-hx, hy, 0.0),
-            ],
-            arm_base_in_platform: Vector3::from(p.arm_base_m),
-        };
+        let dh = dh_joints(&spec);
+        let links = link_geometry(&spec, &dh)?;
+        let bodies = lump_bodies(&spec, &links);
+        let platform = platform_of(&spec.platform);
+        let m = spec.platform.mass_kg;
         let arm_mass: f64 = bodies.iter().map(|b| b.mass_kg).sum();
         let q_lower = Vector6::from_fn(|i, _| spec.joint_limits[i].lower_rad);
         let q_upper = Vector6::from_fn(|i, _| spec.joint_limits[i].upper_rad);
@@ -407,6 +174,281 @@ impl RobotModel {
                     .max(0.0)
             })
             .fold(0.0, f64::max)
+    }
+}
+
+/// Platform dimensions and mass positive, the arm base on the footprint, gravity and
+/// wheel friction non-negative.
+fn check_platform_spec(v: &mut Validator, spec: &RobotSpec) {
+    let p = &spec.platform;
+    v.positive("platform.length_x_m", p.length_x_m);
+    v.positive("platform.width_y_m", p.width_y_m);
+    v.positive("platform.height_m", p.height_m);
+    v.positive("platform.mass_kg", p.mass_kg);
+    if v.all_finite("platform.arm_base_m", &p.arm_base_m) && v.is_ok() {
+        v.check(
+            p.arm_base_m[0].abs() <= p.length_x_m / 2.0
+                && p.arm_base_m[1].abs() <= p.width_y_m / 2.0,
+            "platform.arm_base_m",
+            "must lie on the platform footprint",
+        );
+    }
+    v.non_negative("gravity_m_s2", spec.gravity_m_s2);
+    v.non_negative("wheel_friction_n_s_per_m", spec.wheel_friction_n_s_per_m);
+}
+
+/// Six DH rows (3.6) of the supported arm family: the twists of [`ALPHA_FAMILY`], and the
+/// zero and positive offsets the closed-form inverse kinematics (3.20)–(3.30) requires.
+fn check_dh_spec(v: &mut Validator, spec: &RobotSpec) {
+    let dh_ok = v.length("dh", spec.dh.len(), N_JOINTS);
+    if dh_ok {
+        for (i, row) in spec.dh.iter().enumerate() {
+            let f = |name: &str| format!("dh[{i}].{name}");
+            v.finite(f("d_m"), row.d_m);
+            v.finite(f("a_m"), row.a_m);
+            v.finite(f("theta_offset_rad"), row.theta_offset_rad);
+            if v.finite(f("alpha_rad"), row.alpha_rad) {
+                v.check(
+                    (row.alpha_rad - ALPHA_FAMILY[i]).abs() < 1e-9,
+                    f("alpha_rad"),
+                    format!(
+                        "must be {:.6} for the supported arm family (spherical wrist, closed-form IK)",
+                        ALPHA_FAMILY[i]
+                    ),
+                );
+            }
+        }
+        // Structure required by the closed-form inverse kinematics (3.20)–(3.30).
+        for (i, name, value) in [
+            (0, "a_m", spec.dh[0].a_m),
+            (1, "d_m", spec.dh[1].d_m),
+            (2, "d_m", spec.dh[2].d_m),
+            (2, "a_m", spec.dh[2].a_m),
+            (3, "a_m", spec.dh[3].a_m),
+            (4, "d_m", spec.dh[4].d_m),
+            (4, "a_m", spec.dh[4].a_m),
+            (5, "a_m", spec.dh[5].a_m),
+        ] {
+            v.check(
+                value == 0.0,
+                format!("dh[{i}].{name}"),
+                "must be 0 for the supported arm family",
+            );
+        }
+        for (i, name, value) in [
+            (0, "d_m", spec.dh[0].d_m),
+            (1, "a_m", spec.dh[1].a_m),
+            (3, "d_m", spec.dh[3].d_m),
+            (5, "d_m", spec.dh[5].d_m),
+        ] {
+            v.positive(format!("dh[{i}].{name}"), value);
+        }
+    }
+}
+
+/// Six joint limits (Table B.3), each at most a full turn, and a rest configuration within
+/// them.
+fn check_joint_spec(v: &mut Validator, spec: &RobotSpec) {
+    let limits_ok = v.length("joint_limits", spec.joint_limits.len(), N_JOINTS);
+    if limits_ok {
+        for (i, l) in spec.joint_limits.iter().enumerate() {
+            let lo = v.finite(format!("joint_limits[{i}].lower_rad"), l.lower_rad);
+            let hi = v.finite(format!("joint_limits[{i}].upper_rad"), l.upper_rad);
+            if lo && hi {
+                v.check(
+                    l.lower_rad < l.upper_rad,
+                    format!("joint_limits[{i}]"),
+                    "lower_rad must be less than upper_rad",
+                );
+                v.check(
+                    l.upper_rad - l.lower_rad <= TAU + 1e-9,
+                    format!("joint_limits[{i}]"),
+                    "range must not exceed one full turn (2π)",
+                );
+            }
+        }
+    }
+    if v.length("rest_q_rad", spec.rest_q_rad.len(), N_JOINTS)
+        && v.all_finite("rest_q_rad", &spec.rest_q_rad)
+        && limits_ok
+    {
+        for (i, (q, l)) in spec.rest_q_rad.iter().zip(&spec.joint_limits).enumerate() {
+            v.check(
+                *q >= l.lower_rad && *q <= l.upper_rad,
+                format!("rest_q_rad[{i}]"),
+                "must lie within joint_limits",
+            );
+        }
+    }
+}
+
+/// Every link positive in size and mass, attached to a body frame 1..6 between two
+/// different frames 0..6.
+fn check_link_specs(v: &mut Validator, spec: &RobotSpec) {
+    for (k, link) in spec.links.iter().enumerate() {
+        let f = |name: &str| format!("links[{k}].{name}");
+        v.positive(f("length_m"), link.length_m);
+        v.positive(f("radius_m"), link.radius_m);
+        v.positive(f("mass_kg"), link.mass_kg);
+        v.check(
+            (1..=N_JOINTS).contains(&link.body),
+            f("body"),
+            "must be a frame index from 1 to 6",
+        );
+        v.check(
+            link.from_frame <= N_JOINTS,
+            f("from_frame"),
+            "must be a frame index from 0 to 6",
+        );
+        v.check(
+            link.to_frame <= N_JOINTS,
+            f("to_frame"),
+            "must be a frame index from 0 to 6",
+        );
+        v.check(
+            link.from_frame != link.to_frame,
+            f("to_frame"),
+            "must differ from from_frame",
+        );
+    }
+}
+
+/// The DH joints of a checked spec, with exact cosines and sines of the twists.
+fn dh_joints(spec: &RobotSpec) -> [DhJoint; N_JOINTS] {
+    std::array::from_fn(|i| {
+        let r = spec.dh[i];
+        let (sa, ca) = r.alpha_rad.sin_cos();
+        // Snap the ±π/2 and 0 twists so that cos/sin are exact.
+        let (sa, ca) = (sa.round_if_close(), ca.round_if_close());
+        DhJoint {
+            d_m: r.d_m,
+            a_m: r.a_m,
+            alpha_rad: r.alpha_rad,
+            cos_alpha: ca,
+            sin_alpha: sa,
+            theta_offset_rad: r.theta_offset_rad,
+            child_offset_in_child: Vector3::new(r.a_m, r.d_m * sa, r.d_m * ca),
+        }
+    })
+}
+
+/// Each link as a capsule in the frame of its body. Both ends must be fixed in that body
+/// and the given length must match them; checked at two configurations.
+fn link_geometry(
+    spec: &RobotSpec,
+    dh: &[DhJoint; N_JOINTS],
+) -> Result<Vec<LinkGeometry>, ValidationErrors> {
+    // Links: endpoints must be fixed in the body frame; check at two configurations.
+    let base_from_frames = |q: &Vector6<f64>| {
+        let mut t = [Pose::identity(); N_JOINTS + 1];
+        for i in 0..N_JOINTS {
+            t[i + 1] = t[i] * dh[i].parent_from_child(q[i]);
+        }
+        t
+    };
+    let qa = Vector6::zeros();
+    let qb = Vector6::new(0.7, -1.1, 1.9, 0.4, -0.8, 1.3);
+    let (ta, tb) = (base_from_frames(&qa), base_from_frames(&qb));
+    let mut links = Vec::new();
+    let mut v = Validator::new();
+    for (k, link) in spec.links.iter().enumerate() {
+        let in_body = |t: &[Pose; 7], frame: usize| {
+            t[link.body].inverse_transform_point(&Point3::from(t[frame].translation.vector))
+        };
+        let (a1, b1) = (in_body(&ta, link.from_frame), in_body(&ta, link.to_frame));
+        let (a2, b2) = (in_body(&tb, link.from_frame), in_body(&tb, link.to_frame));
+        if (a1 - a2).norm() > 1e-9 || (b1 - b2).norm() > 1e-9 {
+            v.fail(
+                format!("links[{k}].body"),
+                "both frame origins must be fixed in the body the link is attached to",
+            );
+            continue;
+        }
+        let dist = (b1 - a1).norm();
+        if (dist - link.length_m).abs() > 1e-6 {
+            v.fail(
+                format!("links[{k}].length_m"),
+                format!("must equal the distance between the frame origins ({dist:.6} m)"),
+            );
+            continue;
+        }
+        links.push(LinkGeometry {
+            name: link.name.clone(),
+            body: link.body,
+            start_in_body: a1,
+            end_in_body: b1,
+            radius_m: link.radius_m,
+        });
+    }
+    v.finish(links)
+}
+
+/// The links of each body lumped into one rigid body: mass, centre of mass, and inertia
+/// (B.2) about it with parallel axes.
+fn lump_bodies(spec: &RobotSpec, links: &[LinkGeometry]) -> [Body; N_JOINTS] {
+    // Lump the links of each body: mass, centre of mass, inertia (B.2) with parallel axes.
+    std::array::from_fn(|j| {
+        let members: Vec<(&LinkGeometry, f64, f64)> = links
+            .iter()
+            .zip(&spec.links)
+            .filter(|(g, _)| g.body == j + 1)
+            .map(|(g, s)| (g, s.mass_kg, s.length_m))
+            .collect();
+        let mass: f64 = members.iter().map(|m| m.1).sum();
+        if mass == 0.0 {
+            return Body {
+                mass_kg: 0.0,
+                com_in_body: Vector3::zeros(),
+                inertia_com: Matrix3::zeros(),
+            };
+        }
+        let com = members
+            .iter()
+            .map(|(g, m, _)| (g.start_in_body.coords + g.end_in_body.coords) * (0.5 * m))
+            .sum::<Vector3<f64>>()
+            / mass;
+        let mut inertia = Matrix3::zeros();
+        for (g, m, len) in &members {
+            let u = (g.end_in_body - g.start_in_body) / *len;
+            let r = g.radius_m;
+            let transverse = m * (len * len + r * r) / 12.0; // (B.2)
+            let axial = 0.5 * m * r * r; // (B.2)
+            let own = Matrix3::identity() * transverse + u * u.transpose() * (axial - transverse);
+            let d = (g.start_in_body.coords + g.end_in_body.coords) * 0.5 - com;
+            inertia += own + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * *m;
+        }
+        Body {
+            mass_kg: mass,
+            com_in_body: com,
+            inertia_com: inertia,
+        }
+    })
+}
+
+/// The platform box: footprint, height, mass, inertia (B.1), wheels at the corners and the
+/// arm base.
+fn platform_of(p: &PlatformSpec) -> Platform {
+    let (lx, ly, h, m) = (p.length_x_m, p.width_y_m, p.height_m, p.mass_kg);
+    let (hx, hy) = (lx / 2.0, ly / 2.0);
+    Platform {
+        half_x_m: hx,
+        half_y_m: hy,
+        height_m: h,
+        mass_kg: m,
+        com_in_platform: Vector3::new(0.0, 0.0, h / 2.0),
+        // (B.1)
+        inertia_com: Matrix3::from_diagonal(&Vector3::new(
+            m * (h * h + ly * ly) / 12.0,
+            m * (lx * lx + h * h) / 12.0,
+            m * (lx * lx + ly * ly) / 12.0,
+        )),
+        wheels_in_platform: [
+            Vector3::new(-hx, -hy, 0.0),
+            Vector3::new(hx, -hy, 0.0),
+            Vector3::new(hx, hy, 0.0),
+            Vector3::new(-hx, hy, 0.0),
+        ],
+        arm_base_in_platform: Vector3::from(p.arm_base_m),
     }
 }
 
