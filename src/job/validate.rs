@@ -3,7 +3,7 @@
 
 use super::document::JobDocument;
 use super::domain::{BoxObstacle, Job, PlannerOptions, Task, Workspace};
-use super::footprint::{obstacle_rect, platform_rect, workspace_rect};
+use super::footprint::{Rect, obstacle_rect, platform_rect, workspace_rect};
 use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
 use super::reach::{footprint_fits, reach_shortfall_m};
 use crate::kinematics::forward_kinematics;
@@ -74,130 +74,33 @@ impl Job {
     }
 
     /// Validate a parsed document against `limits`.
-    pub fn from_document(doc: JobDocument, limits: &JobLimits) -> Result<Job, ValidationErrors> {
+    pub fn from_document(
+        mut doc: JobDocument,
+        limits: &JobLimits,
+    ) -> Result<Job, ValidationErrors> {
         let mut v = Validator::new();
         let workspace = absorb(&mut v, "workspace", Workspace::try_from(doc.workspace));
-        let robot = match doc.robot {
-            None => Ok(default_robot()),
-            Some(spec) => RobotModel::from_spec(spec)
-                .map(Arc::new)
-                .map_err(|e| e.prefixed("robot")),
-        };
+        let robot = resolve_robot(doc.robot.take());
         let model = robot.as_ref().ok().cloned();
         // Checks that need the robot are skipped when the workspace does not fit it.
         let room = match (&workspace, &model) {
-            (Some(ws), Some(m)) => {
-                let fits = footprint_fits(ws, m);
-                v.check(
-                    fits,
-                    "workspace",
-                    format!(
-                        "must be large enough for the platform footprint ({:.2} × {:.2} m)",
-                        2.0 * m.platform.half_x_m,
-                        2.0 * m.platform.half_y_m
-                    ),
-                );
-                fits.then_some((ws, m))
-            }
+            (Some(ws), Some(m)) => check_room(&mut v, ws, m),
             _ => None,
         };
-
-        let s = doc.start;
-        let start_ok = [s.x_m, s.y_m, s.theta_rad].iter().all(|x| x.is_finite());
-        let start_platform = Vector3::new(s.x_m, s.y_m, s.theta_rad);
-        let start_rect = room.map(|(_, m)| platform_rect(m, &start_platform));
-
-        let mut obstacles = Vec::new();
-        if v.check(
-            doc.obstacles.len() <= limits.max_obstacles,
-            "obstacles",
-            too_many(limits.max_obstacles, doc.obstacles.len()),
-        ) {
-            for (i, o) in doc.obstacles.iter().enumerate() {
-                let field = format!("obstacles[{i}]");
-                let Some(b) = absorb(&mut v, &field, BoxObstacle::try_from(*o)) else {
-                    continue;
-                };
-                let rect = obstacle_rect(&b);
-                if let Some(ws) = &workspace {
-                    v.check(
-                        rect.overlap_m(&workspace_rect(ws)) >= 0.0,
-                        field.clone(),
-                        "must lie inside or overlap the workspace",
-                    );
-                }
-                if let (true, Some(platform)) = (start_ok, &start_rect) {
-                    v.check(
-                        platform.overlap_m(&rect) <= 0.0,
-                        field,
-                        "overlaps the platform at the start pose",
-                    );
-                }
-                obstacles.push(b);
-            }
-        }
-
-        v.finite("start.x_m", s.x_m);
-        v.finite("start.y_m", s.y_m);
-        v.finite("start.theta_rad", s.theta_rad);
-        if let (true, Some((ws, m)), Some(rect)) = (start_ok, room, &start_rect) {
-            let outside = rect
-                .corners()
-                .iter()
-                .map(|c| ws.distance_outside_xy_m(c.x, c.y))
-                .fold(0.0, f64::max);
-            let inside = v.check(
-                outside <= GEOMETRY_TOLERANCE_M,
-                "start",
-                format!(
-                    "the platform footprint must lie entirely inside the workspace \
-                     ({outside:.3} m outside)"
-                ),
-            );
-            if inside && obstacles.len() == doc.obstacles.len() {
-                check_rest_pose_at_start(&mut v, m, ws, &obstacles, &start_platform);
-            }
-        }
-
-        let mut tasks = Vec::new();
-        let n = doc.tasks.len();
-        if v.check(n >= 1, "tasks", "must have at least 1 element")
-            && v.check(
-                n <= limits.max_tasks,
-                "tasks",
-                too_many(limits.max_tasks, n),
-            )
-        {
-            for (i, t) in doc.tasks.iter().enumerate() {
-                let Some(task) = absorb(&mut v, &format!("tasks[{i}]"), Task::try_from(*t)) else {
-                    continue;
-                };
-                if let Some((ws, m)) = room {
-                    let beyond = reach_shortfall_m(m, ws, &task);
-                    v.check(
-                        beyond <= GEOMETRY_TOLERANCE_M,
-                        format!("tasks[{i}].position_m"),
-                        format!(
-                            "unreachable from every platform position inside the workspace \
-                             ({beyond:.2} m beyond reach)"
-                        ),
-                    );
-                }
-                tasks.push(task);
-            }
-        }
-
+        let start = Start::of(&doc, room);
+        let obstacles = validate_obstacles(&mut v, &doc, limits, workspace.as_ref(), &start);
+        validate_start(&mut v, &doc, room, &start, &obstacles);
+        let tasks = validate_tasks(&mut v, &doc, limits, room);
         let robot = absorb(&mut v, "", robot);
         let planner = absorb(&mut v, "planner", PlannerOptions::try_from(doc.planner));
         if let (Some(p), Some(ws)) = (&planner, &workspace) {
             check_safe_distance(&mut v, p, ws);
         }
-
         match (v.is_ok(), workspace, robot, planner) {
             (true, Some(workspace), Some(robot), Some(planner)) => Ok(Job {
                 workspace,
                 obstacles,
-                start_platform,
+                start_platform: start.platform,
                 tasks,
                 robot,
                 planner,
@@ -205,6 +108,172 @@ impl Job {
             _ => Err(ValidationErrors(v.into_errors())),
         }
     }
+}
+
+/// A workspace that fits the robot's footprint, with the robot: what the checks that need
+/// both work from.
+type Room<'a> = Option<(&'a Workspace, &'a RobotModel)>;
+
+/// The robot of the document, or the built-in one when it brings none.
+fn resolve_robot(
+    spec: Option<crate::robot::RobotSpec>,
+) -> Result<Arc<RobotModel>, ValidationErrors> {
+    match spec {
+        None => Ok(default_robot()),
+        Some(spec) => RobotModel::from_spec(spec)
+            .map(Arc::new)
+            .map_err(|e| e.prefixed("robot")),
+    }
+}
+
+/// The workspace must hold the platform footprint.
+fn check_room<'a>(v: &mut Validator, ws: &'a Workspace, m: &'a RobotModel) -> Room<'a> {
+    let fits = footprint_fits(ws, m);
+    v.check(
+        fits,
+        "workspace",
+        format!(
+            "must be large enough for the platform footprint ({:.2} × {:.2} m)",
+            2.0 * m.platform.half_x_m,
+            2.0 * m.platform.half_y_m
+        ),
+    );
+    fits.then_some((ws, m))
+}
+
+/// The start pose, whether it is finite, and the platform footprint there (when the
+/// workspace fits the robot).
+struct Start {
+    platform: Vector3<f64>,
+    finite: bool,
+    rect: Option<Rect>,
+}
+
+impl Start {
+    fn of(doc: &JobDocument, room: Room<'_>) -> Self {
+        let s = doc.start;
+        let platform = Vector3::new(s.x_m, s.y_m, s.theta_rad);
+        Start {
+            platform,
+            finite: [s.x_m, s.y_m, s.theta_rad].iter().all(|x| x.is_finite()),
+            rect: room.map(|(_, m)| platform_rect(m, &platform)),
+        }
+    }
+}
+
+/// At most `limits.max_obstacles` boxes, each valid, inside or overlapping the workspace
+/// and clear of the platform at the start.
+fn validate_obstacles(
+    v: &mut Validator,
+    doc: &JobDocument,
+    limits: &JobLimits,
+    workspace: Option<&Workspace>,
+    start: &Start,
+) -> Vec<BoxObstacle> {
+    let mut obstacles = Vec::new();
+    if !v.check(
+        doc.obstacles.len() <= limits.max_obstacles,
+        "obstacles",
+        too_many(limits.max_obstacles, doc.obstacles.len()),
+    ) {
+        return obstacles;
+    }
+    for (i, o) in doc.obstacles.iter().enumerate() {
+        let field = format!("obstacles[{i}]");
+        let Some(b) = absorb(v, &field, BoxObstacle::try_from(*o)) else {
+            continue;
+        };
+        let rect = obstacle_rect(&b);
+        if let Some(ws) = workspace {
+            v.check(
+                rect.overlap_m(&workspace_rect(ws)) >= 0.0,
+                field.clone(),
+                "must lie inside or overlap the workspace",
+            );
+        }
+        if let (true, Some(platform)) = (start.finite, &start.rect) {
+            v.check(
+                platform.overlap_m(&rect) <= 0.0,
+                field,
+                "overlaps the platform at the start pose",
+            );
+        }
+        obstacles.push(b);
+    }
+    obstacles
+}
+
+/// A finite start pose with the platform footprint inside the workspace and the arm at rest
+/// clear of everything (checked only when every obstacle is valid).
+fn validate_start(
+    v: &mut Validator,
+    doc: &JobDocument,
+    room: Room<'_>,
+    start: &Start,
+    obstacles: &[BoxObstacle],
+) {
+    let s = doc.start;
+    v.finite("start.x_m", s.x_m);
+    v.finite("start.y_m", s.y_m);
+    v.finite("start.theta_rad", s.theta_rad);
+    let (true, Some((ws, m)), Some(rect)) = (start.finite, room, &start.rect) else {
+        return;
+    };
+    let outside = rect
+        .corners()
+        .iter()
+        .map(|c| ws.distance_outside_xy_m(c.x, c.y))
+        .fold(0.0, f64::max);
+    let inside = v.check(
+        outside <= GEOMETRY_TOLERANCE_M,
+        "start",
+        format!(
+            "the platform footprint must lie entirely inside the workspace \
+             ({outside:.3} m outside)"
+        ),
+    );
+    if inside && obstacles.len() == doc.obstacles.len() {
+        check_rest_pose_at_start(v, m, ws, obstacles, &start.platform);
+    }
+}
+
+/// From 1 to `limits.max_tasks` tasks, each valid and reachable from some platform
+/// position inside the workspace.
+fn validate_tasks(
+    v: &mut Validator,
+    doc: &JobDocument,
+    limits: &JobLimits,
+    room: Room<'_>,
+) -> Vec<Task> {
+    let mut tasks = Vec::new();
+    let n = doc.tasks.len();
+    if !(v.check(n >= 1, "tasks", "must have at least 1 element")
+        && v.check(
+            n <= limits.max_tasks,
+            "tasks",
+            too_many(limits.max_tasks, n),
+        ))
+    {
+        return tasks;
+    }
+    for (i, t) in doc.tasks.iter().enumerate() {
+        let Some(task) = absorb(v, &format!("tasks[{i}]"), Task::try_from(*t)) else {
+            continue;
+        };
+        if let Some((ws, m)) = room {
+            let beyond = reach_shortfall_m(m, ws, &task);
+            v.check(
+                beyond <= GEOMETRY_TOLERANCE_M,
+                format!("tasks[{i}].position_m"),
+                format!(
+                    "unreachable from every platform position inside the workspace \
+                     ({beyond:.2} m beyond reach)"
+                ),
+            );
+        }
+        tasks.push(task);
+    }
+    tasks
 }
 
 impl TryFrom<JobDocument> for Job {
