@@ -4,8 +4,8 @@
 //! land in slot `k`.
 
 use super::evaluation::Evaluation;
+use super::generation::Operator;
 use super::operators::{crossover, mutate, randomize};
-use super::plan::Operator;
 use super::population::{GenerationView, Population};
 use super::problem::{CombineTools, Problem, SegmentCombiner};
 use super::rng::StreamKey;

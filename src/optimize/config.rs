@@ -1,7 +1,7 @@
 //! Parameters of the genetic solver and the choice of initial solution (5.6: C(i, F) and
 //! C(i, R)).
 
-use super::plan::GenerationPlan;
+use super::generation::GenerationPlan;
 use super::variation::StepDistribution;
 use serde::{Deserialize, Serialize};
 

@@ -44,9 +44,9 @@ mod config;
 mod error;
 mod evaluation;
 mod executor;
+mod generation;
 mod observer;
 mod operators;
-mod plan;
 mod population;
 mod problem;
 mod rng;
@@ -62,9 +62,9 @@ pub use config::{
 pub use error::OptimizeError;
 pub use evaluation::{Evaluation, INVALID_PENALTY, SegmentScore};
 pub use executor::{Executor, OptimizationResult};
+pub use generation::{GenerationPlan, Operator, PlanEntry, STAGE2_MUTATION_PROBABILITY};
 pub use observer::{HistoryEntry, HistoryRecorder, Observer};
 pub use operators::{crossover, mutate, random_index, randomize};
-pub use plan::{GenerationPlan, Operator, PlanEntry, STAGE2_MUTATION_PROBABILITY};
 pub use population::{GenerationView, Member};
 pub use problem::{CombineRecipe, CombineTools, Problem, SegmentCombiner};
 pub use rng::{
