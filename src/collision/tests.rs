@@ -3,7 +3,6 @@
 
 use super::primitives::{box_box_depth_m, capsule_box_depth_m};
 use super::*;
-use crate::job::{BoxObstacle, Job, JobDocument, Workspace};
 use crate::kinematics::forward_kinematics;
 use crate::math::{Pose, world_from_platform};
 use crate::robot::RobotModel;
@@ -14,27 +13,30 @@ use std::f64::consts::FRAC_PI_2;
 
 /// Thesis workspace x ∈ [−3, 3], y ∈ [−1, 5], 0.5 m walls, with the given obstacles
 /// (`[x, y, yaw]`, 0.1 × 0.1 × 0.2 m, or the size given).
-fn world(obstacles: &[([f64; 3], [f64; 3])]) -> (Workspace, Vec<BoxObstacle>) {
-    let obstacles_json: Vec<String> = obstacles
+fn world(obstacles: &[([f64; 3], [f64; 3])]) -> (Walls, Vec<FloorBox>) {
+    let walls = Walls {
+        x_min_m: -3.0,
+        x_max_m: 3.0,
+        y_min_m: -1.0,
+        y_max_m: 5.0,
+        height_m: 0.5,
+        thickness_m: 0.1,
+    };
+    let boxes = obstacles
         .iter()
-        .map(|(p, s)| {
-            format!(
-                r#"{{"center_m": [{}, {}], "yaw_rad": {}, "size_m": [{}, {}, {}]}}"#,
-                p[0], p[1], p[2], s[0], s[1], s[2]
-            )
+        .map(|(p, s)| FloorBox {
+            world_from_box: Pose::from_parts(
+                Translation3::new(p[0], p[1], 0.5 * s[2]),
+                crate::math::rot_z(p[2]),
+            ),
+            half_extents_m: 0.5 * Vector3::from(*s),
         })
         .collect();
-    let doc: JobDocument = serde_json::from_str(&format!(
-        r#"{{"workspace": {{"x_min_m": -3, "x_max_m": 3, "y_min_m": -1, "y_max_m": 5,
-                            "wall_height_m": 0.5}},
-             "obstacles": [{}],
-             "start": {{"x_m": -2.25, "y_m": 3, "theta_rad": 1.5707963267948966}},
-             "tasks": [{{"position_m": [-2, 5.05, 0.7], "heading_rad": 1.5707963267948966}}]}}"#,
-        obstacles_json.join(",")
-    ))
-    .unwrap();
-    let job = Job::try_from(doc).unwrap();
-    (*job.workspace(), job.obstacles().to_vec())
+    (walls, boxes)
+}
+
+fn collision_world(walls: &Walls, boxes: &[FloorBox]) -> CollisionWorld {
+    CollisionWorld::new(walls, boxes.iter().copied())
 }
 
 const SMALL: [f64; 3] = [0.1, 0.1, 0.2];
@@ -46,7 +48,7 @@ fn platform(x: f64, y: f64, theta: f64) -> Pose {
 #[test]
 fn the_rest_pose_on_an_empty_workspace_is_clear() {
     let (ws, obs) = world(&[]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     for start in [
@@ -67,7 +69,7 @@ fn the_rest_pose_on_an_empty_workspace_is_clear() {
 #[test]
 fn the_walls_close_the_corners_and_stand_just_outside_the_edges() {
     let (ws, obs) = world(&[]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let walls: Vec<_> = cw.boxes().collect();
     assert_eq!(walls.len(), 4);
     let (object, pose, half) = walls[3];
@@ -85,7 +87,7 @@ fn the_walls_close_the_corners_and_stand_just_outside_the_edges() {
 #[test]
 fn an_arm_capsule_sunk_two_centimetres_into_a_wall_reports_that_depth() {
     let (ws, obs) = world(&[]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     // Arm stretched horizontally along frame-0 +y at shoulder height: tip at (0, 0.7, 0.1) in
@@ -118,7 +120,7 @@ fn an_arm_capsule_sunk_two_centimetres_into_a_wall_reports_that_depth() {
 #[test]
 fn a_tool_below_the_floor_reports_the_floor() {
     let (ws, obs) = world(&[]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     // Links 2 and 3 tilted down by φ (sin φ = 0.39) beyond the platform edge, tool vertical:
@@ -145,7 +147,7 @@ fn a_tool_below_the_floor_reports_the_floor() {
 #[test]
 fn a_tool_pushed_into_the_own_platform_reports_the_platform() {
     let (ws, obs) = world(&[]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     // Arm horizontal back over the platform (frame-0 −y), tool pointing down: the tool
@@ -169,7 +171,7 @@ fn the_platform_overlapping_an_obstacle_reports_the_overlap() {
     // Platform at the origin, θ = 0: x ∈ [−0.35, 0.35]. Obstacle 0.1 wide centred at
     // x = 0.37: 0.03 m overlap along x, everything else overlaps more.
     let (ws, obs) = world(&[([2.0, 3.0, 0.0], SMALL), ([0.37, 0.1, 0.0], SMALL)]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let p = cw.platform_penetration(&model, &platform(0.0, 0.0, 0.0));
     assert_relative_eq!(p.depth_m, 0.03, epsilon = 1e-12);
@@ -191,7 +193,7 @@ fn a_rotated_platform_corner_in_an_obstacle_face_reports_the_corner_depth() {
     let reach = 0.35 * 3f64.sqrt() / 2.0 + 0.45 * 0.5;
     let face = reach - 0.01;
     let (ws, obs) = world(&[([face + 0.5, 0.0, 0.0], [1.0, 1.0, 0.2])]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     let p = cw.platform_penetration(&model, &platform(0.0, 0.0, std::f64::consts::FRAC_PI_6));
     assert_relative_eq!(p.depth_m, 0.01, epsilon = 1e-12);
@@ -201,7 +203,7 @@ fn a_rotated_platform_corner_in_an_obstacle_face_reports_the_corner_depth() {
 #[test]
 fn the_platform_against_a_wall_reports_the_wall_and_the_deeper_of_two() {
     let (ws, obs) = world(&[([2.3, 0.0, 0.0], SMALL)]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let model = RobotModel::vincitech();
     // x_max = 3: platform to x = 3.04 (0.04 m into the wall), its −x side at 2.34 overlaps the
     // obstacle (x ≤ 2.35) by 0.01 m only.
@@ -219,7 +221,7 @@ fn a_yawed_obstacle_is_placed_with_its_yaw() {
     // 0.4 × 0.04 box turned 90° now extends along y: a capsule 0.15 m beside its centre in y
     // is inside it, one 0.15 m beside it in x is clear.
     let (ws, obs) = world(&[([1.0, 2.0, FRAC_PI_2], [0.4, 0.04, 0.2])]);
-    let cw = crate::job::collision_world(&ws, &obs);
+    let cw = collision_world(&ws, &obs);
     let (_, pose, half) = cw.boxes().nth(4).unwrap();
     let local = |p: Point3<f64>| pose.inverse_transform_point(&p);
     let inside = capsule_box_depth_m(
@@ -391,7 +393,7 @@ proptest! {
         let world_rel = Vector3::new(c * rel.x - s * rel.y, s * rel.x + c * rel.y, 0.0);
         let place = |px: f64, py: f64| {
             let (ws, obs) = world(&[([px + world_rel.x, py + world_rel.y, theta + 0.3], SMALL)]);
-            crate::job::collision_world(&ws, &obs).platform_penetration(&model, &platform(px, py, theta)).depth_m
+            collision_world(&ws, &obs).platform_penetration(&model, &platform(px, py, theta)).depth_m
         };
         let here = place(x, y);
         let there = place(x + 0.5, y + 0.7);
