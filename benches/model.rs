@@ -1,7 +1,7 @@
 //! Benchmarks of the robot model: `cargo bench --bench model`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mmplan::dynamics::{Coords, EnergyAccumulator, power_terms, rnea};
+use mmplan::dynamics::{Coords, EnergyAccumulator, INTERIOR_NODES, PowerTerms, power_terms, rnea};
 use mmplan::kinematics::{compute_jacobian, forward_kinematics_base, inverse_kinematics};
 use mmplan::robot::RobotModel;
 use nalgebra::Vector6;
@@ -41,20 +41,25 @@ fn benches(c: &mut Criterion) {
         })
     });
 
-    // Energy of a 501-sample segment: a joint-space cubic of all nine coordinates.
+    // Energy of a 501-sample segment: a joint-space cubic of all nine coordinates, with the
+    // power also at the two interior quadrature nodes of every interval.
     let (q0, q1, tf) = (q, q + Coords::repeat(0.5), 2.0);
+    let d = q1 - q0;
+    let mut power_at = move |s: f64| -> PowerTerms {
+        let qs = q0 + d * (3.0 * s * s - 2.0 * s * s * s);
+        let qds = d * ((6.0 * s - 6.0 * s * s) / tf);
+        let qdds = d * ((6.0 - 12.0 * s) / (tf * tf));
+        let tau = *rnea(&model, &mut data, &qs, &qds, &qdds);
+        power_terms(&tau, &qds)
+    };
     c.bench_function("segment_energy_501", |b| {
         b.iter(|| {
             let mut acc = EnergyAccumulator::new();
             for k in 0..501 {
                 let s = k as f64 / 500.0;
-                let t = s * tf;
-                let d = q1 - q0;
-                let qs = q0 + d * (3.0 * s * s - 2.0 * s * s * s);
-                let qds = d * ((6.0 * s - 6.0 * s * s) / tf);
-                let qdds = d * ((6.0 - 12.0 * s) / (tf * tf));
-                let tau = *rnea(&model, &mut data, &qs, &qds, &qdds);
-                acc.push(t, &power_terms(&tau, &qds));
+                let h = 1.0 / 500.0;
+                let interior = INTERIOR_NODES.map(|u| power_at(s - h + u * h));
+                acc.push(s * tf, &interior, &power_at(s));
             }
             black_box(acc.energy.total_j())
         })

@@ -28,6 +28,7 @@ enum Command {
         robot: Option<std::path::PathBuf>,
     },
     /// Plan a job file and print its summary (table, or --json); -o writes the full plan.
+    #[command(after_help = mmplan::cli::plan::EXIT_CODES_HELP)]
     Plan(mmplan::cli::plan::PlanArgs),
     /// Reproduce the thesis' Chapter 5 tables (5.4, 5.6, 5.7) on the six shipped cases.
     Reproduce(mmplan::cli::reproduce::ReproduceArgs),
@@ -49,6 +50,15 @@ fn load_model(path: Option<&std::path::Path>) -> Result<RobotModel, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Command::Plan(args) = &cli.command {
+        return match mmplan::cli::plan::run(args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("mmplan: {e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     let result = match cli.command {
         Command::Serve(args) => mmplan::app::serve_command(args).map_err(|e| format!("{e:#}")),
         Command::Model { evaluation, robot } => {
@@ -67,7 +77,7 @@ fn main() -> ExitCode {
                 }
             })
         }
-        Command::Plan(args) => mmplan::cli::plan::run(&args),
+        Command::Plan(_) => unreachable!("handled above"),
         Command::Reproduce(args) => mmplan::cli::reproduce::run(&args),
         Command::Token(args) => {
             mmplan::auth::command::run(&args, std::io::stdin().lock(), std::io::stdout().lock())

@@ -3,7 +3,7 @@
 
 use crate::job::{InitialSolution, Job, JobLimits, PlannerKind};
 use crate::planning::optimized::ConvergenceHistory;
-use crate::planning::{Plan, PlanControl, plan};
+use crate::planning::{Plan, PlanControl, PlanError, plan};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -195,26 +195,78 @@ pub fn summary_table(plan: &Plan) -> String {
     s
 }
 
+/// Why `mmplan plan` failed, and the exit code it reports: 2 for a document that cannot be
+/// read or is invalid, 3 when no feasible plan exists (the planner gave up, or its plan fails
+/// the feasibility pass), 1 for anything else (an internal error, an output file that
+/// cannot be written).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanCommandError {
+    #[error("invalid job document: {0}")]
+    InvalidDocument(String),
+    #[error("no feasible plan: {0}")]
+    NoFeasiblePlan(String),
+    #[error("{0}")]
+    Internal(String),
+}
+
+impl PlanCommandError {
+    /// The process exit code of `mmplan plan` for this failure.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            PlanCommandError::InvalidDocument(_) => 2,
+            PlanCommandError::NoFeasiblePlan(_) => 3,
+            PlanCommandError::Internal(_) => 1,
+        }
+    }
+}
+
+/// The exit codes of `mmplan plan`, for its `--help`.
+pub const EXIT_CODES_HELP: &str = "Exit codes:\n  \
+    0  a feasible plan was found\n  \
+    1  internal error (e.g. an output file cannot be written)\n  \
+    2  the job document cannot be read or is invalid\n  \
+    3  no feasible plan: the planner found none, or its plan fails the feasibility check \
+    (the message names tasks[i] / segments[k], the check and by how much; the summary and \
+    -o output are still written for an infeasible plan)";
+
 /// Run `mmplan plan`.
-pub fn run(args: &PlanArgs) -> Result<(), String> {
-    let job = load_job(args)?;
-    let (plan, history) = plan_job_with_history(&job)?;
+pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
+    let job = load_job(args).map_err(PlanCommandError::InvalidDocument)?;
+    let result = match plan(&job, PlanControl::default()) {
+        Ok(result) => result,
+        Err(e @ (PlanError::Task { .. } | PlanError::Segment { .. })) => {
+            return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
+        }
+        Err(e) => return Err(PlanCommandError::Internal(e.to_string())),
+    };
+    let history = match job.planner().kind() {
+        PlannerKind::Benchmark => None,
+        PlannerKind::Optimized => Some(result.history),
+    };
+    let plan = result.plan;
+    let internal = PlanCommandError::Internal;
     if let Some(path) = &args.history {
         // `null` for the benchmark planner, which keeps no history.
-        let text = serde_json::to_string(&history).map_err(|e| e.to_string())?;
-        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = serde_json::to_string(&history).map_err(|e| internal(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| internal(format!("{}: {e}", path.display())))?;
     }
     if let Some(path) = &args.output {
-        let text = serde_json::to_string(&plan).map_err(|e| e.to_string())?;
-        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = serde_json::to_string(&plan).map_err(|e| internal(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| internal(format!("{}: {e}", path.display())))?;
     }
     if args.json {
         println!(
             "{}",
-            serde_json::to_string(&plan.summary()).map_err(|e| e.to_string())?
+            serde_json::to_string(&plan.summary()).map_err(|e| internal(e.to_string()))?
         );
     } else {
         print!("{}", summary_table(&plan));
     }
-    Ok(())
+    if plan.feasible {
+        Ok(())
+    } else {
+        Err(PlanCommandError::NoFeasiblePlan(
+            plan.feasibility.describe(),
+        ))
+    }
 }

@@ -125,44 +125,117 @@ fn power_balance_holds_along_a_smooth_trajectory() {
     }
 }
 
+/// Power terms of the rest-to-rest cubic translation by `d` along heading 0.3 rad in `tf`,
+/// arm at rest, at time `t` — closed-form motion, no trajectory code involved.
+fn cubic_translation_terms(
+    model: &RobotModel,
+    data: &mut crate::robot::RobotData,
+    d: f64,
+    tf: f64,
+    t: f64,
+) -> PowerTerms {
+    let s = t / tf;
+    let mut q = coords([0.0, 0.0, 0.3], model.q_rest);
+    let mut qd = Coords::zeros();
+    let mut qdd = Coords::zeros();
+    let (x, v, a) = (
+        d * (3.0 * s.powi(2) - 2.0 * s.powi(3)),
+        d * (6.0 * s - 6.0 * s.powi(2)) / tf,
+        d * (6.0 - 12.0 * s) / (tf * tf),
+    );
+    let (sin, cos) = 0.3f64.sin_cos();
+    (q[0], q[1]) = (x * cos, x * sin);
+    (qd[0], qd[1]) = (v * cos, v * sin);
+    (qdd[0], qdd[1]) = (a * cos, a * sin);
+    let tau = *rnea(model, data, &q, &qd, &qdd);
+    power_terms(&tau, &qd)
+}
+
+/// The accumulator over `n` uniform samples of `terms(t)` on [0, tf], with its interior nodes.
+fn integrate(n: usize, tf: f64, mut terms: impl FnMut(f64) -> PowerTerms) -> Energy {
+    let mut acc = EnergyAccumulator::new();
+    let dt = tf / (n - 1) as f64;
+    for k in 0..n {
+        let t = dt * k as f64;
+        let interior = INTERIOR_NODES.map(|x| terms(t - dt + x * dt));
+        acc.push(t, &interior, &terms(t));
+    }
+    acc.energy
+}
+
 #[test]
 fn a_2_m_rest_to_rest_platform_translation_draws_81_joules() {
     // d = 2 m, a_max = 3 m/s², duration √(6d/a) = 2 s (4.29); arm at rest:
-    // E = m v_peak² = 0.375 · m_total · a · d = 81 J (NOTES, derived figures).
+    // E = m v_peak² = 0.375 · m_total · a · d = 81 J (NOTES, derived figures). The power
+    // m a·v is a cubic in t, so the integral is exact at any sample count, even or odd
+    // (an even count puts the sign change of the power inside an interval).
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     let (d, a_max): (f64, f64) = (2.0, 3.0);
     let tf = (6.0 * d / a_max).sqrt();
-    let n = 501;
-    let mut acc = EnergyAccumulator::new();
-    for k in 0..n {
-        let t = tf * k as f64 / (n - 1) as f64;
-        let tau_n = t / tf;
-        let mut q = coords([0.0, 0.0, 0.3], model.q_rest);
-        let mut qd = Coords::zeros();
-        let mut qdd = Coords::zeros();
-        let (x, v, acc_x) = (
-            d * (3.0 * tau_n.powi(2) - 2.0 * tau_n.powi(3)),
-            d * (6.0 * tau_n - 6.0 * tau_n.powi(2)) / tf,
-            d * (6.0 - 12.0 * tau_n) / (tf * tf),
-        );
-        q[0] = x * 0.3f64.cos();
-        q[1] = x * 0.3f64.sin();
-        qd[0] = v * 0.3f64.cos();
-        qd[1] = v * 0.3f64.sin();
-        qdd[0] = acc_x * 0.3f64.cos();
-        qdd[1] = acc_x * 0.3f64.sin();
-        let tau = *rnea(&model, &mut data, &q, &qd, &qdd);
-        acc.push(t, &power_terms(&tau, &qd));
-    }
     let expected = 0.375 * 36.0 * a_max * d;
     assert_relative_eq!(expected, 81.0, epsilon = 1e-12);
-    assert!(
-        (acc.energy.platform_j - expected).abs() <= 1e-3 * expected,
-        "{} J",
-        acc.energy.platform_j
-    );
-    assert!(acc.energy.arm_j.abs() < 1e-9, "arm at rest draws nothing");
+    for n in [2, 3, 4, 100, 101] {
+        let e = integrate(n, tf, |t| {
+            cubic_translation_terms(&model, &mut data, d, tf, t)
+        });
+        assert!(
+            (e.platform_j - expected).abs() <= 1e-9 * expected,
+            "n = {n}: {} J",
+            e.platform_j
+        );
+        assert!(e.arm_j.abs() < 1e-9, "arm at rest draws nothing");
+    }
+}
+
+proptest::proptest! {
+    #[test]
+    fn the_cubic_translation_energy_is_the_closed_form_for_any_distance_and_duration(
+        d in 0.01f64..10.0,
+        tf in 0.2f64..20.0,
+        n in 2usize..160,
+    ) {
+        // v_peak = 1.5 d / tf; without regeneration E = m v_peak² (4.35).
+        let model = RobotModel::vincitech();
+        let mut data = model.create_data();
+        let expected = 36.0 * (1.5 * d / tf).powi(2);
+        let e = integrate(n, tf, |t| cubic_translation_terms(&model, &mut data, d, tf, t));
+        proptest::prop_assert!(
+            (e.platform_j - expected).abs() <= 1e-9 * expected,
+            "{} J vs {} J", e.platform_j, expected
+        );
+    }
+
+    #[test]
+    fn the_absolute_integral_of_a_cubic_is_exact_wherever_its_roots_lie(
+        r1 in -0.5f64..1.5, r2 in -0.5f64..1.5, r3 in -0.5f64..1.5, scale in -50.0f64..50.0,
+    ) {
+        // p(t) = scale (t − r1)(t − r2)(t − r3) on [0, 1], one interval: ∫|p| in closed form
+        // from the antiderivative between the sorted roots.
+        let p = |t: f64| scale * (t - r1) * (t - r2) * (t - r3);
+        let c = [
+            -scale * r1 * r2 * r3,
+            scale * (r1 * r2 + r1 * r3 + r2 * r3),
+            -scale * (r1 + r2 + r3),
+            scale,
+        ];
+        let big_p = |t: f64| c[0] * t + c[1] * t * t / 2.0 + c[2] * t.powi(3) / 3.0 + c[3] * t.powi(4) / 4.0;
+        let mut cuts = vec![0.0];
+        let mut roots = [r1, r2, r3];
+        roots.sort_by(f64::total_cmp);
+        cuts.extend(roots.iter().copied().filter(|r| *r > 0.0 && *r < 1.0));
+        cuts.push(1.0);
+        let expected: f64 = cuts.windows(2).map(|w| (big_p(w[1]) - big_p(w[0])).abs()).sum();
+        let e = integrate(2, 1.0, |t| {
+            let mut terms = [0.0; 8];
+            terms[4] = p(t);
+            terms
+        });
+        proptest::prop_assert!(
+            (e.arm_j - expected).abs() <= 1e-9 * (1.0 + scale.abs()),
+            "{} vs {}", e.arm_j, expected
+        );
+    }
 }
 
 #[test]
@@ -227,11 +300,10 @@ fn wheel_friction_adds_k_times_speed_per_wheel() {
 #[test]
 fn the_absolute_power_integral_handles_sign_changes_exactly_for_linear_power() {
     // p(t) = t − 1 on [0, 2]: ∫|p| = 1, while the plain trapezoid on two samples gives 2.
-    let mut acc = EnergyAccumulator::new();
-    let mut terms = [0.0; 8];
-    terms[2] = -1.0;
-    acc.push(0.0, &terms);
-    terms[2] = 1.0;
-    acc.push(2.0, &terms);
-    assert_relative_eq!(acc.energy.arm_j, 1.0, epsilon = 1e-15);
+    let e = integrate(2, 2.0, |t| {
+        let mut terms = [0.0; 8];
+        terms[2] = t - 1.0;
+        terms
+    });
+    assert_relative_eq!(e.arm_j, 1.0, epsilon = 1e-15);
 }

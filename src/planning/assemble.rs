@@ -1,6 +1,6 @@
 //! Turn a list of segments into a sampled, checked [`Plan`].
 
-use super::feasibility::check_samples;
+use super::feasibility::{BoundaryStart, check_samples};
 use super::{Plan, Stop};
 use crate::collision::CollisionWorld;
 use crate::dynamics::Energy;
@@ -15,9 +15,11 @@ use nalgebra::Vector3;
 /// Why a planner could not produce a plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
-    #[error("task {task}: {reason}")]
+    /// A task (0-based `tasks[i]` of the job document) cannot be planned.
+    #[error("tasks[{task}]: {reason}")]
     Task { task: usize, reason: String },
-    #[error("segment {segment} ({kind:?} of task {task}): {reason}")]
+    /// A segment (0-based `segments[k]` of the plan) cannot be followed.
+    #[error("segments[{segment}] ({kind:?} of tasks[{task}]): {reason}")]
     Segment {
         segment: usize,
         task: usize,
@@ -109,7 +111,9 @@ pub fn segment_lower_bound(
 }
 
 /// Sample every segment (`samples_per_segment` each; consecutive segments share their
-/// boundary sample), integrate the energies, run the feasibility pass.
+/// boundary sample, which stores the ending segment's state), integrate the energies, run
+/// the feasibility pass on the stored samples and on the starting segment's own state at
+/// every boundary (its acceleration differs from the ending segment's).
 pub fn assemble_plan(
     job: &Job,
     planner: PlannerKind,
@@ -125,6 +129,7 @@ pub fn assemble_plan(
     let mut t0 = 0.0;
     let mut energy = Energy::default();
     let mut q_hint = model.q_rest;
+    let mut boundary_starts = Vec::with_capacity(segments.len().saturating_sub(1));
     for (index, seg) in segments.iter().enumerate() {
         scratch.clear();
         let start = SegmentStart {
@@ -143,6 +148,12 @@ pub fn assemble_plan(
         })?;
         let first = samples.len().saturating_sub(1);
         let skip = usize::from(!samples.is_empty());
+        if skip == 1 {
+            boundary_starts.push(BoundaryStart {
+                sample: first,
+                state: scratch[0],
+            });
+        }
         samples.extend_from_slice(&scratch[skip..]);
         q_hint = samples.last().map(|s| s.q).unwrap_or(q_hint);
         summaries.push(SegmentSummary {
@@ -187,7 +198,7 @@ pub fn assemble_plan(
         })
         .collect();
     let (wheel_path_m, centre_path_m) = wheel_and_centre_path(model, &samples);
-    let feasibility = check_samples(job, &samples, segments, &summaries, world);
+    let feasibility = check_samples(job, &samples, &boundary_starts, segments, &summaries, world);
     Ok(Plan {
         planner,
         seed: job.planner().seed(),

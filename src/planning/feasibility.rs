@@ -62,6 +62,7 @@ pub struct Violation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FeasibilityReport {
     pub feasible: bool,
+    /// States checked: the stored samples and the starting side of every segment boundary.
     pub samples_checked: usize,
     /// Worst violation per failing check.
     pub violations: Vec<Violation>,
@@ -73,7 +74,8 @@ pub struct FeasibilityReport {
 }
 
 impl FeasibilityReport {
-    /// One line naming each failing check, where and by how much.
+    /// One line naming each failing check, where and by how much; tasks and segments by their
+    /// 0-based index in the job document and the plan (`tasks[i]`, `segments[k]`).
     pub fn describe(&self) -> String {
         if self.feasible {
             return "feasible".into();
@@ -82,12 +84,13 @@ impl FeasibilityReport {
             .iter()
             .map(|v| {
                 format!(
-                    "{:?} violated by {:.4} {} at t = {:.2} s (task {}, {:?}{}{})",
+                    "{:?} violated by {:.4} {} at t = {:.2} s (tasks[{}], segments[{}] {:?}{}{})",
                     v.check,
                     v.amount,
                     v.unit,
                     v.t_s,
                     v.task,
+                    v.segment,
                     v.kind,
                     if v.detail.is_empty() { "" } else { ", " },
                     v.detail
@@ -101,15 +104,30 @@ impl FeasibilityReport {
 /// Tolerance below which a tool line deviation is numerical noise [m, rad].
 pub const TASK_LINE_TOLERANCE: f64 = 1e-6;
 
-/// Run every check on every sample.
+/// The state at which a segment starts, where the plan's stored sample at that instant is the
+/// previous segment's end: same configuration and velocity, but the starting segment's own
+/// acceleration (and with it its own forces).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryStart {
+    /// Index of the shared, stored boundary sample.
+    pub sample: usize,
+    /// The starting segment's state at its local time 0 (`state.segment` is its index).
+    pub state: Sample,
+}
+
+/// Run every check on every sample, and the joint-limit, tipping and collision checks also on
+/// the starting side of every segment boundary, so that both accelerations meeting at a
+/// boundary are checked. A violation on the starting side names the starting segment.
 pub fn check_samples(
     job: &Job,
     samples: &[Sample],
+    boundary_starts: &[BoundaryStart],
     segments: &[Segment],
     summaries: &[SegmentSummary],
     world: &CollisionWorld,
 ) -> FeasibilityReport {
     let mut pass = FeasibilityPass::new(job, summaries, world);
+    let mut starts = boundary_starts.iter().peekable();
     for (k, s) in samples.iter().enumerate() {
         pass.check_joint_limits(k, s);
         pass.check_tipping(k, s);
@@ -117,8 +135,13 @@ pub fn check_samples(
         if let SegmentMotion::Line { line, .. } = &segments[s.segment].motion {
             pass.check_task_line(k, s, line);
         }
+        while let Some(b) = starts.next_if(|b| b.sample == k) {
+            pass.check_joint_limits(k, &b.state);
+            pass.check_tipping(k, &b.state);
+            pass.check_collisions(k, &b.state);
+        }
     }
-    pass.finish(samples.len())
+    pass.finish(samples.len() + boundary_starts.len())
 }
 
 /// The state of the feasibility pass: the worst violation per check and the margins so far.
@@ -290,5 +313,93 @@ impl<'a> FeasibilityPass<'a> {
             min_edge_force_n: finite_or_zero(self.min_edge),
             max_task_line_deviation_m: self.max_dev,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::PlannerKind;
+    use crate::planning::assemble_plan;
+    use crate::trajectory::{QuarticPath, TimeLaw, platform_move_duration_s};
+    use nalgebra::Vector3;
+
+    fn case1_with_samples(n: usize) -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["planner"]["samples_per_segment"] = n.into();
+        Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    fn platform_move(
+        model: &RobotModel,
+        from: Vector3<f64>,
+        to: Vector3<f64>,
+        law: TimeLaw,
+    ) -> Segment {
+        Segment {
+            task: 0,
+            kind: SegmentKind::PlatformMove,
+            motion: SegmentMotion::Platform {
+                path: QuarticPath::new(from, to, Vector3::zeros()),
+                q: model.q_rest,
+            },
+            time_law: law,
+        }
+    }
+
+    #[test]
+    fn a_segment_whose_start_acceleration_tips_the_robot_is_infeasible_and_named() {
+        // Segment 1 starts with b3 = −1/tf² (4.25): ṡ(0) = 2/tf, so its acceleration at
+        // t = 0 is q''(0)·ṡ² = 6Δ·4/tf² = 24Δ/tf² = 18 m/s² for Δ = 0.5 m, tf = √(2/3) s —
+        // beyond tipping (Table A.4: 12.7 m/s²) — while ṡ → 0 at its end and its stored
+        // samples (from t = tf/10 on, at most ≈ 7.7 m/s²) stay below. The shared boundary sample stores segment 0's
+        // end, a rest-to-rest cubic braking at a_max = 3 m/s².
+        let job = case1_with_samples(11);
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let (a, b, c) = (
+            Vector3::new(-0.5, 1.5, 0.0),
+            Vector3::new(0.0, 1.5, 0.0),
+            Vector3::new(0.5, 1.5, 0.0),
+        );
+        let segments = [
+            platform_move(
+                model,
+                a,
+                b,
+                TimeLaw::linear(platform_move_duration_s(model, &a, &b, 3.0)),
+            ),
+            platform_move(model, b, c, TimeLaw::new((2.0f64 / 3.0).sqrt(), -1.0)),
+        ];
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &segments, &world).unwrap();
+        assert!((plan.samples[10].platform_acceleration.x + 3.0).abs() < 1e-9);
+        // The premise: the stored samples alone pass the tipping check.
+        let stored_only =
+            check_samples(&job, &plan.samples, &[], &segments, &plan.segments, &world);
+        assert!(
+            stored_only
+                .violations
+                .iter()
+                .all(|v| v.check != Check::Tipping),
+            "{}",
+            stored_only.describe()
+        );
+        assert!(!plan.feasible);
+        let tipping = plan
+            .feasibility
+            .violations
+            .iter()
+            .find(|v| v.check == Check::Tipping)
+            .expect("the start of segment 1 tips");
+        assert_eq!((tipping.segment, tipping.sample), (1, 10), "{tipping:?}");
+        assert!(tipping.amount > 0.0);
+        assert!(
+            plan.feasibility.describe().contains("segments[1]"),
+            "{}",
+            plan.feasibility.describe()
+        );
+        assert_eq!(plan.feasibility.samples_checked, plan.samples.len() + 1);
     }
 }

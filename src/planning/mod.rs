@@ -13,7 +13,7 @@ mod stops;
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
-pub use feasibility::{Check, FeasibilityReport, Violation, check_samples};
+pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};

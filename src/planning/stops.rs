@@ -22,7 +22,7 @@ pub struct TaskConfiguration {
 
 /// Why no arm configuration at a stop can perform the task; the variants are ordered from
 /// worst to mildest and carry how far the best candidate missed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum TaskConfigurationError {
     #[error("task start pose unreachable from this stop ({residual_m:.3} m beyond reach)")]
     Unreachable { residual_m: f64 },

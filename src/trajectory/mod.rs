@@ -15,8 +15,8 @@ pub use duration::{
 pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};
 pub use segment::{
-    Segment, SegmentKind, SegmentMotion, SegmentStart, sample_segment, segment_energy,
-    segment_state,
+    SampleState, Segment, SegmentKind, SegmentMotion, SegmentStart, sample_segment, segment_energy,
+    segment_state, walk_segment,
 };
 pub use task_line::{JointMotion, TaskLine, TaskLineError};
 pub use time_law::TimeLaw;

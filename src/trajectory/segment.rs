@@ -3,7 +3,8 @@
 
 use super::{QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
 use crate::dynamics::{
-    Coords, Energy, EnergyAccumulator, arm_power, platform_power, power_terms, rnea,
+    Coords, Energy, EnergyAccumulator, INTERIOR_NODES, PowerTerms, arm_power, platform_power,
+    power_terms, rnea,
 };
 use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
@@ -114,8 +115,70 @@ pub struct SegmentStart {
     pub q_hint: Vector6<f64>,
 }
 
+/// The state of a segment at one of its samples, as handed to a [`walk_segment`] visitor.
+pub struct SampleState<'a> {
+    /// Index of the sample in the segment, `0..n`.
+    pub k: usize,
+    /// Local time [s].
+    pub t_s: f64,
+    pub q: &'a Coords,
+    pub qd: &'a Coords,
+    pub qdd: &'a Coords,
+    /// Power terms at the sample (4.34), (4.36), (4.39).
+    pub terms: &'a PowerTerms,
+}
+
+/// Walk `n ≥ 2` instants uniformly in time over the segment and integrate its energy
+/// (4.32)–(4.42) with [`EnergyAccumulator`]: between consecutive samples the power is also
+/// evaluated at the accumulator's [`INTERIOR_NODES`] from the segment's closed-form motion.
+/// `visit` is called at each sample right after its inverse dynamics, so `data` holds that
+/// sample's forces. This is the one energy integral of the planners: the reported plan energy
+/// and the optimizer's cost both come from it.
+pub fn walk_segment(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    n: usize,
+    q_hint: &Vector6<f64>,
+    mut visit: impl FnMut(&mut RobotData, &SampleState<'_>),
+) -> Result<Energy, TaskLineError> {
+    let tf = segment.time_law.duration_s();
+    let dt = tf / (n - 1) as f64;
+    let mut acc = EnergyAccumulator::new();
+    let mut q_prev = *q_hint;
+    let mut interior = [[0.0; 8]; 2];
+    for k in 0..n {
+        let t = dt * k as f64;
+        if k > 0 {
+            let t_prev = dt * (k - 1) as f64;
+            for (node, x) in interior.iter_mut().zip(INTERIOR_NODES) {
+                let (q, qd, qdd) = segment_state(model, data, segment, t_prev + x * dt, &q_prev)?;
+                let tau = *rnea(model, data, &q, &qd, &qdd);
+                *node = power_terms(&tau, &qd);
+            }
+        }
+        let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
+        let tau = *rnea(model, data, &q, &qd, &qdd);
+        let terms = power_terms(&tau, &qd);
+        acc.push(t, &interior, &terms);
+        visit(
+            data,
+            &SampleState {
+                k,
+                t_s: t,
+                q: &q,
+                qd: &qd,
+                qdd: &qdd,
+                terms: &terms,
+            },
+        );
+        q_prev = arm_q(&q);
+    }
+    Ok(acc.energy)
+}
+
 /// Sample `n ≥ 2` instants uniformly in time, appending to `out`; returns the segment's
-/// energy.
+/// energy ([`walk_segment`]).
 pub fn sample_segment(
     model: &RobotModel,
     data: &mut RobotData,
@@ -124,40 +187,30 @@ pub fn sample_segment(
     start: &SegmentStart,
     out: &mut Vec<Sample>,
 ) -> Result<Energy, TaskLineError> {
-    let tf = segment.time_law.duration_s();
-    let mut acc = EnergyAccumulator::new();
     let (t0_s, index) = (start.t0_s, start.index);
-    let mut q_prev = start.q_hint;
-    for k in 0..n {
-        let t = tf * k as f64 / (n - 1) as f64;
-        let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
-        let tau = *rnea(model, data, &q, &qd, &qdd);
-        let terms = power_terms(&tau, &qd);
-        acc.push(t, &terms);
-        let qa = arm_q(&q);
-        forward_kinematics(model, data, &q.fixed_rows::<3>(0).into_owned(), &qa);
+    walk_segment(model, data, segment, n, &start.q_hint, |data, s| {
+        let qa = arm_q(s.q);
+        forward_kinematics(model, data, &s.q.fixed_rows::<3>(0).into_owned(), &qa);
         let tool = data.world_from_frame[6];
         out.push(Sample {
-            t_s: t0_s + t,
-            platform: q.fixed_rows::<3>(0).into_owned(),
-            platform_velocity: qd.fixed_rows::<3>(0).into_owned(),
-            platform_acceleration: qdd.fixed_rows::<3>(0).into_owned(),
+            t_s: t0_s + s.t_s,
+            platform: s.q.fixed_rows::<3>(0).into_owned(),
+            platform_velocity: s.qd.fixed_rows::<3>(0).into_owned(),
+            platform_acceleration: s.qdd.fixed_rows::<3>(0).into_owned(),
             q: qa,
-            qd: arm_q(&qd),
-            qdd: arm_q(&qdd),
+            qd: arm_q(s.qd),
+            qdd: arm_q(s.qdd),
             tool_position_m: tool.translation.vector,
             tool_zyz_rad: zyz_from_rotation(tool.rotation.matrix()),
-            power_arm_w: arm_power(&terms),
-            power_platform_w: platform_power(&terms),
+            power_arm_w: arm_power(s.terms),
+            power_platform_w: platform_power(s.terms),
             segment: index,
         });
-        q_prev = qa;
-    }
-    Ok(acc.energy)
+    })
 }
 
 /// The energy of a segment over `n ≥ 2` uniform samples without storing them (the
-/// optimizer's hot path: one RNEA per sample, no allocation).
+/// optimizer's hot path: no allocation) — [`walk_segment`] with nothing to visit.
 pub fn segment_energy(
     model: &RobotModel,
     data: &mut RobotData,
@@ -165,17 +218,7 @@ pub fn segment_energy(
     n: usize,
     q_hint: &Vector6<f64>,
 ) -> Result<Energy, TaskLineError> {
-    let tf = segment.time_law.duration_s();
-    let mut acc = EnergyAccumulator::new();
-    let mut q_prev = *q_hint;
-    for k in 0..n {
-        let t = tf * k as f64 / (n - 1) as f64;
-        let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
-        let tau = *rnea(model, data, &q, &qd, &qdd);
-        acc.push(t, &power_terms(&tau, &qd));
-        q_prev = arm_q(&q);
-    }
-    Ok(acc.energy)
+    walk_segment(model, data, segment, n, q_hint, |_, _| {})
 }
 
 #[cfg(test)]
@@ -184,17 +227,9 @@ mod tests {
     use crate::trajectory::platform_move_duration_s;
     use approx::assert_relative_eq;
 
-    #[test]
-    fn a_benchmark_platform_move_draws_the_closed_form_energy() {
-        // p5 = 0 path with a linear time law is the rest-to-rest cubic: E = 0.375 m a d.
-        let model = RobotModel::vincitech();
-        let mut data = model.create_data();
-        let (from, to) = (
-            Vector3::new(-2.25, 3.0, 1.0),
-            Vector3::new(-1.595, 4.0, 1.0),
-        );
-        let tf = platform_move_duration_s(&model, &from, &to, 3.0);
-        let seg = Segment {
+    fn cubic_platform_move(model: &RobotModel, from: Vector3<f64>, to: Vector3<f64>) -> Segment {
+        let tf = platform_move_duration_s(model, &from, &to, 3.0);
+        Segment {
             task: 0,
             kind: SegmentKind::PlatformMove,
             motion: SegmentMotion::Platform {
@@ -202,19 +237,53 @@ mod tests {
                 q: model.q_rest,
             },
             time_law: TimeLaw::linear(tf),
-        };
-        let e = segment_energy(&model, &mut data, &seg, 501, &model.q_rest).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_2_m_platform_move_draws_81_joules_at_the_default_sample_count() {
+        // p5 = 0 with the linear time law is the rest-to-rest cubic; tf = √(6d/a_max) = 2 s
+        // (4.29); E = m v_peak² = 0.375 · 36 kg · 3 m/s² · 2 m = 81 J (NOTES, derived figures).
+        let model = RobotModel::vincitech();
+        let mut data = model.create_data();
+        let n = crate::job::PlannerOptionsDoc::default().samples_per_segment;
+        let seg = cubic_platform_move(
+            &model,
+            Vector3::new(1.0, 1.0, 0.4),
+            Vector3::new(2.2, 2.6, 0.4),
+        );
+        assert_relative_eq!(seg.time_law.duration_s(), 2.0, epsilon = 1e-12);
+        let e = segment_energy(&model, &mut data, &seg, n, &model.q_rest).unwrap();
+        assert!(
+            (e.platform_j - 81.0).abs() <= 1e-6 * 81.0,
+            "{} J",
+            e.platform_j
+        );
+        assert!(e.arm_j.abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_benchmark_platform_move_draws_the_closed_form_energy() {
+        // The same closed form on a benchmark move, stored or not: E = 0.375 m a d.
+        let model = RobotModel::vincitech();
+        let mut data = model.create_data();
+        let (from, to) = (
+            Vector3::new(-2.25, 3.0, 1.0),
+            Vector3::new(-1.595, 4.0, 1.0),
+        );
+        let seg = cubic_platform_move(&model, from, to);
+        let e = segment_energy(&model, &mut data, &seg, 100, &model.q_rest).unwrap();
         let d = (to - from).norm();
-        assert_relative_eq!(e.platform_j, 0.375 * 36.0 * 3.0 * d, max_relative = 1e-3);
+        assert_relative_eq!(e.platform_j, 0.375 * 36.0 * 3.0 * d, max_relative = 1e-9);
         let mut out = Vec::new();
         let start = SegmentStart {
             t0_s: 0.0,
             index: 0,
             q_hint: model.q_rest,
         };
-        let e2 = sample_segment(&model, &mut data, &seg, 501, &start, &mut out).unwrap();
+        let e2 = sample_segment(&model, &mut data, &seg, 100, &start, &mut out).unwrap();
         assert_eq!(e, e2);
-        assert_eq!(out.len(), 501);
-        assert_relative_eq!(out[500].platform, to, epsilon = 1e-12);
+        assert_eq!(out.len(), 100);
+        assert_relative_eq!(out[99].platform, to, epsilon = 1e-12);
     }
 }

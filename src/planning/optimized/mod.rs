@@ -14,7 +14,7 @@ pub use penalty::PenaltyScale;
 pub use report::{
     ConvergenceHistory, OptimizationReport, SegmentHistory, SegmentOptimization, StageReport,
 };
-pub use stage1::{Stage1, Stage1Decoded, VARS_PER_TASK};
+pub use stage1::{Stage1, Stage1Block, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
 
 /// Appendix B: samples per variable of the platform stops, the platform paths and the time
@@ -101,6 +101,7 @@ fn run_stage1(
         control,
         |e| control.report(&Progress::stop_optimization(e)),
     )?;
+    require_feasible_stage1(&problem, &result)?;
     Ok((problem.decode(&result.best_x), result))
 }
 
@@ -179,20 +180,29 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
 }
 
 /// Stage 1 must end with a feasible solution; otherwise the error names the first task
-/// whose stop or path is still penalized.
-fn require_feasible_stage1(stage1: &OptimizationResult) -> Result<(), PlanError> {
+/// (`tasks[i]`) whose stop or path is still penalized in the best candidate, the check that
+/// blocks it and by how much.
+fn require_feasible_stage1(
+    problem: &Stage1<'_>,
+    stage1: &OptimizationResult,
+) -> Result<(), PlanError> {
     if stage1.is_feasible() {
         return Ok(());
     }
+    let blocks = problem.blocks(&stage1.best_x);
+    let (task, block) = blocks
+        .iter()
+        .enumerate()
+        .find_map(|(i, b)| b.map(|b| (i, b)))
+        .map_or((0, None), |(i, b)| (i, Some(b)));
+    let why = block.map_or_else(
+        || "the best candidate is penalized".to_string(),
+        |b| b.to_string(),
+    );
     Err(PlanError::Task {
-        task: stage1
-            .best_eval
-            .segment_costs
-            .as_ref()
-            .and_then(|s| s.iter().position(|x| x.penalty > 0.0))
-            .unwrap_or(0),
+        task,
         reason: format!(
-            "stage 1 found no feasible platform stops and path ({:?})",
+            "stage 1 found no feasible platform stop and path: {why} ({:?})",
             stage1.termination
         ),
     })
@@ -333,7 +343,6 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     let world = job.collision_world();
     let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
-    require_feasible_stage1(&stage1)?;
     let templates = initial_segments(job, &world, &decoded)?;
     let hints = q_hints(job, &templates)?;
     let input = Stage2Input {

@@ -47,7 +47,34 @@ pub struct Stage1<'a> {
     /// Per (task, stop): the arm-position penalty, or the estimated arm energy when feasible.
     /// It memoizes a pure function, so results do not depend on the thread schedule or on
     /// what the bounded cache has evicted; lookups take no lock shared by the workers.
-    arm_cache: Cache<StopKey, Result<f64, f64>>,
+    arm_cache: Cache<StopKey, Result<f64, (f64, Stage1Block)>>,
+}
+
+/// The check that penalizes a task of a stage-1 candidate, with how far it is violated —
+/// what a plant engineer has to change (the task, the room, the obstacles).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Stage1Block {
+    /// No arm-base position on the candidate's circle lets joint 1 follow the task line.
+    #[error("reach: no arm-base position from which joint 1 can follow the task line")]
+    NoStop,
+    /// The arm cannot perform the task from the stop: reach, joint limits, singularity
+    /// margin or collision along the task line.
+    #[error("{0}")]
+    Arm(TaskConfigurationError),
+    /// The arm's energy estimate at the stop could not be computed.
+    #[error("the arm's moves at the stop cannot be followed (energy estimate failed)")]
+    ArmEstimate,
+    /// The platform or the resting arm at the stop penetrates the walls or obstacles.
+    #[error("collision with walls/obstacles at the stop (penetration {depth_m:.3} m)")]
+    StopCollision { depth_m: f64 },
+    /// The platform path into the stop penetrates the walls or obstacles.
+    #[error(
+        "collision with walls/obstacles on the platform path into the stop (penetration {depth_m:.3} m on {percent:.0} % of the path)"
+    )]
+    PathCollision { depth_m: f64, percent: f64 },
+    /// The platform path's energy estimate could not be computed.
+    #[error("the platform path into the stop cannot be followed (energy estimate failed)")]
+    PathEstimate,
 }
 
 /// Per-worker scratch.
@@ -123,7 +150,7 @@ impl<'a> Stage1<'a> {
         task: usize,
         stop: &Vector3<f64>,
         data: &mut RobotData,
-    ) -> Result<f64, f64> {
+    ) -> Result<f64, (f64, Stage1Block)> {
         let key = (task, [stop.x.to_bits(), stop.y.to_bits(), stop.z.to_bits()]);
         if let Some(hit) = self.arm_cache.get(&key) {
             return hit;
@@ -139,10 +166,15 @@ impl<'a> Stage1<'a> {
             &model.q_rest,
         );
         let outcome = match result {
-            Err(e) => Err(self.penalties.arm_position(&e)),
+            Err(e) => Err((self.penalties.arm_position(&e), Stage1Block::Arm(e))),
             Ok(config) if self.energy_cost => self
                 .arm_energy(task, stop, &config.q_start, data)
-                .ok_or_else(|| self.penalties.arm_estimate_failed()),
+                .ok_or_else(|| {
+                    (
+                        self.penalties.arm_estimate_failed(),
+                        Stage1Block::ArmEstimate,
+                    )
+                }),
             Ok(_) => Ok(0.0),
         };
         self.arm_cache.insert(key, outcome);
@@ -248,61 +280,17 @@ impl Problem for Stage1<'_> {
     }
 
     fn evaluate(&self, x: &[f64], scratch: &mut Stage1Scratch) -> Evaluation {
-        let model = self.model();
         let decoded = self.decode(x);
         let mut prev = self.job.start_platform();
         let mut scores = Vec::with_capacity(self.geometry.len());
         for (i, stop) in decoded.stops.iter().enumerate() {
-            let mut score = SegmentScore::default();
-            match stop {
-                None => {
-                    // o1, o2 put the base where joint 1 cannot span the task line.
-                    score.penalty =
-                        self.penalties
-                            .arm_position(&TaskConfigurationError::JointLimits {
-                                excess_rad: std::f64::consts::PI,
-                            });
-                }
-                Some(stop) => {
-                    let arm = self.arm_check(i, stop, &mut scratch.data);
-                    if let Err(p) = arm {
-                        score.penalty = p;
-                    } else {
-                        let depth = self.platform_depth(stop, &mut scratch.data);
-                        if depth > 0.0 {
-                            score.penalty = self.penalties.configuration(depth);
-                        } else {
-                            let path = QuarticPath::new(prev, *stop, decoded.path_p5[i]);
-                            let n = self.path_samples;
-                            let (mut worst, mut hits, mut len) = (0.0f64, 0usize, 0.0);
-                            let mut last = prev;
-                            for k in 1..n {
-                                let p = path.eval(k as f64 / (n - 1) as f64).0;
-                                len += path_length_step(model, &last, &p);
-                                let d = self.platform_depth(&p, &mut scratch.data);
-                                if d > 0.0 {
-                                    worst = worst.max(d);
-                                    hits += 1;
-                                }
-                                last = p;
-                            }
-                            if hits > 0 {
-                                score.penalty =
-                                    self.penalties.path(worst, hits as f64 / (n - 1) as f64);
-                            } else if self.energy_cost {
-                                match self.platform_energy(&path, &mut scratch.data) {
-                                    Some(e) => score.cost = e + arm.unwrap_or(0.0),
-                                    None => score.penalty = self.penalties.path_estimate_failed(),
-                                }
-                            } else {
-                                score.cost = len;
-                            }
-                        }
-                    }
-                    prev = *stop;
-                }
+            scores.push(
+                self.score_task(i, stop.as_ref(), &prev, &decoded, &mut scratch.data)
+                    .0,
+            );
+            if let Some(stop) = stop {
+                prev = *stop;
             }
-            scores.push(score);
         }
         let penalty: f64 = scores.iter().map(|s| s.penalty).sum();
         let cost: f64 = scores.iter().map(|s| s.cost).sum();
@@ -312,6 +300,96 @@ impl Problem for Stage1<'_> {
             Evaluation::feasible(cost)
         };
         eval.with_segments(scores)
+    }
+}
+
+impl Stage1<'_> {
+    /// Score task `i` of a decoded candidate whose previous stop is `prev`; the block names
+    /// the check that penalizes it (None when it is feasible).
+    fn score_task(
+        &self,
+        i: usize,
+        stop: Option<&Vector3<f64>>,
+        prev: &Vector3<f64>,
+        decoded: &Stage1Decoded,
+        data: &mut RobotData,
+    ) -> (SegmentScore, Option<Stage1Block>) {
+        let model = self.model();
+        let mut score = SegmentScore::default();
+        let Some(stop) = stop else {
+            // o1, o2 put the base where joint 1 cannot span the task line.
+            score.penalty = self
+                .penalties
+                .arm_position(&TaskConfigurationError::JointLimits {
+                    excess_rad: std::f64::consts::PI,
+                });
+            return (score, Some(Stage1Block::NoStop));
+        };
+        let arm = match self.arm_check(i, stop, data) {
+            Ok(e) => e,
+            Err((p, block)) => {
+                score.penalty = p;
+                return (score, Some(block));
+            }
+        };
+        let depth = self.platform_depth(stop, data);
+        if depth > 0.0 {
+            score.penalty = self.penalties.configuration(depth);
+            return (score, Some(Stage1Block::StopCollision { depth_m: depth }));
+        }
+        let path = QuarticPath::new(*prev, *stop, decoded.path_p5[i]);
+        let n = self.path_samples;
+        let (mut worst, mut hits, mut len) = (0.0f64, 0usize, 0.0);
+        let mut last = *prev;
+        for k in 1..n {
+            let p = path.eval(k as f64 / (n - 1) as f64).0;
+            len += path_length_step(model, &last, &p);
+            let d = self.platform_depth(&p, data);
+            if d > 0.0 {
+                worst = worst.max(d);
+                hits += 1;
+            }
+            last = p;
+        }
+        if hits > 0 {
+            let fraction = hits as f64 / (n - 1) as f64;
+            score.penalty = self.penalties.path(worst, fraction);
+            let block = Stage1Block::PathCollision {
+                depth_m: worst,
+                percent: 100.0 * fraction,
+            };
+            return (score, Some(block));
+        }
+        if self.energy_cost {
+            match self.platform_energy(&path, data) {
+                Some(e) => score.cost = e + arm,
+                None => {
+                    score.penalty = self.penalties.path_estimate_failed();
+                    return (score, Some(Stage1Block::PathEstimate));
+                }
+            }
+        } else {
+            score.cost = len;
+        }
+        (score, None)
+    }
+
+    /// Per task of candidate `x`, the check that penalizes it (None where it is feasible).
+    pub fn blocks(&self, x: &[f64]) -> Vec<Option<Stage1Block>> {
+        let decoded = self.decode(x);
+        let mut data = self.model().create_data();
+        let mut prev = self.job.start_platform();
+        let mut out = Vec::with_capacity(decoded.stops.len());
+        for (i, stop) in decoded.stops.iter().enumerate() {
+            out.push(
+                self.score_task(i, stop.as_ref(), &prev, &decoded, &mut data)
+                    .1,
+            );
+            if let Some(stop) = stop {
+                prev = *stop;
+            }
+        }
+        out
     }
 }
 

@@ -7,12 +7,12 @@
 //! of the path (see [`QuarticPath::with_shape`]); b3 is given as a fraction of 1/tf².
 
 use crate::collision::CollisionWorld;
-use crate::dynamics::{EnergyAccumulator, edge_normal_forces, power_terms, rnea, tipping_deficit};
+use crate::dynamics::{edge_normal_forces, tipping_deficit};
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
 use crate::optimize::{Evaluation, Problem, VariableSpec};
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
-use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, segment_state};
+use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, walk_segment};
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -68,18 +68,10 @@ pub fn check_segment(
     let collisions = !matches!(segment.kind, SegmentKind::TaskIn | SegmentKind::TaskOut);
     let tf = segment.time_law.duration_s();
     let dt = tf / (n - 1) as f64;
-    let mut acc = EnergyAccumulator::new();
     let mut out = SegmentCheck::default();
-    let mut q_prev = *q_hint;
     let mut hits = 0usize;
-    for k in 0..n {
-        let t = dt * k as f64;
-        let Ok((q, qd, qdd)) = segment_state(model, data, segment, t, &q_prev) else {
-            out.line_failed = true;
-            return out;
-        };
-        let tau = *rnea(model, data, &q, &qd, &qdd);
-        acc.push(t, &power_terms(&tau, &qd));
+    let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
+        let q = s.q;
         let edges = edge_normal_forces(model, data);
         out.tipping_deficit_n = out
             .tipping_deficit_n
@@ -107,10 +99,14 @@ pub fn check_segment(
                 out.collision_depth_m = out.collision_depth_m.max(depth);
             }
         }
-        q_prev = qa;
+    });
+    match walked {
+        Ok(energy) => {
+            out.collision_fraction = hits as f64 / n as f64;
+            out.energy_j = energy.total_j();
+        }
+        Err(_) => out.line_failed = true,
     }
-    out.collision_fraction = hits as f64 / n as f64;
-    out.energy_j = acc.energy.total_j();
     out
 }
 

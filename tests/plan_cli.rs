@@ -1,0 +1,90 @@
+//! `mmplan plan` as a plant engineer's script uses it: the real binary and its exit codes —
+//! 0 feasible plan, 1 internal error, 2 invalid document, 3 no feasible plan.
+
+use std::path::Path;
+use std::process::Command;
+
+fn case1() -> serde_json::Value {
+    let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn plan(doc: &str, extra: &[&str]) -> (Option<i32>, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("job.json");
+    std::fs::write(&path, doc).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mmplan"))
+        .arg("plan")
+        .arg(&path)
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+#[test]
+fn a_feasible_plan_exits_0() {
+    let (code, out, err) = plan(&case1().to_string(), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("feasible       yes"), "{out}");
+}
+
+#[test]
+fn an_invalid_document_exits_2() {
+    let (code, _, err) = plan("{\"workspace\": 3}", &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("invalid job document"), "{err}");
+    let mut doc = case1();
+    doc["planner"]["samples_per_segment"] = 3.into();
+    let (code, _, err) = plan(&doc.to_string(), &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("samples_per_segment"), "{err}");
+}
+
+#[test]
+fn an_infeasible_plan_exits_3_naming_the_task_segment_check_and_amount() {
+    // A tipping margin above the static load of an edge (36 kg · 9.81 / 2 ≈ 177 N) cannot be
+    // kept by any plan: the benchmark's plan is written but reported infeasible.
+    let mut doc = case1();
+    doc["planner"]["tipping_margin_n"] = 1000.0.into();
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("plan.json");
+    let (code, out, err) = plan(&doc.to_string(), &["-o", output.to_str().unwrap()]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(out.contains("feasible       NO"), "{out}");
+    assert!(err.contains("no feasible plan"), "{err}");
+    assert!(err.contains("Tipping violated by"), "{err}");
+    assert!(
+        err.contains("(tasks[") && err.contains(", segments["),
+        "{err}"
+    );
+    assert!(Path::new(&output).exists());
+}
+
+#[test]
+fn an_output_that_cannot_be_written_exits_1() {
+    let (code, _, err) = plan(&case1().to_string(), &["-o", "/nonexistent-dir/plan.json"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("/nonexistent-dir/plan.json"), "{err}");
+}
+
+#[test]
+fn the_exit_codes_are_documented_in_the_help() {
+    let out = Command::new(env!("CARGO_BIN_EXE_mmplan"))
+        .args(["plan", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8(out.stdout).unwrap();
+    for line in [
+        "Exit codes:",
+        "1  internal error",
+        "2  the job document",
+        "3  no feasible plan",
+    ] {
+        assert!(help.contains(line), "{help}");
+    }
+}
