@@ -6,7 +6,7 @@
 use clap::Parser;
 use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
 use mmplan::job::PlannerKind;
-use mmplan::planning::{PlanControl, plan_optimized};
+use mmplan::planning::PlanControl;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -59,7 +59,7 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
                 .map_err(|e| e.to_string())?;
             let t0 = Instant::now();
             let out = pool
-                .install(|| plan_optimized(&job, PlanControl::default()))
+                .install(|| mmplan::planning::plan(&job, PlanControl::default()))
                 .map_err(|e| format!("case {case}: {e}"))?;
             let wall = t0.elapsed().as_secs_f64();
             let r = out

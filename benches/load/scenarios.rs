@@ -1,4 +1,4 @@
-//! The three load scenarios of issue 5 ("Performance"), run against a service at `base_url`:
+//! The three load scenarios of the service's targets, run against a service at `base_url`:
 //! 1. open-loop `POST /v1/jobs` of thesis case 4 (benchmark planner, a distinct seed each);
 //! 2. `GET /v1/jobs/{id}/trajectory` of one succeeded 4-task plan, as JSON and gzip;
 //! 3. `GET /livez` while optimizer jobs (thesis case 6) keep the planning pool busy.
@@ -19,7 +19,7 @@ use std::time::Duration;
 pub const CASE4: &str = include_str!("../../examples/thesis-case4.json");
 pub const CASE6: &str = include_str!("../../examples/thesis-case6.json");
 
-/// Targets of issue 5: POST p99 at 200 req/s, download p99, `/livez` p99 under job load.
+/// Targets of the service: POST p99 at 200 req/s, download p99, `/livez` p99 under job load.
 pub const POST_TARGET_P99: Duration = Duration::from_millis(5);
 pub const DOWNLOAD_TARGET_P99: Duration = Duration::from_millis(20);
 pub const LIVEZ_TARGET_P99: Duration = Duration::from_millis(50);

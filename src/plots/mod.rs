@@ -1,5 +1,5 @@
-//! SVG renderings of a plan (issue 6, "Pictures and a dashboard"), drawn with `plotters`'
-//! SVG backend: pure functions from plans to SVG text, no I/O.
+//! SVG renderings of a plan (the dashboard's pictures and the plot downloads), drawn with
+//! `plotters`' SVG backend: pure functions from plans to SVG text, no I/O.
 //!
 //! - [`top_view`]: the workspace seen from above with walls, obstacles, tasks, the platform
 //!   footprint at every stop and the centre and wheel paths (the thesis' Figure 5.4);
