@@ -9,9 +9,9 @@
 //!   (once per job and format; later downloads come from the cache).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mmplan::jobs::engine::{PlanContext, PlanEngine, ServiceLimits};
-use mmplan::jobs::planner_engine::PlannerEngine;
 use mmplan::render::{PlanRecord, TrajectoryFormat};
+use mmplan::runner::engine::{PlanContext, PlanEngine, ServiceLimits};
+use mmplan::runner::planner_engine::PlannerEngine;
 use mmplan::store::StoredResult;
 use std::hint::black_box;
 use std::time::Duration;

@@ -8,10 +8,10 @@
 use crate::auth::AuthConfig;
 use crate::config::ServeArgs;
 use crate::http::{self, AppState};
-use crate::jobs::dispatch::Dispatcher;
-use crate::jobs::engine::PlanEngine;
-use crate::jobs::progress::RunningJobs;
-use crate::jobs::worker::{Worker, WorkerConfig};
+use crate::runner::dispatch::Dispatcher;
+use crate::runner::engine::PlanEngine;
+use crate::runner::progress::RunningJobs;
+use crate::runner::worker::{Worker, WorkerConfig};
 use crate::store::Store;
 use anyhow::Context;
 use std::net::SocketAddr;
@@ -195,7 +195,7 @@ fn init_logging(format: crate::config::LogFormat) {
 
 /// `mmplan serve`: run the service with the planner until SIGTERM or Ctrl-C.
 pub fn serve_command(args: ServeArgs) -> anyhow::Result<()> {
-    let engine = Arc::new(crate::jobs::planner_engine::PlannerEngine::new(
+    let engine = Arc::new(crate::runner::planner_engine::PlannerEngine::new(
         args.job_limits(),
     ));
     serve_with_engine(args, engine)

@@ -3,8 +3,8 @@
 
 use crate::auth::{AuthMode, AuthSettings};
 use crate::http::HttpConfig;
-use crate::jobs::engine::ServiceLimits;
-use crate::jobs::thread_priority::PlannerPriority;
+use crate::runner::engine::ServiceLimits;
+use crate::runner::thread_priority::PlannerPriority;
 use clap::{Args, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;

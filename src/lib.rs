@@ -5,7 +5,7 @@
 //! scratch workspace allocated once, and algorithms as free functions that fill it.
 //!
 //! The planning core builds without the service (`cargo build --lib --no-default-features`);
-//! the modules of the service — `app`, `auth`, `config`, `http`, `jobs`, `store` — need the
+//! the modules of the service — `app`, `auth`, `config`, `http`, `runner`, `store` — need the
 //! default feature `service`. Dependencies run one way: the service uses the core, the core
 //! never the service.
 //!
@@ -25,8 +25,6 @@ pub mod fleet;
 #[cfg(feature = "service")]
 pub mod http;
 pub mod job;
-#[cfg(feature = "service")]
-pub mod jobs;
 pub mod kinematics;
 pub mod math;
 pub mod optimize;
@@ -34,6 +32,8 @@ pub mod planning;
 pub mod plots;
 pub mod render;
 pub mod robot;
+#[cfg(feature = "service")]
+pub mod runner;
 #[cfg(feature = "service")]
 pub mod store;
 pub mod trajectory;

@@ -3,7 +3,7 @@
 mod common;
 
 use common::spawn_manual_app;
-use mmplan::jobs::worker::JobOutcome;
+use mmplan::runner::worker::JobOutcome;
 use serde_json::{Value, json};
 
 struct Case {

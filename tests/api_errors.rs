@@ -4,7 +4,7 @@
 mod common;
 
 use common::{job, spawn_app_with, spawn_manual_app};
-use mmplan::jobs::worker::JobOutcome;
+use mmplan::runner::worker::JobOutcome;
 use serde_json::{Value, json};
 use std::time::Duration;
 

@@ -5,7 +5,7 @@ mod common;
 
 use common::{job, spawn_app, spawn_manual_app};
 use flate2::read::GzDecoder;
-use mmplan::jobs::worker::JobOutcome;
+use mmplan::runner::worker::JobOutcome;
 use serde_json::{Value, json};
 use std::io::Read;
 use std::time::Duration;

@@ -8,7 +8,7 @@ mod vda5050_schema;
 
 use common::auth::{ALICE, BOB, READER, TestToken, inline_tokens};
 use common::{TestApp, spawn_app_with_engine, spawn_planner_app};
-use mmplan::jobs::planner_engine::PlannerEngine;
+use mmplan::runner::planner_engine::PlannerEngine;
 use serde_json::Value;
 use std::sync::Arc;
 use std::time::Duration;

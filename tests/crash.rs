@@ -6,7 +6,7 @@ mod common;
 
 use common::demo_engine::DemoEngine;
 use common::process::{ServerProcess, get_json, job_state as state_of};
-use mmplan::jobs::engine::{EngineRejection, PlanContext, PlanEngine, ServiceLimits};
+use mmplan::runner::engine::{EngineRejection, PlanContext, PlanEngine, ServiceLimits};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;

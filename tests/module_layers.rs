@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Modules that need the `service` feature.
-const SERVICE: [&str; 6] = ["app", "auth", "config", "http", "jobs", "store"];
+const SERVICE: [&str; 6] = ["app", "auth", "config", "http", "runner", "store"];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {

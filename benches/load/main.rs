@@ -23,7 +23,7 @@ mod server;
 mod server_side;
 
 use clap::Parser;
-use mmplan::jobs::thread_priority::set_current_thread_nice;
+use mmplan::runner::thread_priority::set_current_thread_nice;
 use open_loop::Timetable;
 use report::Report;
 use scenarios::{LoadSettings, ingest_only, run_scenarios};

@@ -2,8 +2,8 @@
 
 use super::download_cache::DownloadCache;
 use crate::auth::{AuthConfig, RateLimiter};
-use crate::jobs::engine::PlanEngine;
-use crate::jobs::worker::Worker;
+use crate::runner::engine::PlanEngine;
+use crate::runner::worker::Worker;
 use crate::store::Store;
 use metrics_exporter_prometheus::PrometheusHandle;
 use std::sync::Arc;

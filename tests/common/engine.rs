@@ -6,9 +6,9 @@
 //! checks the cancel token each iteration, and can be told to sleep, panic, fail or emit NaN.
 
 use super::demo_engine::{record_of, straight_line_trajectory};
-use mmplan::jobs::engine::{EngineRejection, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use mmplan::planning::{Progress, Stage};
 use mmplan::render::PlanRecord;
+use mmplan::runner::engine::{EngineRejection, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use mmplan::validation::{ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;

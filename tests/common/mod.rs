@@ -15,7 +15,7 @@ pub mod test_db;
 
 use mmplan::app::{Application, ShutdownHandle};
 use mmplan::config::ServeArgs;
-use mmplan::jobs::worker::Worker;
+use mmplan::runner::worker::Worker;
 use serde_json::{Value, json};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -46,8 +46,8 @@ pub async fn spawn_app_with(configure: impl FnOnce(&mut ServeArgs)) -> TestApp {
 
 /// The service with the real planning engine (benchmark planner and optimizer).
 pub async fn spawn_planner_app(configure: impl FnOnce(&mut ServeArgs)) -> TestApp {
-    let engine = |c: &ServeArgs| -> Arc<dyn mmplan::jobs::engine::PlanEngine> {
-        Arc::new(mmplan::jobs::planner_engine::PlannerEngine::new(
+    let engine = |c: &ServeArgs| -> Arc<dyn mmplan::runner::engine::PlanEngine> {
+        Arc::new(mmplan::runner::planner_engine::PlannerEngine::new(
             c.job_limits(),
         ))
     };
@@ -60,7 +60,7 @@ pub async fn spawn_planner_app(configure: impl FnOnce(&mut ServeArgs)) -> TestAp
 }
 
 pub async fn spawn_app_with_engine(
-    make_engine: impl FnOnce(&ServeArgs) -> Arc<dyn mmplan::jobs::engine::PlanEngine>,
+    make_engine: impl FnOnce(&ServeArgs) -> Arc<dyn mmplan::runner::engine::PlanEngine>,
     configure: impl FnOnce(&mut ServeArgs),
 ) -> TestApp {
     let db = test_database().await;

@@ -10,13 +10,13 @@
 
 use mmplan::dynamics::Energy;
 use mmplan::job::{Job, PlannerKind};
-use mmplan::jobs::engine::{
-    EngineRejection, PlanContext, PlanEngine, PlanFailure, ServiceLimits, ValidatedJob,
-};
 use mmplan::planning::optimized::ConvergenceHistory;
 use mmplan::planning::{FeasibilityReport, Plan, PlanResult};
 use mmplan::planning::{Progress, Stage};
 use mmplan::render::{PlanRecord, TrajectorySample, TrajectoryTable};
+use mmplan::runner::engine::{
+    EngineRejection, PlanContext, PlanEngine, PlanFailure, ServiceLimits, ValidatedJob,
+};
 use mmplan::trajectory::{SegmentKind, SegmentSummary};
 use mmplan::validation::{FieldError, ValidationErrors, Validator};
 use serde::{Deserialize, Serialize};

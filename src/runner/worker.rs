@@ -6,11 +6,11 @@
 //! plan (megabytes of trajectory), which would otherwise compete at normal priority with the
 //! threads answering requests. The loops that call it live in `dispatch.rs`.
 
-use crate::jobs::engine::{PlanContext, PlanEngine, PlanFailure, ValidatedJob};
-use crate::jobs::progress::RunningJobs;
 use crate::optimize::CancelReason;
 use crate::planning::Progress;
 use crate::render::RecordError;
+use crate::runner::engine::{PlanContext, PlanEngine, PlanFailure, ValidatedJob};
+use crate::runner::progress::RunningJobs;
 use crate::store::JobId;
 use crate::store::{HeartbeatOutcome, JobState, Lease, Store, StoreError, StoredResult};
 use std::panic::AssertUnwindSafe;

@@ -3,8 +3,8 @@
 //! plus a reaper that re-queues jobs whose lease expired. Shutdown stops claiming, lets
 //! running jobs finish for a drain period, then cancels them for re-queueing.
 
-use crate::jobs::worker::{JobOutcome, Worker};
 use crate::optimize::CancelReason;
+use crate::runner::worker::{JobOutcome, Worker};
 use crate::store::Lease;
 use std::sync::Arc;
 use std::time::Duration;
