@@ -74,7 +74,10 @@ energy = obj({"jobs": {"type": "integer", "minimum": 0}, "total_energy_j": num, 
               "window": obj({"from": nullable({"type": "string"}), "to": nullable({"type": "string"}), "planner": nullable({"type": "string"})})})
 problem = obj({"type": {"type": "string"}, "title": {"type": "string"}, "status": {"type": "integer", "minimum": 400, "maximum": 599},
                "detail": {"type": "string"}, "instance": {"type": "string"},
-               "errors": arr(ref("FieldError"))}, required=["type", "title", "status", "detail", "instance"])
+               "errors": arr(ref("FieldError")),
+               "line": {"type": "integer", "minimum": 1, "description": "Line (from 1) where a malformed body stops being JSON"},
+               "column": {"type": "integer", "minimum": 0, "description": "Column (from 1; 0 before the line's first character) where a malformed body stops being JSON"}},
+              required=["type", "title", "status", "detail", "instance"])
 field_error = obj({"field": {"type": "string"}, "rule": {"type": "string"}})
 q = lambda name, desc, schema={"type": "string"}: {"name": name, "in": "query", "required": False, "schema": schema, "description": desc}
 

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::spawn_manual_app;
+use common::{spawn_manual_app, spawn_planner_app};
 use mmplan::jobs::worker::JobOutcome;
 use serde_json::{Value, json};
 
@@ -211,4 +211,160 @@ async fn every_bad_request_gets_its_4xx_problem_and_stores_nothing() {
         app.worker.process_next_job().await.unwrap(),
         JobOutcome::Idle
     );
+}
+
+fn thesis_case_1() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/thesis-case1.json");
+    std::fs::read_to_string(path).unwrap()
+}
+
+async fn post_raw(app: &common::TestApp, body: impl Into<Vec<u8>>) -> (u16, Value) {
+    let response = app
+        .client
+        .post(app.url("/v1/jobs"))
+        .header("content-type", "application/json")
+        .body(body.into())
+        .send()
+        .await
+        .unwrap();
+    let status = response.status().as_u16();
+    if status >= 400 {
+        assert_eq!(
+            response.headers()["content-type"],
+            "application/problem+json"
+        );
+    }
+    (status, response.json().await.unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_planner_answers_400_with_the_position_for_text_that_is_not_json() {
+    let app = spawn_planner_app(|_| {}).await;
+    let valid = thesis_case_1();
+    let compact: Value = serde_json::from_str(&valid).unwrap();
+    let compact = compact.to_string();
+    let trailing_comma = format!("{},}}", &compact[..compact.len() - 1]);
+    let single_quotes = compact.replace('"', "'");
+    let truncated = &valid[..valid.len() / 2];
+    // (name, body, line, column) as serde_json counts them.
+    let truncated_line = truncated.lines().count();
+    let truncated_column = truncated.lines().last().unwrap().len();
+    let cases: Vec<(&str, Vec<u8>, u64, u64)> = vec![
+        ("an open brace", b"{".to_vec(), 1, 1),
+        (
+            "a truncated document",
+            truncated.as_bytes().to_vec(),
+            truncated_line as u64,
+            truncated_column as u64,
+        ),
+        (
+            "a trailing comma",
+            trailing_comma.clone().into_bytes(),
+            1,
+            trailing_comma.len() as u64,
+        ),
+        ("single quotes", single_quotes.into_bytes(), 1, 2),
+        ("an unterminated array", b"[1,2".to_vec(), 1, 4),
+        ("an empty body", vec![], 1, 0),
+        (
+            "an unknown field, then the end of the text",
+            br#"{"colour": 1,"#.to_vec(),
+            1,
+            13,
+        ),
+        (
+            "text after the document",
+            format!("{compact} x").into_bytes(),
+            1,
+            compact.len() as u64 + 2,
+        ),
+        (
+            "a byte that is not UTF-8",
+            b"{\n  \"a\xff\": 1}".to_vec(),
+            2,
+            5,
+        ),
+    ];
+    for (name, body, line, column) in cases {
+        let (status, problem) = post_raw(&app, body).await;
+        assert_eq!(status, 400, "{name}: {problem}");
+        assert_eq!(
+            problem["type"], "urn:mmplan:problem:malformed-body",
+            "{name}: {problem}"
+        );
+        assert_eq!(
+            (problem["line"].as_u64(), problem["column"].as_u64()),
+            (Some(line), Some(column)),
+            "{name}: {problem}"
+        );
+        let detail = problem["detail"].as_str().unwrap();
+        assert!(
+            detail.contains(&format!("line {line} column {column}")),
+            "{name}: {problem}"
+        );
+        assert!(problem.get("errors").is_none(), "{name}: {problem}");
+    }
+    assert_eq!(app.job_count().await, 0);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_planner_answers_422_with_the_field_path_for_json_of_the_wrong_shape() {
+    let app = spawn_planner_app(|c| c.concurrent_jobs = Some(0)).await;
+    let valid: Value = serde_json::from_str(&thesis_case_1()).unwrap();
+    let with = |edit: &dyn Fn(&mut Value)| {
+        let mut doc = valid.clone();
+        edit(&mut doc);
+        doc.to_string()
+    };
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("an empty object", "{}".into(), "workspace"),
+        ("a number", "42".into(), "$"),
+        (
+            "a wrong type",
+            with(&|d| d["workspace"]["x_max_m"] = "east".into()),
+            "workspace.x_max_m",
+        ),
+        (
+            "a wrong type in an array",
+            with(&|d| d["tasks"][1]["position_m"][2] = json!(true)),
+            "tasks[1].position_m[2]",
+        ),
+        (
+            "a missing nested field",
+            with(&|d| {
+                d["tasks"][0].as_object_mut().unwrap().remove("heading_rad");
+            }),
+            "tasks[0].heading_rad",
+        ),
+        (
+            "a missing top-level field",
+            with(&|d| {
+                d.as_object_mut().unwrap().remove("tasks");
+            }),
+            "tasks",
+        ),
+        (
+            "an unknown field",
+            with(&|d| d["planner"]["colour"] = "red".into()),
+            "planner.colour",
+        ),
+    ];
+    for (name, body, field) in cases {
+        let (status, problem) = post_raw(&app, body).await;
+        assert_eq!(status, 422, "{name}: {problem}");
+        assert_eq!(
+            problem["type"], "urn:mmplan:problem:validation-error",
+            "{name}: {problem}"
+        );
+        let errors = problem["errors"].as_array().unwrap();
+        assert_eq!(errors.len(), 1, "{name}: {problem}");
+        assert_eq!(errors[0]["field"], field, "{name}: {problem}");
+        assert!(
+            errors[0]["rule"].as_str().is_some_and(|r| !r.is_empty()),
+            "{name}: {problem}"
+        );
+        assert!(problem.get("line").is_none(), "{name}: {problem}");
+    }
+    let (status, problem) = post_raw(&app, valid.to_string()).await;
+    assert_eq!(status, 202, "the unedited document is valid: {problem}");
 }

@@ -1,7 +1,9 @@
 //! `ApiError`: every error the API answers, rendered as RFC 9457 `application/problem+json`
 //! (`type`, `title`, `status`, `detail`, `instance`, and `errors: [{field, rule}]` for
-//! validation). Internal errors are logged with a reference and answered without details.
+//! validation, `line` and `column` for a body that is not JSON). Internal errors are logged
+//! with a reference and answered without details.
 
+use crate::jobs::engine::MalformedBody;
 use crate::store::JobId;
 use crate::store::StoreError;
 use crate::validation::{FieldError, ValidationErrors};
@@ -15,8 +17,10 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 /// An error answer of the API.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum ApiError {
+    /// A body that is not JSON (400); its position, when known, is in the detail and in the
+    /// problem's `line` and `column` members.
     #[error("malformed request body: {0}")]
-    Malformed(String),
+    Malformed(MalformedBody),
     #[error("{0}")]
     BadRequest(String),
     #[error("the job document is invalid: {0}")]
@@ -107,15 +111,23 @@ pub fn problem_response(
     detail: &str,
     errors: Option<&[FieldError]>,
 ) -> Response {
-    let mut body = json!({
+    let mut body = problem_body(status, problem_type, detail);
+    if let Some(errors) = errors {
+        body["errors"] = json!(errors);
+    }
+    problem_json(status, &body)
+}
+
+fn problem_body(status: StatusCode, problem_type: &str, detail: &str) -> serde_json::Value {
+    json!({
         "type": problem_type,
         "title": status.canonical_reason().unwrap_or("Error"),
         "status": status.as_u16(),
         "detail": detail,
-    });
-    if let Some(errors) = errors {
-        body["errors"] = json!(errors);
-    }
+    })
+}
+
+fn problem_json(status: StatusCode, body: &serde_json::Value) -> Response {
     let mut response = (status, body.to_string()).into_response();
     response
         .headers_mut()
@@ -134,11 +146,20 @@ impl IntoResponse for ApiError {
             }
             other => other.to_string(),
         };
-        let errors = match &self {
-            Self::Validation(v) => Some(v.0.as_slice()),
-            _ => None,
+        let mut response = match &self {
+            Self::Validation(v) => {
+                problem_response(status, self.problem_type(), &detail, Some(v.0.as_slice()))
+            }
+            Self::Malformed(MalformedBody {
+                position: Some(at), ..
+            }) => {
+                let mut body = problem_body(status, self.problem_type(), &detail);
+                body["line"] = json!(at.line);
+                body["column"] = json!(at.column);
+                problem_json(status, &body)
+            }
+            _ => problem_response(status, self.problem_type(), &detail, None),
         };
-        let mut response = problem_response(status, self.problem_type(), &detail, errors);
         if let Self::QueueFull { retry_after_s, .. } = self {
             response
                 .headers_mut()

@@ -5,7 +5,7 @@ use super::error::ApiError;
 use super::pagination::next_link;
 use super::resource::{job_json, parse_id, parse_time, visible_job};
 use crate::auth::Caller;
-use crate::jobs::engine::EngineRejection;
+use crate::jobs::engine::{EngineRejection, MalformedBody};
 use crate::optimize::CancelReason;
 use crate::store::JobId;
 use crate::store::{CancelOutcome, JobFilter, JobState, NewJob, SubmitOutcome};
@@ -78,7 +78,7 @@ pub async fn submit(
         StatusCode::PAYLOAD_TOO_LARGE => ApiError::PayloadTooLarge {
             limit: state.config.max_body_bytes,
         },
-        _ => ApiError::Malformed(e.body_text()),
+        _ => ApiError::Malformed(MalformedBody::new(e.body_text())),
     })?;
     require_json(&headers)?;
     let key = idempotency_key(&headers)?;

@@ -33,10 +33,19 @@ impl Default for JobLimits {
 /// Why a job document was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
-    /// Not JSON, or JSON of the wrong shape (unknown field, wrong type, missing field).
+    /// Not JSON: the text breaks JSON's syntax or ends before the document does.
+    #[error("job document is not JSON: {message}")]
+    Syntax {
+        /// serde_json's description, ending in "at line L column C".
+        message: String,
+        line: usize,
+        column: usize,
+    },
+    /// JSON of the wrong shape: unknown field, wrong type, missing field.
     #[error("malformed job document at `{path}`: {message}")]
     Malformed {
-        /// Path of the offending field, e.g. `tasks[2].position_m`; `.` for the root.
+        /// Path of the offending field, e.g. `tasks[2].position_m` (for a missing field, the
+        /// path of the field that is missing, e.g. `tasks[0].heading_rad`); `$` for the root.
         path: String,
         /// serde's description, ending in "at line L column C".
         message: String,
@@ -46,6 +55,54 @@ pub enum JobError {
     /// Well-formed, but values break the rules.
     #[error("invalid job document: {0}")]
     Invalid(#[from] ValidationErrors),
+}
+
+/// The path of the document's root in [`JobError::Malformed`].
+pub const ROOT_PATH: &str = "$";
+
+impl JobError {
+    fn of_json(error: serde_path_to_error::Error<serde_json::Error>) -> JobError {
+        let path = error.path().to_string();
+        let inner = error.into_inner();
+        let (message, line, column) = (inner.to_string(), inner.line(), inner.column());
+        match inner.classify() {
+            serde_json::error::Category::Data => {
+                // serde reports a missing field at the object that lacks it.
+                let path = match missing_field(&message) {
+                    Some(field) => join_path(&path, field),
+                    None if path.is_empty() || path == "." => ROOT_PATH.to_string(),
+                    None => path,
+                };
+                JobError::Malformed {
+                    path,
+                    message,
+                    line,
+                    column,
+                }
+            }
+            serde_json::error::Category::Syntax
+            | serde_json::error::Category::Eof
+            | serde_json::error::Category::Io => JobError::Syntax {
+                message,
+                line,
+                column,
+            },
+        }
+    }
+}
+
+/// The field named by serde's "missing field `name`" message.
+fn missing_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("missing field `")?;
+    rest.split_once('`').map(|(field, _)| field)
+}
+
+fn join_path(parent: &str, field: &str) -> String {
+    if parent.is_empty() || parent == "." {
+        field.to_string()
+    } else {
+        format!("{parent}.{field}")
+    }
 }
 
 /// The built-in robot, built once and shared by every job that does not bring its own.
@@ -59,17 +116,15 @@ pub fn default_robot() -> Arc<RobotModel> {
 impl Job {
     /// Parse and validate a JSON job document.
     pub fn from_json_str(json: &str, limits: &JobLimits) -> Result<Job, JobError> {
-        let de = &mut serde_json::Deserializer::from_str(json);
-        let doc: JobDocument = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            JobError::Malformed {
-                path,
-                message: inner.to_string(),
-                line: inner.line(),
-                column: inner.column(),
-            }
+        // Text that is not JSON is refused as such, whatever its shape up to the first
+        // syntax error (or its end) would have been.
+        serde_json::from_str::<serde::de::IgnoredAny>(json).map_err(|e| JobError::Syntax {
+            message: e.to_string(),
+            line: e.line(),
+            column: e.column(),
         })?;
+        let de = &mut serde_json::Deserializer::from_str(json);
+        let doc: JobDocument = serde_path_to_error::deserialize(de).map_err(JobError::of_json)?;
         Ok(Job::from_document(doc, limits)?)
     }
 

@@ -386,10 +386,58 @@ fn malformed_json_names_the_path_line_and_column() {
         other => panic!("{other:?}"),
     }
     match Job::from_json_str("{\"workspace\": {\n  \"x_min_m\": 1,,}", &limits) {
-        Err(JobError::Malformed { line, column, .. }) => assert_eq!((line, column), (2, 16)),
+        Err(JobError::Syntax { line, column, .. }) => assert_eq!((line, column), (2, 16)),
         other => panic!("{other:?}"),
     }
     assert!(Job::from_json_str(&json, &limits).is_ok());
+}
+
+fn syntax_position(text: &str) -> (usize, usize) {
+    match Job::from_json_str(text, &JobLimits::default()) {
+        Err(JobError::Syntax { line, column, .. }) => (line, column),
+        other => panic!("{text:?}: {other:?}"),
+    }
+}
+
+fn shape_path(text: &str) -> String {
+    match Job::from_json_str(text, &JobLimits::default()) {
+        Err(JobError::Malformed { path, .. }) => path,
+        other => panic!("{text:?}: {other:?}"),
+    }
+}
+
+#[test]
+fn text_that_is_not_json_is_a_syntax_error_whatever_came_before() {
+    assert_eq!(syntax_position(""), (1, 0));
+    assert_eq!(syntax_position("{"), (1, 1));
+    assert_eq!(syntax_position("[1,2"), (1, 4));
+    assert_eq!(syntax_position("{'workspace': 1}"), (1, 2));
+    let json = serde_json::to_string(&case3()).unwrap();
+    let trailing_comma = format!("{},}}", &json[..json.len() - 1]);
+    assert!(matches!(
+        Job::from_json_str(&trailing_comma, &JobLimits::default()),
+        Err(JobError::Syntax { .. })
+    ));
+    syntax_position(&json[..json.len() / 2]);
+    syntax_position(&format!("{json} trailing"));
+    // An unknown field before the text ends early: still not JSON.
+    syntax_position("{\"colour\": 1,");
+}
+
+#[test]
+fn json_of_the_wrong_shape_names_the_field() {
+    assert_eq!(shape_path("{}"), "workspace");
+    assert_eq!(shape_path("42"), "$");
+    assert_eq!(shape_path("null"), "$");
+    let mut doc = serde_json::to_value(case3()).unwrap();
+    doc["tasks"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("heading_rad");
+    assert_eq!(shape_path(&doc.to_string()), "tasks[0].heading_rad");
+    let mut doc = serde_json::to_value(case3()).unwrap();
+    doc["workspace"]["x_min_m"] = "west".into();
+    assert_eq!(shape_path(&doc.to_string()), "workspace.x_min_m");
 }
 
 #[test]

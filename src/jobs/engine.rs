@@ -42,12 +42,66 @@ pub struct ValidatedJob {
 /// Why a body is not a job.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineRejection {
-    /// Not parseable JSON (400).
+    /// Not parseable JSON (400), with where it stops being JSON.
     #[error("malformed job document: {0}")]
-    Malformed(String),
+    Malformed(MalformedBody),
     /// Parseable but breaking rules (422).
     #[error("invalid job document: {0}")]
     Invalid(ValidationErrors),
+}
+
+/// A request body that is not JSON: what is wrong and, when known, where.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct MalformedBody {
+    /// The description, ending in "at line L column C" when the position is known.
+    pub message: String,
+    pub position: Option<TextPosition>,
+}
+
+/// A position in a body's text: 1-based line, and column of the offending character counted
+/// from 1 in bytes (0 when the line ends, or the body is empty, before it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TextPosition {
+    pub line: usize,
+    pub column: usize,
+}
+
+impl MalformedBody {
+    /// A body with no known position (e.g. one that could not be read).
+    pub fn new(message: impl Into<String>) -> Self {
+        MalformedBody {
+            message: message.into(),
+            position: None,
+        }
+    }
+
+    /// A body that is not JSON, at `line` and `column` as serde_json counts them.
+    pub fn at(message: impl Into<String>, line: usize, column: usize) -> Self {
+        MalformedBody {
+            message: message.into(),
+            position: Some(TextPosition { line, column }),
+        }
+    }
+
+    /// A body that is not UTF-8, at its first invalid byte.
+    pub fn not_utf8(body: &[u8], error: std::str::Utf8Error) -> Self {
+        let valid = &body[..error.valid_up_to()];
+        let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();
+        let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let column = valid.len() - line_start + 1;
+        MalformedBody::at(
+            format!("body is not UTF-8 at line {line} column {column}"),
+            line,
+            column,
+        )
+    }
+}
+
+impl From<serde_json::Error> for MalformedBody {
+    fn from(e: serde_json::Error) -> Self {
+        MalformedBody::at(e.to_string(), e.line(), e.column())
+    }
 }
 
 /// Why a job produced no plan.

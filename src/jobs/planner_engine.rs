@@ -4,7 +4,8 @@
 //! to the service and stopping on its cancel token through the job's [`PlanContext`].
 
 use super::engine::{
-    EngineRejection, PlanContext, PlanEngine, PlanFailure, ServiceLimits, ValidatedJob,
+    EngineRejection, MalformedBody, PlanContext, PlanEngine, PlanFailure, ServiceLimits,
+    ValidatedJob,
 };
 use crate::job::{Job, JobDocument, JobError, PlannerKind};
 use crate::planning::PlanError;
@@ -30,15 +31,19 @@ impl PlannerEngine {
 
     fn parse(&self, text: &str) -> Result<Job, EngineRejection> {
         Job::from_json_str(text, &self.limits).map_err(|e| match e {
-            JobError::Invalid(errors) => EngineRejection::Invalid(errors),
-            JobError::Malformed { path, message, .. } if !path.is_empty() && path != "." => {
-                // A value of the wrong type is a rule broken by a field: name it.
+            JobError::Syntax {
+                message,
+                line,
+                column,
+            } => EngineRejection::Malformed(MalformedBody::at(message, line, column)),
+            // JSON of the wrong shape breaks a rule of the field it names.
+            JobError::Malformed { path, message, .. } => {
                 EngineRejection::Invalid(ValidationErrors(vec![FieldError {
                     field: path,
                     rule: message,
                 }]))
             }
-            other => EngineRejection::Malformed(other.to_string()),
+            JobError::Invalid(errors) => EngineRejection::Invalid(errors),
         })
     }
 }
@@ -55,7 +60,7 @@ fn failure(e: PlanError) -> PlanFailure {
 impl PlanEngine for PlannerEngine {
     fn validate(&self, body: &[u8]) -> Result<ValidatedJob, EngineRejection> {
         let text = std::str::from_utf8(body)
-            .map_err(|_| EngineRejection::Malformed("body is not UTF-8".into()))?;
+            .map_err(|e| EngineRejection::Malformed(MalformedBody::not_utf8(body, e)))?;
         let job = self.parse(text)?;
         let planner = match job.planner().kind() {
             PlannerKind::Benchmark => "benchmark",

@@ -44,7 +44,7 @@ pub struct TestEngine;
 impl PlanEngine for TestEngine {
     fn validate(&self, body: &[u8]) -> Result<ValidatedJob, EngineRejection> {
         let value: serde_json::Value =
-            serde_json::from_slice(body).map_err(|e| EngineRejection::Malformed(e.to_string()))?;
+            serde_json::from_slice(body).map_err(|e| EngineRejection::Malformed(e.into()))?;
         let job: TestJob = serde_json::from_value(value).map_err(|e| {
             let mut v = Validator::new();
             v.fail("$", e.to_string());

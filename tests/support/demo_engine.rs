@@ -214,7 +214,7 @@ fn invalid(field: &str, rule: impl Into<String>) -> EngineRejection {
 impl PlanEngine for DemoEngine {
     fn validate(&self, body: &[u8]) -> Result<ValidatedJob, EngineRejection> {
         let value: serde_json::Value =
-            serde_json::from_slice(body).map_err(|e| EngineRejection::Malformed(e.to_string()))?;
+            serde_json::from_slice(body).map_err(|e| EngineRejection::Malformed(e.into()))?;
         let job: DemoJob =
             serde_json::from_value(value).map_err(|e| invalid("$", e.to_string()))?;
         let mut v = Validator::new();
