@@ -90,7 +90,8 @@ pub struct ServeArgs {
     /// Seconds a worker owns a claimed job without a heartbeat.
     #[arg(long = "lease-seconds", env = "MMPLAN_LEASE_SECONDS", default_value = "30", value_parser = positive_seconds)]
     pub lease_s: f64,
-    /// Attempts after which a job that never finished (crashes) is failed.
+    /// Attempts after which a job that never finished (crashes, expired leases) is failed;
+    /// a run re-queued by a drain (SIGTERM) does not count.
     #[arg(long, env = "MMPLAN_MAX_ATTEMPTS", default_value_t = 3)]
     pub max_attempts: u32,
     /// Seconds running jobs get to finish on SIGTERM before they are re-queued.

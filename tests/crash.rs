@@ -1,11 +1,13 @@
 //! A real service process (the demo server: `mmplan serve`'s service with the demo engine):
 //! SIGKILL mid-run, restart, and every job finishes exactly once; SIGTERM drains and exits
-//! well within 25 s. Also the demo engine itself.
+//! well within 25 s; drains, more of them than `--max-attempts`, do not use up a job's
+//! attempts. Also the demo engine itself.
 
 mod common;
 
 use common::demo_engine::DemoEngine;
 use common::process::{ServerProcess, get_json, job_state as state_of};
+use common::test_db::TestDatabase;
 use mmplan::jobs::engine::{EngineRejection, PlanContext, PlanEngine, ServiceLimits};
 use serde_json::{Value, json};
 use std::path::Path;
@@ -140,6 +142,91 @@ async fn sigterm_requeues_a_long_job_and_exits_well_within_25_seconds() {
     assert_eq!(job["failure_reason"], Value::Null);
     server.child.kill().unwrap();
     server.child.wait().unwrap();
+}
+
+/// Wait until the job runs its `attempt`-th claim, then a little into it.
+async fn running_attempt(client: &reqwest::Client, server: &ServerProcess, id: &str, attempt: u64) {
+    let started = Instant::now();
+    loop {
+        let job = state_of(client, &server.base, id).await;
+        assert_eq!(job["failure_reason"], Value::Null, "{job}");
+        if job["state"] == "running" && job["attempts"] == attempt {
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "attempt {attempt} never ran: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+}
+
+/// One long job, SIGTERMed mid-run and restarted `DRAINS` times (more than `--max-attempts`),
+/// then SIGKILLed once: the job still succeeds, since only the killed run is an attempt that
+/// did not finish.
+async fn drains_do_not_use_up_attempts(database_url: &str, extra: &[&str]) {
+    const DRAINS: u64 = 4;
+    let mut args = vec!["--max-attempts", "2", "--drain-seconds", "0.2"];
+    args.extend(extra);
+    let client = reqwest::Client::new();
+    let mut server = ServerProcess::start(database_url, &args);
+    // 40 × 100 ms: longer than each interrupted run.
+    let body =
+        json!({ "tasks": [{ "x_m": 1.0, "y_m": 1.0 }], "iterations": 40, "iteration_ms": 100 });
+    let r = client
+        .post(format!("{}/v1/jobs", server.base))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    for attempt in 1..=DRAINS {
+        running_attempt(&client, &server, &id, attempt).await;
+        server.signal("TERM");
+        let exit = server.child.wait().unwrap();
+        assert!(exit.success(), "drain {attempt}: {exit:?}");
+        server = ServerProcess::start(database_url, &args);
+        let job = state_of(&client, &server.base, &id).await;
+        assert!(
+            job["state"] == "queued" || job["state"] == "running",
+            "drain {attempt}: {job}"
+        );
+    }
+    running_attempt(&client, &server, &id, DRAINS + 1).await;
+    server.kill(); // SIGKILL
+    let mut server = ServerProcess::start(database_url, &args);
+    let started = Instant::now();
+    let job = loop {
+        let job = state_of(&client, &server.base, &id).await;
+        if job["state"] == "succeeded" || job["state"] == "failed" {
+            break job;
+        }
+        assert!(started.elapsed() < Duration::from_secs(60), "{job}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(job["state"], "succeeded", "{job}");
+    assert_eq!(job["attempts"], DRAINS + 2, "every claim is counted: {job}");
+    server.kill();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn on_sqlite_drains_beyond_max_attempts_then_a_crash_still_let_the_job_succeed() {
+    let dir = tempfile::tempdir().unwrap();
+    let url = format!("sqlite://{}", dir.path().join("drains.db").display());
+    drains_do_not_use_up_attempts(&url, &[]).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn on_postgres_drains_beyond_max_attempts_then_a_crash_still_let_the_job_succeed() {
+    let db = TestDatabase::postgres().await;
+    // A replica does not take over running jobs at start-up: the killed run is rescued when
+    // its lease expires, so the lease is short.
+    drains_do_not_use_up_attempts(db.url(), &["--lease-seconds", "1"]).await;
 }
 
 fn demo_engine() -> DemoEngine {

@@ -24,7 +24,8 @@ pub struct WorkerConfig {
     pub lease: Duration,
     /// Wall-clock budget of one job.
     pub time_budget: Duration,
-    /// Attempts after which a job that never finished is failed instead of re-queued.
+    /// Attempts that did not finish (crashes, expired leases; not drains) after which a job is
+    /// failed instead of re-queued.
     pub max_attempts: u32,
 }
 

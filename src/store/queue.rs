@@ -3,6 +3,10 @@
 //! write after the claim is guarded by `WHERE id = ? AND attempts = ? AND state = 'running'
 //! AND lease_owner = ?`, so a worker whose lease was taken over cannot touch the job.
 //! On PostgreSQL the claim skips rows locked by another replica's concurrent claim.
+//!
+//! `attempts` counts every claim and never goes down, so it stays a fencing token. A claim a
+//! draining service hands back ([`Store::requeue`]) also counts in `drain_requeues`; only the
+//! others, claims that crashed or whose lease expired, count toward the attempts limit.
 
 use super::backend::BeginWrite;
 use super::jobs::JobState;
@@ -155,13 +159,14 @@ impl Store {
         Ok(done == 1)
     }
 
-    /// Put an owned job back in the queue (shutdown checkpoint); false if no longer owned.
+    /// Put an owned job back in the queue (shutdown checkpoint) without using up its
+    /// attempt; false if no longer owned.
     pub async fn requeue(&self, lease: Lease<'_>) -> StoreResult<bool> {
         let now = now_text();
         let done = on_writer!(self, |db, dialect| {
             sqlx::query(
                 "UPDATE jobs SET state = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
-                 updated_at = $1 WHERE id = $2 AND attempts = $3 AND state = 'running' \
+                 drain_requeues = drain_requeues + 1, updated_at = $1 WHERE id = $2 AND attempts = $3 AND state = 'running' \
                  AND lease_owner = $4",
             )
             .bind(&now)
@@ -176,7 +181,8 @@ impl Store {
     }
 
     /// Re-queue jobs left `running` — all of them at start-up (`only_expired = false`), or
-    /// those whose lease ran out. A job already tried `max_attempts` times fails instead.
+    /// those whose lease ran out. A job whose claims that did not end in a drain's re-queue
+    /// number `max_attempts` fails instead.
     /// Returns (re-queued, failed).
     pub async fn recover_running(
         &self,
@@ -192,8 +198,8 @@ impl Store {
         let fail = format!(
             "UPDATE jobs SET state = 'failed', finished_at = $1, updated_at = $1, \
              lease_owner = NULL, lease_expires_at = NULL, failure_reason = \
-             'abandoned after ' || attempts || ' attempts that did not finish' \
-             WHERE {scope} AND attempts >= $2"
+             'abandoned after ' || (attempts - drain_requeues) || ' attempts that did not finish' \
+             WHERE {scope} AND attempts - drain_requeues >= $2"
         );
         let requeue = format!(
             "UPDATE jobs SET state = 'queued', updated_at = $1, lease_owner = NULL, \

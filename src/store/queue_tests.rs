@@ -35,6 +35,7 @@ macro_rules! on_both_backends {
 on_both_backends!(
     a_worker_whose_job_was_requeued_cannot_write_its_result,
     expired_leases_are_recovered_and_jobs_crashing_too_often_fail,
+    claims_handed_back_by_a_drain_do_not_count_toward_the_attempts_limit,
     a_non_finite_progress_is_refused_before_anything_is_written,
     the_energy_dashboard_view_aggregates_succeeded_jobs,
     a_cancel_of_a_queued_job_ends_it_and_of_a_running_one_flags_it,
@@ -186,6 +187,73 @@ async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail(store: &S
         record.failure_reason.as_deref(),
         Some("abandoned after 2 attempts that did not finish")
     );
+}
+
+async fn claims_handed_back_by_a_drain_do_not_count_toward_the_attempts_limit(store: &Store) {
+    let id = queue_one(store).await;
+    let lease = Duration::from_secs(30);
+    let short = Duration::from_millis(1);
+    let max_attempts = 2;
+    let lease_of = |attempt| Lease {
+        id,
+        attempt,
+        owner: "w",
+    };
+    // More drains than the limit: each hands its claim back and the job stays claimable.
+    for attempt in 1..=5 {
+        let claim = store.claim_next("w", lease).await.unwrap().unwrap();
+        assert_eq!((claim.id, claim.attempt), (id, attempt));
+        assert!(store.requeue(lease_of(attempt)).await.unwrap());
+        assert_eq!(
+            store.recover_running(false, max_attempts).await.unwrap(),
+            (0, 0)
+        );
+    }
+    // The first attempt that counts crashes; start-up recovery re-queues it.
+    assert_eq!(
+        store.claim_next("w", lease).await.unwrap().unwrap().attempt,
+        6
+    );
+    assert_eq!(
+        store.recover_running(false, max_attempts).await.unwrap(),
+        (1, 0)
+    );
+    // Claim numbers never go back: every earlier claim, even under the same owner name, is
+    // fenced, and a fenced re-queue does not count as a drain.
+    let current = store.claim_next("w", lease).await.unwrap().unwrap();
+    assert_eq!(current.attempt, 7);
+    for stale in 1..=6 {
+        assert_eq!(
+            store.heartbeat(lease_of(stale), lease, None).await.unwrap(),
+            HeartbeatOutcome::Lost
+        );
+        assert!(!store.requeue(lease_of(stale)).await.unwrap());
+        assert!(
+            !store
+                .complete(lease_of(stale), &output(), 1.0, None)
+                .await
+                .unwrap()
+        );
+    }
+    // A drain of the current claim still does not count.
+    assert!(store.requeue(lease_of(7)).await.unwrap());
+    // The second attempt that counts lets its lease expire: the job fails as abandoned.
+    assert_eq!(
+        store.claim_next("w", short).await.unwrap().unwrap().attempt,
+        8
+    );
+    tokio::time::sleep(Duration::from_millis(20)).await;
+    assert_eq!(
+        store.recover_running(true, max_attempts).await.unwrap(),
+        (0, 1)
+    );
+    let record = store.job(id).await.unwrap().unwrap();
+    assert_eq!((record.state, record.attempts), (JobState::Failed, 8));
+    assert_eq!(
+        record.failure_reason.as_deref(),
+        Some("abandoned after 2 attempts that did not finish")
+    );
+    assert!(store.claim_next("w", lease).await.unwrap().is_none());
 }
 
 async fn a_non_finite_progress_is_refused_before_anything_is_written(store: &Store) {
