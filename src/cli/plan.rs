@@ -234,7 +234,9 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
     let job = load_job(args).map_err(PlanCommandError::InvalidDocument)?;
     let result = match plan(&job, PlanControl::default()) {
         Ok(result) => result,
-        Err(e @ (PlanError::Task { .. } | PlanError::Segment { .. })) => {
+        Err(
+            e @ (PlanError::Task { .. } | PlanError::Blocked { .. } | PlanError::Segment { .. }),
+        ) => {
             return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
         }
         Err(e) => return Err(PlanCommandError::Internal(e.to_string())),

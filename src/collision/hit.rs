@@ -124,3 +124,47 @@ impl Default for Penetration {
         Penetration::CLEAR
     }
 }
+
+/// The smallest signed distance found by a clearance query: how far the robot is from
+/// touching anything (negative: how deep it intrudes), and the nearest pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Signed distance [m]; a certified lower bound on the true distance. Queries are capped:
+    /// a query with cap c reports c when nothing lies within c.
+    pub distance_m: f64,
+    /// The nearest pair; `None` when nothing lies within the cap.
+    pub hit: Option<Hit>,
+}
+
+impl Clearance {
+    /// Nothing within `cap_m`.
+    pub fn beyond(cap_m: f64) -> Self {
+        Clearance {
+            distance_m: cap_m,
+            hit: None,
+        }
+    }
+
+    /// Keep the nearer of `self` and (`distance_m`, `hit`).
+    #[inline]
+    pub(crate) fn record(&mut self, distance_m: f64, part: RobotPart, object: Object) {
+        if distance_m < self.distance_m {
+            self.distance_m = distance_m;
+            self.hit = Some(Hit { part, object });
+        }
+    }
+
+    /// The nearer of two results (the first on a tie).
+    pub fn min(self, other: Clearance) -> Clearance {
+        if other.distance_m < self.distance_m {
+            other
+        } else {
+            self
+        }
+    }
+
+    /// How far the distance falls short of `required_m` [m]; 0 when it does not.
+    pub fn deficit_m(&self, required_m: f64) -> f64 {
+        (required_m - self.distance_m).max(0.0)
+    }
+}

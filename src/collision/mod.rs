@@ -6,11 +6,12 @@
 //! deep the robot intrudes, so that penalties can grade infeasible solutions. Narrow phase:
 //! parry3d-f64 (separating axes for boxes and segments, GJK distances); no query allocates.
 
+mod clearance;
 mod hit;
 mod primitives;
 mod world;
 
-pub use hit::{Edge, Hit, Object, Penetration, RobotPart};
+pub use hit::{Clearance, Edge, Hit, Object, Penetration, RobotPart};
 pub use world::{CollisionWorld, FloorBox, Walls};
 
 #[cfg(test)]

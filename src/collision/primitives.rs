@@ -88,3 +88,73 @@ pub(crate) fn aabbs_overlap(
 ) -> bool {
     (0..3).all(|i| a.0[i] <= b.1[i] && b.0[i] <= a.1[i])
 }
+
+/// Tolerance of parry's GJK distance [m]: GJK approaches the distance from above, so it is
+/// lowered by this much wherever a certified lower bound is needed.
+pub(crate) const GJK_TOLERANCE_M: f64 = 1e-6;
+
+/// Signed distance [m] from a capsule (segment `a`–`b`, radius `radius_m`) to the box with
+/// half extents `half_m` centred at the origin of the frame `a` and `b` are given in:
+/// negative inside (minus [`capsule_box_depth_m`]), a lower bound on the gap when separated.
+/// Gaps of `cap_m` or more may be reported as any lower bound of at least `cap_m` (the
+/// separating-axis bound), which spares the GJK query for pairs far apart.
+pub(crate) fn capsule_box_distance_m(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    radius_m: f64,
+    half_m: &Vector3<f64>,
+    cap_m: f64,
+) -> f64 {
+    let cuboid = Cuboid::new(*half_m);
+    let segment = Segment::new(*a, *b);
+    let id = Isometry3::identity();
+    let faces = sat::cuboid_support_map_find_local_separating_normal_oneway(&cuboid, &segment, &id);
+    let edges = sat::cuboid_segment_find_local_separating_edge_twoway(&cuboid, &segment, &id);
+    let separation_m = faces.0.max(edges.0);
+    if separation_m < 0.0 || separation_m - radius_m >= cap_m {
+        // Inside: the separating-axis depth is exact; far: the separation along one axis is a
+        // lower bound on the distance.
+        return separation_m - radius_m;
+    }
+    let distance_m = distance_support_map_support_map(&id, &cuboid, &segment);
+    distance_m.max(separation_m) - GJK_TOLERANCE_M - radius_m
+}
+
+/// Signed distance [m] between two boxes (see [`box_box_depth_m`] for the arguments):
+/// negative when they overlap (minus the penetration depth), else a lower bound on the gap;
+/// gaps of `cap_m` or more may be reported as the separating-axis bound.
+pub(crate) fn box_box_distance_m(
+    box1_from_box2: &Pose,
+    half1_m: &Vector3<f64>,
+    half2_m: &Vector3<f64>,
+    cap_m: f64,
+) -> f64 {
+    let pos12 = isometry(box1_from_box2);
+    let pos21 = pos12.inverse();
+    let (c1, c2) = (Cuboid::new(*half1_m), Cuboid::new(*half2_m));
+    let s1 = sat::cuboid_cuboid_find_local_separating_normal_oneway(&c1, &c2, &pos12).0;
+    let s2 = sat::cuboid_cuboid_find_local_separating_normal_oneway(&c2, &c1, &pos21).0;
+    let s3 = sat::cuboid_cuboid_find_local_separating_edge_twoway(&c1, &c2, &pos12).0;
+    let separation_m = s1.max(s2).max(s3);
+    if separation_m < 0.0 || separation_m >= cap_m {
+        return separation_m;
+    }
+    let distance_m = distance_support_map_support_map(&pos12, &c1, &c2);
+    distance_m.max(separation_m) - GJK_TOLERANCE_M
+}
+
+/// Signed height [m] of a capsule above the floor z = 0 (world coordinates): its lowest
+/// point's z, negative below the floor.
+#[inline]
+pub(crate) fn capsule_floor_distance_m(a: &Point3<f64>, b: &Point3<f64>, radius_m: f64) -> f64 {
+    a.z.min(b.z) - radius_m
+}
+
+/// The gap [m] between two axis-aligned bounds along the axis where it is largest (0 or
+/// negative when they overlap): a lower bound on the distance of anything inside them.
+#[inline]
+pub(crate) fn aabb_gap_m(a: &(Point3<f64>, Point3<f64>), b: &(Point3<f64>, Point3<f64>)) -> f64 {
+    (0..3)
+        .map(|i| (a.0[i] - b.1[i]).max(b.0[i] - a.1[i]))
+        .fold(f64::NEG_INFINITY, f64::max)
+}

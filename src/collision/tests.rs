@@ -1,7 +1,9 @@
 //! Known-depth tests of the collision queries and property tests of the primitives against
 //! an independent computation (support functions minimised over the sphere of directions).
 
-use super::primitives::{box_box_depth_m, capsule_box_depth_m};
+use super::primitives::{
+    box_box_depth_m, box_box_distance_m, capsule_box_depth_m, capsule_box_distance_m,
+};
 use super::*;
 use crate::kinematics::forward_kinematics;
 use crate::math::{Pose, world_from_platform};
@@ -327,6 +329,11 @@ fn min_over_sphere(f: impl Fn(&Vector3<f64>) -> f64) -> f64 {
     best
 }
 
+/// Distance from a point to the box with half extents `h` centred at the origin (0 inside).
+fn point_box_distance_m(p: &Point3<f64>, h: &Vector3<f64>) -> f64 {
+    (p.coords.abs() - h).sup(&Vector3::zeros()).norm()
+}
+
 fn point(v: [f64; 3]) -> Point3<f64> {
     Point3::new(v[0], v[1], v[2])
 }
@@ -398,5 +405,125 @@ proptest! {
         let here = place(x, y);
         let there = place(x + 0.5, y + 0.7);
         prop_assert!((here - there).abs() < 1e-9);
+    }
+
+    /// The signed distance of a capsule and a box is minus the same support-function minimum
+    /// (separated or not), and never above it: it is a lower bound.
+    #[test]
+    fn capsule_box_distance_is_minus_the_support_function_minimum(
+        h in prop::array::uniform3(0.05f64..0.5),
+        a in prop::array::uniform3(-1.5f64..1.5),
+        b in prop::array::uniform3(-1.5f64..1.5),
+        r in 0.01f64..0.3,
+    ) {
+        let (h, a, b) = (Vector3::from(h), point(a), point(b));
+        let overlap = |n: &Vector3<f64>| box_support(&h, n) + (-a.coords.dot(n)).max(-b.coords.dot(n));
+        let seg = b - a;
+        let mut candidates = vec![Vector3::x(), Vector3::y(), Vector3::z()];
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            let c = seg.cross(&axis);
+            if c.norm() > 1e-12 {
+                candidates.push(c.normalize());
+            }
+        }
+        let by_axes = candidates.iter().flat_map(|c| [overlap(c), overlap(&-c)]).fold(f64::INFINITY, f64::min);
+        let expected = -min_over_sphere(overlap).min(by_axes) - r;
+        let got = capsule_box_distance_m(&a, &b, r, &h, 10.0);
+        prop_assert!((got - expected).abs() < 1e-4, "got {got}, expected {expected}");
+        // Any pair of points gives an upper bound on the distance: the certified value must
+        // not exceed it.
+        let upper = (0..=2000)
+            .map(|k| point_box_distance_m(&(a + (b - a) * (k as f64 / 2000.0)), &h))
+            .fold(f64::INFINITY, f64::min) - r;
+        if upper > 0.0 {
+            prop_assert!(got <= upper + 1e-12, "not a lower bound: {got} > {upper}");
+        }
+        // Capped: anything at or beyond the cap is reported as at least the cap, never more
+        // than the true distance.
+        let capped = capsule_box_distance_m(&a, &b, r, &h, 0.05);
+        prop_assert!(capped <= got + 1.01e-6, "capped {capped} > {got}");
+        prop_assert!(capped >= got.min(0.05) - 1e-12, "capped {capped} below min(cap, {got})");
+    }
+
+    #[test]
+    fn box_box_distance_is_minus_the_support_function_minimum(
+        h1 in prop::array::uniform3(0.05f64..0.5),
+        h2 in prop::array::uniform3(0.05f64..0.5),
+        c in prop::array::uniform3(-1.5f64..1.5),
+        axis in prop::array::uniform3(-1.0f64..1.0),
+        angle in -3.0f64..3.0,
+    ) {
+        let (h1, h2) = (Vector3::from(h1), Vector3::from(h2));
+        let rotation = nalgebra::Rotation3::new(Vector3::from(axis).normalize() * angle);
+        let pose = Pose::from_parts(Translation3::from(Vector3::from(c)), rotation);
+        let expected = -min_over_sphere(|n| {
+            box_support(&h1, n) + box_support(&h2, &(rotation.inverse() * n)) - n.dot(&pose.translation.vector)
+        });
+        let got = box_box_distance_m(&pose, &h1, &h2, 10.0);
+        prop_assert!((got - expected).abs() < 1e-4, "got {got}, expected {expected}");
+        // Points of box 2's surface give upper bounds on the distance.
+        let n = 24;
+        let mut upper = f64::INFINITY;
+        for i in 0..=n {
+            for j in 0..=n {
+                for face in 0..6 {
+                    let (u, v) = (2.0 * i as f64 / n as f64 - 1.0, 2.0 * j as f64 / n as f64 - 1.0);
+                    let sign = if face % 2 == 0 { 1.0 } else { -1.0 };
+                    let local = match face / 2 {
+                        0 => Vector3::new(sign, u, v),
+                        1 => Vector3::new(u, sign, v),
+                        _ => Vector3::new(u, v, sign),
+                    };
+                    let p = pose * Point3::from(local.component_mul(&h2));
+                    upper = upper.min(point_box_distance_m(&p, &h1));
+                }
+            }
+        }
+        if upper > 0.0 {
+            prop_assert!(got <= upper + 1e-12, "not a lower bound: {got} > {upper}");
+        }
+    }
+}
+
+#[test]
+fn the_platform_clearance_is_the_gap_to_the_nearest_wall_and_minus_the_depth_inside() {
+    let (ws, obs) = world(&[]);
+    let cw = collision_world(&ws, &obs);
+    let model = RobotModel::vincitech();
+    // Footprint 0.7 × 0.9 m, θ = 0: its +x face is 0.35 m from the centre; the wall at 3.
+    let near = cw.platform_clearance(&model, &platform(2.5, 2.0, 0.0), 1.0);
+    assert_relative_eq!(near.distance_m, 0.15, epsilon = 1e-5);
+    assert_eq!(near.hit.map(|h| h.object), Some(Object::Wall(Edge::XMax)));
+    let into = cw.platform_clearance(&model, &platform(2.7, 2.0, 0.0), 1.0);
+    assert_relative_eq!(into.distance_m, -0.05, epsilon = 1e-9);
+    // Nothing within the cap: the cap, no pair.
+    let far = cw.platform_clearance(&model, &platform(0.0, 2.0, 0.0), 0.5);
+    assert_eq!(far, Clearance::beyond(0.5));
+}
+
+#[test]
+fn the_arm_clearance_agrees_in_sign_with_the_penetration_and_sees_the_floor() {
+    let (ws, obs) = world(&[([0.5, 2.0, 0.0], [0.2, 0.2, 1.0])]);
+    let cw = collision_world(&ws, &obs);
+    let model = RobotModel::vincitech();
+    let mut data = model.create_data();
+    // The tucked arm: the tool tip about 0.12 m above the platform top.
+    forward_kinematics(
+        &model,
+        &mut data,
+        &Vector3::new(-1.0, 2.0, 0.0),
+        &model.q_rest,
+    );
+    let rest = cw.arm_clearance(&model, &data, 1.0);
+    assert!(rest.distance_m > 0.05 && rest.distance_m < 0.2, "{rest:?}");
+    assert_eq!(rest.hit.map(|h| h.object), Some(Object::Platform));
+    // Arm stretched down to the floor: link 4 below z = 0.
+    let down = Vector6::new(0.0, -0.3, 2.8, 0.0, 1.5, 0.0);
+    forward_kinematics(&model, &mut data, &Vector3::new(-1.0, 2.0, 0.0), &down);
+    let c = cw.arm_clearance(&model, &data, 1.0);
+    let p = cw.arm_penetration(&model, &data);
+    assert_eq!(c.distance_m < 0.0, p.depth_m > 0.0, "{c:?} {p:?}");
+    if p.depth_m > 0.0 {
+        assert_relative_eq!(-c.distance_m, p.depth_m, epsilon = 1e-9);
     }
 }

@@ -8,7 +8,7 @@ use crate::math::Pose;
 use crate::robot::{RobotData, RobotModel};
 use nalgebra::{Point3, Rotation3, Translation3, Vector3};
 
-type Aabb = (Point3<f64>, Point3<f64>);
+pub(super) type Aabb = (Point3<f64>, Point3<f64>);
 
 /// The walls standing just outside the four edges of the rectangle
 /// `[x_min, x_max] × [y_min, y_max]` [m].
@@ -31,12 +31,12 @@ pub struct FloorBox {
 
 /// One static box of the world.
 #[derive(Debug, Clone)]
-struct StaticBox {
-    object: Object,
+pub(super) struct StaticBox {
+    pub(super) object: Object,
     world_from_box: Pose,
-    box_from_world: Pose,
-    half_m: Vector3<f64>,
-    aabb: Aabb,
+    pub(super) box_from_world: Pose,
+    pub(super) half_m: Vector3<f64>,
+    pub(super) aabb: Aabb,
 }
 
 impl StaticBox {
@@ -60,7 +60,7 @@ impl StaticBox {
 /// back face.
 #[derive(Debug, Clone)]
 pub struct CollisionWorld {
-    boxes: Vec<StaticBox>,
+    pub(super) boxes: Vec<StaticBox>,
 }
 
 impl CollisionWorld {
@@ -175,7 +175,7 @@ impl CollisionWorld {
 }
 
 /// Centre pose and half extents of the platform box.
-fn platform_box(model: &RobotModel, world_from_platform: &Pose) -> (Pose, Vector3<f64>) {
+pub(super) fn platform_box(model: &RobotModel, world_from_platform: &Pose) -> (Pose, Vector3<f64>) {
     let p = &model.platform;
     let half = Vector3::new(p.half_x_m, p.half_y_m, 0.5 * p.height_m);
     (

@@ -52,6 +52,7 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             samples_per_segment: p.samples_per_segment,
             singularity_margin: p.singularity_margin,
             tipping_margin_n: p.tipping_margin_n,
+            clearance_m: p.clearance_m,
             benchmark_safe_distance_m: p.benchmark_safe_distance_m,
             max_iterations: p.max_iterations,
             speed_shaping: p.speed_shaping,

@@ -112,6 +112,12 @@ pub struct PlannerOptionsDoc {
     pub singularity_margin: f64,
     /// Smallest admissible wheel normal force (Appendix A) [N], ≥ 0; default 20.
     pub tipping_margin_n: f64,
+    /// Smallest admissible distance [m] between the robot (platform box and arm capsules) and
+    /// the walls, the obstacles, the floor and, for the arm, its own platform, held over
+    /// continuous time, in [0, 0.5]; default 0.02 — twice the ±10 mm a localised
+    /// omnidirectional platform typically repeats a pose to, so that a plan stays clear
+    /// when the robot follows it with that error.
+    pub clearance_m: f64,
     /// The benchmark's safe distance from the workspace edge (5.1) [m]; `null` (default)
     /// lets the planner choose.
     pub benchmark_safe_distance_m: Option<f64>,
@@ -136,6 +142,7 @@ impl Default for PlannerOptionsDoc {
             samples_per_segment: 101,
             singularity_margin: 0.01,
             tipping_margin_n: 20.0,
+            clearance_m: DEFAULT_CLEARANCE_M,
             benchmark_safe_distance_m: None,
             max_iterations: 400,
             speed_shaping: true,
@@ -143,6 +150,9 @@ impl Default for PlannerOptionsDoc {
         }
     }
 }
+
+/// Default of `planner.clearance_m` [m] (see the field).
+pub const DEFAULT_CLEARANCE_M: f64 = 0.02;
 
 fn default_wall_thickness_m() -> f64 {
     DEFAULT_WALL_THICKNESS_M

@@ -175,6 +175,16 @@ pub struct Task {
 }
 
 impl Task {
+    /// The task at `(0, 0, height_m)` approached along +x over `approach_distance_m`: the
+    /// frame in which the arm's reachability is tabulated.
+    pub fn reference(height_m: f64, approach_distance_m: f64) -> Task {
+        Task {
+            position_m: Vector3::new(0.0, 0.0, height_m),
+            heading_rad: 0.0,
+            approach_distance_m,
+        }
+    }
+
     /// r_task in the world [m].
     pub fn position_m(&self) -> Vector3<f64> {
         self.position_m
@@ -234,6 +244,7 @@ pub struct PlannerOptions {
     pub(super) samples_per_segment: usize,
     pub(super) singularity_margin: f64,
     pub(super) tipping_margin_n: f64,
+    pub(super) clearance_m: f64,
     pub(super) benchmark_safe_distance_m: Option<f64>,
     pub(super) max_iterations: u32,
     pub(super) speed_shaping: bool,
@@ -269,6 +280,11 @@ impl PlannerOptions {
     /// Smallest admissible wheel normal force [N], ≥ 0.
     pub fn tipping_margin_n(&self) -> f64 {
         self.tipping_margin_n
+    }
+
+    /// Smallest admissible robot–world distance over continuous time [m].
+    pub fn clearance_m(&self) -> f64 {
+        self.clearance_m
     }
     /// The benchmark's safe distance from the workspace edge [m]; `None`: planner chooses.
     pub fn benchmark_safe_distance_m(&self) -> Option<f64> {

@@ -11,6 +11,8 @@ pub const MAX_OBSTACLES: usize = 256;
 pub const MAX_TIME_BUDGET_S: f64 = 3600.0;
 /// Admissible samples per trajectory segment.
 pub const SAMPLES_PER_SEGMENT: RangeInclusive<usize> = 11..=2001;
+/// Largest admissible `planner.clearance_m` [m].
+pub const MAX_CLEARANCE_M: f64 = 0.5;
 /// Admissible iteration caps n_max of an optimization.
 pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=100_000;
 /// How far a footprint may lie outside the workspace, or a task beyond reach, and still

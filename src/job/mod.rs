@@ -15,16 +15,16 @@ mod validate;
 mod validate_tests;
 
 pub use document::{
-    DEFAULT_APPROACH_DISTANCE_M, DEFAULT_WALL_THICKNESS_M, JobDocument, ObstacleDoc,
-    PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
+    DEFAULT_APPROACH_DISTANCE_M, DEFAULT_CLEARANCE_M, DEFAULT_WALL_THICKNESS_M, JobDocument,
+    ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
 };
 pub use domain::{
     BoxObstacle, InitialSolution, Job, PlannerKind, PlannerOptions, Stage1Cost, Task, Workspace,
     collision_world,
 };
 pub use limits::{
-    GEOMETRY_TOLERANCE_M, MAX_ITERATIONS, MAX_OBSTACLES, MAX_TASKS, MAX_TIME_BUDGET_S,
-    SAMPLES_PER_SEGMENT,
+    GEOMETRY_TOLERANCE_M, MAX_CLEARANCE_M, MAX_ITERATIONS, MAX_OBSTACLES, MAX_TASKS,
+    MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT,
 };
 pub use parts::MAX_APPROACH_DISTANCE_M;
 pub use validate::{JobError, JobLimits, default_robot};

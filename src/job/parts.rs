@@ -3,7 +3,7 @@
 
 use super::document::{ObstacleDoc, PlannerOptionsDoc, TaskDoc, WorkspaceDoc};
 use super::domain::{BoxObstacle, PlannerOptions, Task, Workspace};
-use super::limits::{MAX_ITERATIONS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT};
+use super::limits::{MAX_CLEARANCE_M, MAX_ITERATIONS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT};
 use crate::validation::{ValidationErrors, Validator};
 use nalgebra::{Vector2, Vector3};
 
@@ -122,6 +122,13 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             );
         }
         v.non_negative("tipping_margin_n", d.tipping_margin_n);
+        if v.non_negative("clearance_m", d.clearance_m) {
+            v.check(
+                d.clearance_m <= MAX_CLEARANCE_M,
+                "clearance_m",
+                format!("must be at most {MAX_CLEARANCE_M} m"),
+            );
+        }
         if let Some(s) = d.benchmark_safe_distance_m {
             v.positive("benchmark_safe_distance_m", s);
         }
@@ -144,6 +151,7 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             samples_per_segment: d.samples_per_segment,
             singularity_margin: d.singularity_margin,
             tipping_margin_n: d.tipping_margin_n,
+            clearance_m: d.clearance_m,
             benchmark_safe_distance_m: d.benchmark_safe_distance_m,
             max_iterations: d.max_iterations,
             speed_shaping: d.speed_shaping,

@@ -18,6 +18,15 @@ pub enum PlanError {
     /// A task (0-based `tasks[i]` of the job document) cannot be planned.
     #[error("tasks[{task}]: {reason}")]
     Task { task: usize, reason: String },
+    /// No platform stop serves a task: the check that blocks it and how far it is missed
+    /// (in the check's unit).
+    #[error("tasks[{task}]: {reason}")]
+    Blocked {
+        task: usize,
+        check: super::BlockingCheck,
+        amount: f64,
+        reason: String,
+    },
     /// A segment (0-based `segments[k]` of the plan) cannot be followed.
     #[error("segments[{segment}] ({kind:?} of tasks[{task}]): {reason}")]
     Segment {
@@ -163,6 +172,7 @@ pub fn assemble_plan(
             duration_s: seg.time_law.duration_s(),
             energy: e,
             lower_bound_j,
+            min_clearance_m: None,
             samples: [first, samples.len() - 1],
         });
         energy += e;
@@ -198,7 +208,11 @@ pub fn assemble_plan(
         })
         .collect();
     let (wheel_path_m, centre_path_m) = wheel_and_centre_path(model, &samples);
-    let feasibility = check_samples(job, &samples, &boundary_starts, segments, &summaries, world);
+    let (feasibility, clearances) =
+        check_samples(job, &samples, &boundary_starts, segments, &summaries, world);
+    for (summary, clearance) in summaries.iter_mut().zip(clearances) {
+        summary.min_clearance_m = clearance;
+    }
     Ok(Plan {
         planner,
         seed: job.planner().seed(),

@@ -2,6 +2,7 @@
 //! the task lines, tipping, collisions of the platform and the arm, and straightness of the
 //! task lines. Each check reports how far it is violated (thesis 6.2), not only a flag.
 
+use super::continuous::{CLEARANCE_REPORT_CAP_M, SegmentSweep, SweepBounds};
 use crate::collision::CollisionWorld;
 use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
 use crate::job::{Job, PlannerOptions};
@@ -25,6 +26,9 @@ pub enum Check {
     PlatformCollision,
     /// Penetration of an arm link into walls, obstacles, the floor or the platform [m].
     ArmCollision,
+    /// Shortfall of the certified robot–world distance over continuous time below
+    /// `planner.clearance_m` [m].
+    Clearance,
     /// Distance of the tool from its straight task line, or its orientation error [m, rad].
     TaskLine,
 }
@@ -35,7 +39,9 @@ impl Check {
             Check::JointLimits => "rad",
             Check::Singularity => "",
             Check::Tipping => "N",
-            Check::PlatformCollision | Check::ArmCollision | Check::TaskLine => "m",
+            Check::PlatformCollision | Check::ArmCollision | Check::Clearance | Check::TaskLine => {
+                "m"
+            }
         }
     }
 }
@@ -71,6 +77,14 @@ pub struct FeasibilityReport {
     pub min_sigma_on_task_lines: f64,
     pub min_edge_force_n: f64,
     pub max_task_line_deviation_m: f64,
+    /// Certified lower bound of the robot–world distance over the whole plan, between the
+    /// samples too [m] (at most [`CLEARANCE_REPORT_CAP_M`]); `None` in plans stored before
+    /// the certificate existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_clearance_m: Option<f64>,
+    /// The clearance the plan was required to keep (`planner.clearance_m`) [m].
+    #[serde(default)]
+    pub required_clearance_m: f64,
 }
 
 impl FeasibilityReport {
@@ -118,6 +132,8 @@ pub struct BoundaryStart {
 /// Run every check on every sample, and the joint-limit, tipping and collision checks also on
 /// the starting side of every segment boundary, so that both accelerations meeting at a
 /// boundary are checked. A violation on the starting side names the starting segment.
+/// Then certify every segment's clearance and joint limits between its samples
+/// ([`SegmentSweep`]); the per-segment certified clearances are returned beside the report.
 pub fn check_samples(
     job: &Job,
     samples: &[Sample],
@@ -125,7 +141,7 @@ pub fn check_samples(
     segments: &[Segment],
     summaries: &[SegmentSummary],
     world: &CollisionWorld,
-) -> FeasibilityReport {
+) -> (FeasibilityReport, Vec<Option<f64>>) {
     let mut pass = FeasibilityPass::new(job, summaries, world);
     let mut starts = boundary_starts.iter().peekable();
     for (k, s) in samples.iter().enumerate() {
@@ -141,7 +157,11 @@ pub fn check_samples(
             pass.check_collisions(k, &b.state);
         }
     }
-    pass.finish(samples.len() + boundary_starts.len())
+    let clearances = pass.certify_segments(samples, segments);
+    (
+        pass.finish(samples.len() + boundary_starts.len()),
+        clearances,
+    )
 }
 
 /// The state of the feasibility pass: the worst violation per check and the margins so far.
@@ -155,6 +175,7 @@ struct FeasibilityPass<'a> {
     min_sigma: f64,
     min_edge: f64,
     max_dev: f64,
+    min_clearance: f64,
 }
 
 impl<'a> FeasibilityPass<'a> {
@@ -170,6 +191,7 @@ impl<'a> FeasibilityPass<'a> {
             min_sigma: f64::INFINITY,
             min_edge: f64::INFINITY,
             max_dev: 0.0,
+            min_clearance: CLEARANCE_REPORT_CAP_M,
         }
     }
 
@@ -301,6 +323,98 @@ impl<'a> FeasibilityPass<'a> {
         }
     }
 
+    /// Certify each segment over continuous time; a shortfall below `planner.clearance_m` is
+    /// a [`Check::Clearance`] violation, a joint beyond its limits between samples a
+    /// [`Check::JointLimits`] one. Returns each segment's certified clearance (`None` where
+    /// the motion cannot be evaluated between samples, which the sample checks report).
+    fn certify_segments(&mut self, samples: &[Sample], segments: &[Segment]) -> Vec<Option<f64>> {
+        let bounds = SweepBounds::new(self.model);
+        let required = self.options.clearance_m();
+        let mut out = Vec::with_capacity(segments.len());
+        let mut states = Vec::new();
+        for (k, (segment, summary)) in segments.iter().zip(self.summaries).enumerate() {
+            let [first, last] = summary.samples;
+            let n = last - first;
+            let tf = segment.time_law.duration_s();
+            states.clear();
+            states.extend((first..=last).map(|i| {
+                let local = if i == last {
+                    tf
+                } else {
+                    tf * (i - first) as f64 / n as f64
+                };
+                let s = &samples[i];
+                (segment.time_law.eval(local).0, s.platform, s.q)
+            }));
+            let segment_bounds = match &segment.motion {
+                SegmentMotion::Platform { q, .. } => {
+                    bounds.with_arm_at(self.model, &mut self.data, q)
+                }
+                _ => bounds,
+            };
+            let sweep = SegmentSweep {
+                model: self.model,
+                world: self.world,
+                bounds: &segment_bounds,
+                segment,
+                required_m: required,
+            };
+            let Ok(cert) = sweep.certify(&mut self.data, &states) else {
+                out.push(None);
+                continue;
+            };
+            // Violations name this segment at the sample where its interval starts.
+            let at = |s_local: f64| {
+                let i = states.iter().rposition(|x| x.0 <= s_local).unwrap_or(0);
+                let mut state = samples[first + i];
+                state.segment = k;
+                (first + i, state)
+            };
+            if cert.uncertified_intervals > 0 {
+                let (i, state) = at(0.0);
+                let detail = format!(
+                    "{} sample intervals without a motion bound (σ_min too small)",
+                    cert.uncertified_intervals
+                );
+                self.record(
+                    Check::Clearance,
+                    required.max(f64::MIN_POSITIVE),
+                    i,
+                    &state,
+                    detail,
+                );
+            }
+            if cert.min_clearance_m < required {
+                let (i, state) = at(cert.nearest_at_s);
+                let detail = cert.nearest.map_or_else(
+                    || format!("certified clearance {:.4} m", cert.min_clearance_m),
+                    |h| {
+                        format!(
+                            "{}: certified clearance {:.4} m",
+                            h.describe(self.model),
+                            cert.min_clearance_m
+                        )
+                    },
+                );
+                self.record(
+                    Check::Clearance,
+                    required - cert.min_clearance_m,
+                    i,
+                    &state,
+                    detail,
+                );
+            }
+            if cert.limit_excess_rad > 0.0 {
+                let (i, state) = at(0.0);
+                let detail = format!("joint {} between samples", cert.limit_joint + 1);
+                self.record(Check::JointLimits, cert.limit_excess_rad, i, &state, detail);
+            }
+            self.min_clearance = self.min_clearance.min(cert.min_clearance_m);
+            out.push(Some(cert.min_clearance_m));
+        }
+        out
+    }
+
     /// The report over `samples_checked` samples, violations in the order of [`Check`].
     fn finish(mut self, samples_checked: usize) -> FeasibilityReport {
         self.worst.sort_by_key(|v| v.check as u8);
@@ -312,6 +426,8 @@ impl<'a> FeasibilityPass<'a> {
             min_sigma_on_task_lines: finite_or_zero(self.min_sigma),
             min_edge_force_n: finite_or_zero(self.min_edge),
             max_task_line_deviation_m: self.max_dev,
+            min_clearance_m: Some(self.min_clearance),
+            required_clearance_m: self.options.clearance_m(),
         }
     }
 }
@@ -376,7 +492,7 @@ mod tests {
         let plan = assemble_plan(&job, PlannerKind::Benchmark, &segments, &world).unwrap();
         assert!((plan.samples[10].platform_acceleration.x + 3.0).abs() < 1e-9);
         // The premise: the stored samples alone pass the tipping check.
-        let stored_only =
+        let (stored_only, _) =
             check_samples(&job, &plan.samples, &[], &segments, &plan.segments, &world);
         assert!(
             stored_only

@@ -3,21 +3,32 @@
 
 mod assemble;
 mod benchmark;
+mod continuous;
 mod control;
+mod failure;
 mod feasibility;
 pub mod optimized;
 mod plan;
 mod planner;
+mod reach_map;
+mod stop_search;
 mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
+pub use continuous::{
+    CLEARANCE_REPORT_CAP_M, MAX_REFINEMENTS, SegmentCertificate, SegmentSweep, SweepBounds,
+    TIGHTNESS_M,
+};
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
+pub use failure::{BlockingCheck, FailureKind, PlanFailureReport};
 pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
+pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};
+pub use stop_search::{NoStop, map_stops};
 pub use stops::{
-    TaskConfiguration, TaskConfigurationError, check_task_line, choose_task_configuration,
-    task_arm_segments,
+    LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,
+    choose_task_configuration, task_arm_segments,
 };

@@ -2,7 +2,7 @@
 //! which the whole task line can be followed within the joint limits, away from
 //! singularities and without collisions (4.3.2, "Infeasibility of the task motion").
 
-use crate::collision::CollisionWorld;
+use crate::collision::{Clearance, CollisionWorld, Object};
 use crate::job::Task;
 use crate::kinematics::{
     IkBranch, IkError, forward_kinematics, inverse_kinematics_world, min_singular_value,
@@ -34,17 +34,54 @@ pub enum TaskConfigurationError {
         "every IK branch comes within the singularity margin along the task line (best σ_min {sigma_min:.4})"
     )]
     Singular { sigma_min: f64 },
-    #[error("every IK branch collides along the task line (best by {depth_m:.3} m)")]
-    Collision { depth_m: f64 },
+    #[error("{}", describe_collision(*shortfall_m, object))]
+    Collision {
+        /// How far the best branch's arm comes within the required clearance of the world
+        /// along the line (its penetration plus the clearance) [m].
+        shortfall_m: f64,
+        /// What it comes closest to.
+        object: Option<Object>,
+    },
 }
 
+fn describe_collision(shortfall_m: f64, object: &Option<Object>) -> String {
+    let what = object.map_or_else(|| "the world".to_string(), |o| o.to_string());
+    format!(
+        "every IK branch brings the arm within the clearance of {what} along the task line \
+         (best short by {shortfall_m:.3} m)"
+    )
+}
+
+/// The margins a task line must keep: the singularity margin on σ_min(J) and the clearance
+/// from the world [m] (`planner.singularity_margin`, `planner.clearance_m`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskMargins {
+    pub singularity: f64,
+    pub clearance_m: f64,
+}
+
+impl TaskMargins {
+    pub fn of(options: &crate::job::PlannerOptions) -> Self {
+        TaskMargins {
+            singularity: options.singularity_margin(),
+            clearance_m: options.clearance_m(),
+        }
+    }
+}
+
+/// Points at which a candidate task line is checked when a stop is chosen; the continuous
+/// certificate of the plan covers the motion between them.
+pub const LINE_CHECK_POINTS: usize = 21;
+
 /// How well a candidate follows its task line: the worst limit excess [rad], the smallest
-/// singular value of J, the deepest arm penetration [m] over `n` points of the line.
+/// singular value of J, the deepest arm penetration [m] and the arm's smallest distance from
+/// the world (capped at 1 m) over `n` points of the line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineCheck {
     pub limit_excess_rad: f64,
     pub sigma_min: f64,
     pub penetration_m: f64,
+    pub clearance: Clearance,
 }
 
 /// Follow `line` at `n` points (rates zero) and grade it.
@@ -59,6 +96,7 @@ pub fn check_task_line(
         limit_excess_rad: 0.0,
         sigma_min: f64::INFINITY,
         penetration_m: 0.0,
+        clearance: Clearance::beyond(1.0),
     };
     let mut q_prev = line.q_start;
     for k in 0..n {
@@ -68,9 +106,9 @@ pub fn check_task_line(
         check.sigma_min = check.sigma_min.min(min_singular_value(&data.jacobian));
         if let Some(w) = world {
             forward_kinematics(model, data, &line.platform, &q);
-            check.penetration_m = check
-                .penetration_m
-                .max(w.arm_penetration(model, data).depth_m);
+            let c = w.arm_clearance(model, data, check.clearance.distance_m);
+            check.clearance = check.clearance.min(c);
+            check.penetration_m = check.penetration_m.max(-c.distance_m);
         }
         q_prev = q;
     }
@@ -79,16 +117,20 @@ pub fn check_task_line(
 
 /// Choose the start configuration for `task` with the platform at `platform`: among the IK
 /// branches of the start pose whose task line stays within the limits, above the singularity
-/// margin and collision-free, the one closest (max-norm) to `q_near` (the rest pose).
+/// margin and at least the clearance from the world (at [`LINE_CHECK_POINTS`] points plus
+/// the rounding allowance of the certificate), the one closest (max-norm) to `q_near` (the
+/// rest pose).
 pub fn choose_task_configuration(
     model: &RobotModel,
     data: &mut RobotData,
     platform: &Vector3<f64>,
     task: &Task,
-    singularity_margin: f64,
+    margins: &TaskMargins,
     world: Option<&CollisionWorld>,
     q_near: &Vector6<f64>,
 ) -> Result<TaskConfiguration, TaskConfigurationError> {
+    let singularity_margin = margins.singularity;
+    let required_m = margins.clearance_m + super::TIGHTNESS_M;
     let start = task.world_from_tool_start();
     let sols = inverse_kinematics_world(model, platform, &start).map_err(|e| match e {
         IkError::Unreachable { residual_m } => TaskConfigurationError::Unreachable { residual_m },
@@ -107,11 +149,12 @@ pub fn choose_task_configuration(
     let order = &mut order[..sols.len()];
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut best: Option<(f64, TaskConfiguration)> = None;
-    let (mut best_excess, mut best_sigma, mut best_depth) = (f64::INFINITY, 0.0f64, f64::INFINITY);
+    let (mut best_excess, mut best_sigma) = (f64::INFINITY, 0.0f64);
+    let mut best_clearance = Clearance::beyond(f64::NEG_INFINITY);
     for &(dist, k) in order.iter() {
         let s = &sols.as_slice()[k];
         let line = TaskLine::new(model, *platform, &start, &task.position_m(), s.q, s.branch);
-        let Ok(check) = check_task_line(model, data, &line, 11, world) else {
+        let Ok(check) = check_task_line(model, data, &line, LINE_CHECK_POINTS, world) else {
             // The branch is lost along the line: a singularity is crossed.
             best_excess = best_excess.min(0.0);
             continue;
@@ -124,8 +167,10 @@ pub fn choose_task_configuration(
         if check.sigma_min < singularity_margin {
             continue;
         }
-        best_depth = best_depth.min(check.penetration_m);
-        if check.penetration_m > 0.0 {
+        if check.clearance.distance_m > best_clearance.distance_m {
+            best_clearance = check.clearance;
+        }
+        if check.clearance.distance_m < required_m {
             continue;
         }
         best = Some((
@@ -147,7 +192,8 @@ pub fn choose_task_configuration(
             sigma_min: best_sigma,
         }),
         None => Err(TaskConfigurationError::Collision {
-            depth_m: best_depth,
+            shortfall_m: required_m - best_clearance.distance_m,
+            object: best_clearance.hit.map(|h| h.object),
         }),
     }
 }
@@ -211,13 +257,18 @@ pub fn arm_segments_at_stop(
         data,
         stop,
         task,
-        job.planner().singularity_margin(),
+        &TaskMargins::of(job.planner()),
         Some(world),
         &model.q_rest,
     )
-    .map_err(|e| super::PlanError::Task {
-        task: task_index,
-        reason: e.to_string(),
+    .map_err(|e| {
+        let (check, amount) = e.blocking();
+        super::PlanError::Blocked {
+            task: task_index,
+            check,
+            amount,
+            reason: e.to_string(),
+        }
     })?;
     Ok(task_arm_segments(
         model,

@@ -73,6 +73,63 @@ impl<const N: usize> QuarticPath<N> {
         (q, dq, ddq)
     }
 
+    /// Monomial coefficients `c0..c5` of q(s) = Σ c_j s^j per coordinate.
+    fn monomials(&self) -> [SVector<f64, N>; 6] {
+        [
+            self.q0,
+            SVector::zeros(),
+            self.p3 - self.p6,
+            self.p4 + self.p6 * 4.0,
+            self.p5 - self.p6 * 5.0,
+            self.p6 * 2.0,
+        ]
+    }
+
+    /// Certified bounds `(lo, hi)` per coordinate of q(s) over `s ∈ [s_a, s_b]`: the extreme
+    /// Bernstein coefficients of the path on that interval (the convex-hull property of the
+    /// Bernstein form), widened by the rounding of their computation. They converge to the
+    /// exact range as the interval shrinks; at the ends they are exact.
+    pub fn range_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
+        const BINOMIAL: [[f64; 6]; 6] = [
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+            [1.0, 2.0, 1.0, 0.0, 0.0, 0.0],
+            [1.0, 3.0, 3.0, 1.0, 0.0, 0.0],
+            [1.0, 4.0, 6.0, 4.0, 1.0, 0.0],
+            [1.0, 5.0, 10.0, 10.0, 5.0, 1.0],
+        ];
+        let c = self.monomials();
+        let h = s_b - s_a;
+        // Coefficients in u of q(s_a + h u): d_k = h^k Σ_{j ≥ k} C(j, k) c_j s_a^(j−k).
+        let mut d = [SVector::<f64, N>::zeros(); 6];
+        let mut scale = SVector::<f64, N>::zeros();
+        let mut h_k: f64 = 1.0;
+        for (k, dk) in d.iter_mut().enumerate() {
+            let mut a_pow: f64 = 1.0;
+            for j in k..6 {
+                *dk += c[j] * (BINOMIAL[j][k] * a_pow);
+                // The magnitude of the summands bounds the rounding of their cancellation.
+                scale += c[j].abs() * (BINOMIAL[j][k] * a_pow.abs() * h_k.abs());
+                a_pow *= s_a;
+            }
+            *dk *= h_k;
+            h_k *= h;
+        }
+        // Bernstein coefficients of degree 5: b_i = Σ_{k ≤ i} C(i, k) / C(5, k) d_k.
+        let mut lo = SVector::<f64, N>::repeat(f64::INFINITY);
+        let mut hi = SVector::<f64, N>::repeat(f64::NEG_INFINITY);
+        for (i, row) in BINOMIAL.iter().enumerate() {
+            let mut b = SVector::<f64, N>::zeros();
+            for (k, dk) in d.iter().enumerate().take(i + 1) {
+                b += dk * (row[k] / BINOMIAL[5][k]);
+            }
+            lo = lo.inf(&b);
+            hi = hi.sup(&b);
+        }
+        let rounding = scale * 1e-13 + SVector::repeat(1e-15);
+        (lo - rounding, hi + rounding)
+    }
+
     /// Position, velocity and acceleration in time for `s(t)` with `ṡ`, `s̈` (chain rule (4.10)).
     #[inline]
     pub fn eval_time(
@@ -175,6 +232,35 @@ mod tests {
             let (qm, dm, _) = path.eval(s - h);
             assert_relative_eq!(d, (qp - qm) / (2.0 * h), epsilon = 1e-8);
             assert_relative_eq!(dd, (dp - dm) / (2.0 * h), epsilon = 1e-7);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_range_on_an_interval_encloses_the_path_and_is_exact_at_its_ends(
+            q0 in proptest::array::uniform3(-5.0f64..5.0),
+            qf in proptest::array::uniform3(-5.0f64..5.0),
+            p5 in proptest::array::uniform3(-40.0f64..40.0),
+            c in -3.0f64..3.0,
+            a in 0.0f64..1.0,
+            w in 0.0f64..1.0,
+        ) {
+            let path = QuarticPath::with_shape(
+                Vector3::from(q0), Vector3::from(qf), Vector3::from(p5), c);
+            let b = a + w * (1.0 - a);
+            let (lo, hi) = path.range_on(a, b);
+            let (mut seen_lo, mut seen_hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+            let mut curvature = 0.0f64;
+            for k in 0..=400 {
+                let (q, _, ddq) = path.eval(a + (b - a) * k as f64 / 400.0);
+                seen_lo = seen_lo.inf(&q);
+                seen_hi = seen_hi.sup(&q);
+                curvature = curvature.max(ddq.abs().max());
+            }
+            prop_assert!((lo - seen_lo).max() <= 0.0 && (seen_hi - hi).max() <= 0.0);
+            // Tight: within the second-order term of the width.
+            let slack = (seen_lo - lo).max().max((hi - seen_hi).max());
+            prop_assert!(slack <= (b - a) * (b - a) * curvature + 1e-9, "slack {slack}");
         }
     }
 }

@@ -40,6 +40,10 @@ pub struct SegmentSummary {
     /// same time [J]: `m_total d²/T²` for a platform move, the potential-energy gain for an
     /// arm move — how much any optimizer could still gain.
     pub lower_bound_j: f64,
+    /// Certified lower bound of the robot–world distance over the segment, between its
+    /// samples too [m]; `None` in plans stored before the certificate existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_clearance_m: Option<f64>,
     /// Indices `[first, last]` of its samples in the trajectory.
     pub samples: [usize; 2],
 }

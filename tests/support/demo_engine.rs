@@ -116,6 +116,7 @@ fn segments_of(table: &TrajectoryTable) -> Vec<SegmentSummary> {
                 duration_s: 0.0,
                 energy: Energy::default(),
                 lower_bound_j: 0.0,
+                min_clearance_m: None,
                 samples: [i, i],
             }),
         }
@@ -183,6 +184,8 @@ pub fn record_of(table: &TrajectoryTable, seed: u64) -> PlanRecord {
             min_sigma_on_task_lines: 1.0,
             min_edge_force_n: 100.0,
             max_task_line_deviation_m: 0.0,
+            min_clearance_m: None,
+            required_clearance_m: 0.0,
         },
         optimization: None,
         samples: table.to_samples(job.robot()),

@@ -76,6 +76,38 @@ impl TaskGeometry {
     }
 }
 
+impl TaskGeometry {
+    /// The variables `(o1, o2, o3)` ∈ [0, 1]³ that decode to the platform pose `stop` (the
+    /// inverse of [`Self::arm_base`], [`Self::heading_range`] and [`platform_for`], headings
+    /// modulo 2π); `None` when the pose lies outside what they can express.
+    pub fn encode(&self, model: &RobotModel, stop: &Vector3<f64>) -> Option<[f64; 3]> {
+        const TAU: f64 = std::f64::consts::TAU;
+        let base = stop.xy() + (rot_z(stop.z) * model.platform.arm_base_in_platform).xy();
+        let v = base - self.wrist_final.xy();
+        let o2 = if self.d_m > 0.0 {
+            v.norm() / self.d_m
+        } else {
+            0.0
+        };
+        let (t0, t1) = self.theta_m;
+        let angle = t0 + (v.y.atan2(v.x) - t0).rem_euclid(TAU);
+        let o1 = if t1 > t0 {
+            (angle - t0) / (t1 - t0)
+        } else {
+            0.0
+        };
+        let (lo, hi) = self.heading_range(model, &base).ok()?;
+        let theta = lo + (stop.z - lo).rem_euclid(TAU);
+        let o3 = if hi > lo {
+            (theta - lo) / (hi - lo)
+        } else {
+            0.0
+        };
+        let unit = |o: f64| (-1e-9..=1.0 + 1e-9).contains(&o);
+        (unit(o1) && unit(o2) && unit(o3)).then(|| [o1, o2, o3].map(|o| o.clamp(0.0, 1.0)))
+    }
+}
+
 /// Platform centre and heading for an arm base and θ_mrp (4.7)–(4.8), with θ continued
 /// from `previous_theta` (no extra turns).
 pub fn platform_for(

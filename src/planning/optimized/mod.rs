@@ -6,6 +6,7 @@
 mod geometry;
 mod penalty;
 mod report;
+mod seed;
 mod stage1;
 mod stage2;
 
@@ -90,7 +91,8 @@ fn run_stage1(
 ) -> Result<(Stage1Decoded, OptimizationResult), PlanError> {
     let problem = Stage1::new(job, world);
     // The stops are the same for C(i,F) and C(i,R): only stage 2 starts at random (5.6).
-    let initial = InitialSolution::Fixed;
+    let seed = seed::stage1_seed(job, world, &problem);
+    let initial = seed.initial;
     let key = StreamKey::new(job.planner().seed(), 1, 0);
     let result = run_executor(
         &problem,
@@ -101,7 +103,7 @@ fn run_stage1(
         control,
         |e| control.report(&Progress::stop_optimization(e)),
     )?;
-    require_feasible_stage1(&problem, &result)?;
+    require_feasible_stage1(&problem, &result, &seed.no_stop)?;
     Ok((problem.decode(&result.best_x), result))
 }
 
@@ -185,9 +187,18 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
 fn require_feasible_stage1(
     problem: &Stage1<'_>,
     stage1: &OptimizationResult,
+    no_stop: &[Option<crate::planning::NoStop>],
 ) -> Result<(), PlanError> {
     if stage1.is_feasible() {
         return Ok(());
+    }
+    // A task the reachability map found no stop for: that is the reason.
+    if let Some((task, e)) = no_stop
+        .iter()
+        .enumerate()
+        .find_map(|(i, e)| e.map(|e| (i, e)))
+    {
+        return Err(e.plan_error(task));
     }
     let blocks = problem.blocks(&stage1.best_x);
     let (task, block) = blocks
@@ -195,16 +206,26 @@ fn require_feasible_stage1(
         .enumerate()
         .find_map(|(i, b)| b.map(|b| (i, b)))
         .map_or((0, None), |(i, b)| (i, Some(b)));
-    let why = block.map_or_else(
-        || "the best candidate is penalized".to_string(),
-        |b| b.to_string(),
-    );
-    Err(PlanError::Task {
-        task,
-        reason: format!(
+    let reason = |why: String| {
+        format!(
             "stage 1 found no feasible platform stop and path: {why} ({:?})",
             stage1.termination
-        ),
+        )
+    };
+    Err(match block {
+        Some(b) => {
+            let (check, amount) = b.blocking();
+            PlanError::Blocked {
+                task,
+                check,
+                amount,
+                reason: reason(b.to_string()),
+            }
+        }
+        None => PlanError::Task {
+            task,
+            reason: reason("the best candidate is penalized".into()),
+        },
     })
 }
 

@@ -64,7 +64,7 @@ impl PenaltyScale {
             TaskConfigurationError::Singular { sigma_min } => {
                 (1.0, 1.0 - sigma_min.clamp(0.0, 1.0))
             }
-            TaskConfigurationError::Collision { depth_m } => (0.0, depth_m / 0.1),
+            TaskConfigurationError::Collision { shortfall_m, .. } => (0.0, shortfall_m / 0.1),
         };
         graded(self.arm_position, (kind + amount.clamp(0.0, 1.0)) / 4.0)
     }
@@ -81,7 +81,10 @@ mod tests {
             let worst_paths = n as f64 * p.path(1.0, 1.0);
             assert!(p.configuration(0.0) > worst_paths);
             let worst_configs = n as f64 * p.configuration(1.0);
-            let mildest_arm = p.arm_position(&TaskConfigurationError::Collision { depth_m: 0.0 });
+            let mildest_arm = p.arm_position(&TaskConfigurationError::Collision {
+                shortfall_m: 0.0,
+                object: None,
+            });
             assert!(mildest_arm > worst_configs);
         }
     }
@@ -91,7 +94,10 @@ mod tests {
         let p = PenaltyScale::new(3);
         assert!(p.path(0.05, 0.1) > p.path(0.01, 0.1));
         assert!(p.configuration(0.05) > p.configuration(0.01));
-        let coll = p.arm_position(&TaskConfigurationError::Collision { depth_m: 0.05 });
+        let coll = p.arm_position(&TaskConfigurationError::Collision {
+            shortfall_m: 0.05,
+            object: None,
+        });
         let sing = p.arm_position(&TaskConfigurationError::Singular { sigma_min: 0.005 });
         let lim = p.arm_position(&TaskConfigurationError::JointLimits { excess_rad: 0.1 });
         let far = p.arm_position(&TaskConfigurationError::Unreachable { residual_m: 0.1 });

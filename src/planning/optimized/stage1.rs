@@ -6,13 +6,15 @@ use super::geometry::{TaskGeometry, platform_for};
 use super::penalty::PenaltyScale;
 use super::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 use crate::collision::CollisionWorld;
+use crate::collision::{Clearance, Object};
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
 use crate::optimize::{
     CombineRecipe, CombineTools, Evaluation, GenerationView, Problem, SegmentCombiner,
     SegmentScore, VariableSpec,
 };
-use crate::planning::stops::{TaskConfigurationError, choose_task_configuration};
+use crate::planning::TIGHTNESS_M;
+use crate::planning::stops::{TaskConfigurationError, TaskMargins, choose_task_configuration};
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::{
     MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
@@ -28,6 +30,10 @@ pub const VARS_PER_TASK: usize = 6;
 /// Samples of the energy estimates of `Stage1Cost::Energy`.
 const ESTIMATE_SAMPLES: usize = 41;
 
+/// Gaps beyond the clearance up to which path distances are resolved for the interval rule
+/// [m]: more than the sweep between two of the path's samples.
+const PATH_SWEEP_CAP_M: f64 = 0.3;
+
 /// Most (task, stop) outcomes kept by the arm-check cache of one stage-1 run.
 const ARM_CACHE_CAPACITY: u64 = 16_384;
 
@@ -42,6 +48,7 @@ pub struct Stage1<'a> {
     variables: Vec<VariableSpec>,
     path_samples: usize,
     penalties: PenaltyScale,
+    sweep: crate::planning::SweepBounds,
     /// Minimise estimated energy instead of path length (`Stage1Cost::Energy`).
     energy_cost: bool,
     /// Per (task, stop): the arm-position penalty, or the estimated arm energy when feasible.
@@ -64,17 +71,33 @@ pub enum Stage1Block {
     /// The arm's energy estimate at the stop could not be computed.
     #[error("the arm's moves at the stop cannot be followed (energy estimate failed)")]
     ArmEstimate,
-    /// The platform or the resting arm at the stop penetrates the walls or obstacles.
-    #[error("collision with walls/obstacles at the stop (penetration {depth_m:.3} m)")]
-    StopCollision { depth_m: f64 },
-    /// The platform path into the stop penetrates the walls or obstacles.
+    /// The platform or the resting arm at the stop comes closer to the world than the
+    /// clearance: by how much [m] (its penetration plus the clearance) and to what.
     #[error(
-        "collision with walls/obstacles on the platform path into the stop (penetration {depth_m:.3} m on {percent:.0} % of the path)"
+        "at the stop the robot comes within the clearance of {} (short by {shortfall_m:.3} m)",
+        describe(object)
     )]
-    PathCollision { depth_m: f64, percent: f64 },
+    StopCollision {
+        shortfall_m: f64,
+        object: Option<Object>,
+    },
+    /// The platform path into the stop comes closer to the world than the clearance.
+    #[error(
+        "on the platform path into the stop the robot comes within the clearance of {} (short by {shortfall_m:.3} m on {percent:.0} % of the path)",
+        describe(object)
+    )]
+    PathCollision {
+        shortfall_m: f64,
+        percent: f64,
+        object: Option<Object>,
+    },
     /// The platform path's energy estimate could not be computed.
     #[error("the platform path into the stop cannot be followed (energy estimate failed)")]
     PathEstimate,
+}
+
+fn describe(object: &Option<Object>) -> String {
+    object.map_or_else(|| "the world".to_string(), |o| o.to_string())
 }
 
 /// Per-worker scratch.
@@ -112,6 +135,11 @@ impl<'a> Stage1<'a> {
             variables,
             path_samples: 41,
             penalties: PenaltyScale::new(job.tasks().len()),
+            sweep: crate::planning::SweepBounds::new(model).with_arm_at(
+                model,
+                &mut model.create_data(),
+                &model.q_rest,
+            ),
             energy_cost: job.planner().stage1_cost() == crate::job::Stage1Cost::Energy,
             arm_cache: Cache::new(ARM_CACHE_CAPACITY),
         }
@@ -119,6 +147,11 @@ impl<'a> Stage1<'a> {
 
     fn model(&self) -> &RobotModel {
         self.job.robot().as_ref()
+    }
+
+    /// Per task, the geometry its variables are decoded with.
+    pub fn geometry(&self) -> &[TaskGeometry] {
+        &self.geometry
     }
 
     /// Decode variable values into stops and path coefficients.
@@ -161,7 +194,7 @@ impl<'a> Stage1<'a> {
             data,
             stop,
             &self.job.tasks()[task],
-            self.job.planner().singularity_margin(),
+            &TaskMargins::of(self.job.planner()),
             Some(self.world),
             &model.q_rest,
         );
@@ -235,15 +268,30 @@ impl<'a> Stage1<'a> {
             .filter(|e| e.is_finite())
     }
 
-    /// Deepest penetration of the platform (with the arm at rest) at `pose` [m].
-    fn platform_depth(&self, pose: &Vector3<f64>, data: &mut RobotData) -> f64 {
+    /// Distance of the platform with the arm at rest at `pose` from the world, capped just
+    /// above what the clearance needs.
+    fn platform_clearance(&self, pose: &Vector3<f64>, data: &mut RobotData) -> Clearance {
+        let (world, own) = self.platform_clearances(pose, data);
+        world.min(own)
+    }
+
+    /// [`Self::platform_clearance`] from the world and from the robot's own platform (which
+    /// a platform motion leaves unchanged).
+    fn platform_clearances(
+        &self,
+        pose: &Vector3<f64>,
+        data: &mut RobotData,
+    ) -> (Clearance, Clearance) {
         let model = self.model();
         forward_kinematics(model, data, pose, &model.q_rest);
-        let p = self
-            .world
-            .platform_penetration(model, &data.world_from_platform)
-            .depth_m;
-        p.max(self.world.arm_penetration(model, data).depth_m)
+        self.world
+            .robot_clearances(model, data, self.required_m() + PATH_SWEEP_CAP_M)
+    }
+
+    /// The clearance a stop and the path samples must keep: `planner.clearance_m` plus the
+    /// certificate's tightness, so that the motion between samples is certified too [m].
+    fn required_m(&self) -> f64 {
+        self.job.planner().clearance_m() + TIGHTNESS_M
     }
 }
 
@@ -332,22 +380,40 @@ impl Stage1<'_> {
                 return (score, Some(block));
             }
         };
-        let depth = self.platform_depth(stop, data);
-        if depth > 0.0 {
-            score.penalty = self.penalties.configuration(depth);
-            return (score, Some(Stage1Block::StopCollision { depth_m: depth }));
+        let required = self.required_m();
+        let at_stop = self.platform_clearance(stop, data);
+        let shortfall = at_stop.deficit_m(required);
+        if shortfall > 0.0 {
+            score.penalty = self.penalties.configuration(shortfall);
+            let block = Stage1Block::StopCollision {
+                shortfall_m: shortfall,
+                object: at_stop.hit.map(|h| h.object),
+            };
+            return (score, Some(block));
         }
         let path = QuarticPath::new(*prev, *stop, decoded.path_p5[i]);
         let n = self.path_samples;
         let (mut worst, mut hits, mut len) = (0.0f64, 0usize, 0.0);
+        let mut nearest = Clearance::beyond(f64::INFINITY);
         let mut last = *prev;
+        let mut last_distance = self.platform_clearances(prev, data).0.distance_m;
         for k in 1..n {
             let p = path.eval(k as f64 / (n - 1) as f64).0;
             len += path_length_step(model, &last, &p);
-            let d = self.platform_depth(&p, data);
+            // The arm rests on the moving platform: only its distance from the world changes.
+            let c = self.platform_clearances(&p, data).0;
+            // At the sample, and between it and the previous one by the midpoint rule.
+            let delta = (p - last).abs();
+            let sweep =
+                self.sweep
+                    .displacement_m(&Vector6::zeros(), delta.x.hypot(delta.y), delta.z);
+            let between = required - 0.5 * (last_distance + c.distance_m - sweep);
+            let d = c.deficit_m(required).max(between);
+            last_distance = c.distance_m;
             if d > 0.0 {
                 worst = worst.max(d);
                 hits += 1;
+                nearest = nearest.min(c);
             }
             last = p;
         }
@@ -355,8 +421,9 @@ impl Stage1<'_> {
             let fraction = hits as f64 / (n - 1) as f64;
             score.penalty = self.penalties.path(worst, fraction);
             let block = Stage1Block::PathCollision {
-                depth_m: worst,
+                shortfall_m: worst,
                 percent: 100.0 * fraction,
+                object: nearest.hit.map(|h| h.object),
             };
             return (score, Some(block));
         }

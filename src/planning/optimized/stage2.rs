@@ -13,6 +13,7 @@ use crate::kinematics::forward_kinematics;
 use crate::optimize::{Evaluation, Problem, VariableSpec};
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, walk_segment};
+use nalgebra::Point3;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -28,7 +29,9 @@ pub struct SegmentCheck {
     pub energy_j: f64,
     /// (4.40): `1000 Σ_i ∫ (π/18 + excess_i)² dt` over the samples beyond a limit.
     pub joint_limit_penalty: f64,
-    /// Deepest penetration [m] and fraction of samples in contact.
+    /// Largest shortfall of the distance from the world below the clearance at a sample
+    /// (penetration plus `planner.clearance_m` and the certificate's tightness) [m], and the
+    /// fraction of samples short of it.
     pub collision_depth_m: f64,
     pub collision_fraction: f64,
     /// Largest edge-force shortfall below the tipping margin [N].
@@ -54,6 +57,96 @@ impl SegmentCheck {
     }
 }
 
+/// The link capsules' end points and the footprint's corners at the last sample, to estimate
+/// how far the robot moved from one sample to the next (the chord of its sweep).
+struct RobotPoints {
+    points: [Point3<f64>; MAX_POINTS],
+    len: usize,
+}
+
+/// Most points [`RobotPoints`] keeps (two per link, four corners); for robots with more links
+/// the samples alone are checked (the plan's certificate still covers the motion between).
+const MAX_POINTS: usize = 64;
+
+impl Default for RobotPoints {
+    fn default() -> Self {
+        RobotPoints {
+            points: [Point3::origin(); MAX_POINTS],
+            len: 0,
+        }
+    }
+}
+
+impl RobotPoints {
+    /// Record the points of the configuration whose forward kinematics `data` holds and
+    /// return the largest distance any of them moved since the last call (0 on the first).
+    fn advance(&mut self, model: &RobotModel, data: &RobotData) -> f64 {
+        let p = &model.platform;
+        let corners = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].map(|(sx, sy)| {
+            data.world_from_platform * Point3::new(sx * p.half_x_m, sy * p.half_y_m, 0.0)
+        });
+        let n = 2 * model.links.len() + corners.len();
+        if n > MAX_POINTS {
+            return 0.0;
+        }
+        let mut moved = 0.0f64;
+        let mut k = 0;
+        let mut push = |x: Point3<f64>, k: &mut usize| {
+            if self.len == n {
+                moved = moved.max((x - self.points[*k]).norm());
+            }
+            self.points[*k] = x;
+            *k += 1;
+        };
+        for l in &model.links {
+            let pose = data.world_from_frame[l.body];
+            push(pose * l.start_in_body, &mut k);
+            push(pose * l.end_in_body, &mut k);
+        }
+        for c in corners {
+            push(c, &mut k);
+        }
+        self.len = n;
+        moved
+    }
+}
+
+/// Gaps beyond the clearance up to which distances are resolved for the interval rule [m]:
+/// more than the sweep between two samples of any admissible segment.
+const SWEEP_ALLOWANCE_CAP_M: f64 = 0.1;
+
+/// The joint-limit penalty (4.40) of an arm move between its `n` samples: the Bernstein
+/// enclosure of each joint over each interval whose end samples are within the limits
+/// ([`QuarticPath::range_on`]); 0 for other segments.
+fn limits_between_samples(model: &RobotModel, segment: &Segment, n: usize) -> f64 {
+    let SegmentMotion::Arm { path, .. } = &segment.motion else {
+        return 0.0;
+    };
+    let tf = segment.time_law.duration_s();
+    let dt = tf / (n - 1) as f64;
+    let mut penalty = 0.0;
+    let mut s_prev = 0.0;
+    for k in 1..n {
+        let s = if k == n - 1 {
+            1.0
+        } else {
+            segment.time_law.eval(dt * k as f64).0
+        };
+        let (lo, hi) = path.range_on(s_prev, s);
+        let (qa, qb) = (path.eval(s_prev).0, path.eval(s).0);
+        if model.limit_excess(&qa) <= 0.0 && model.limit_excess(&qb) <= 0.0 {
+            for i in 0..N_JOINTS {
+                let excess = (model.q_lower[i] - lo[i]).max(hi[i] - model.q_upper[i]);
+                if excess > 0.0 {
+                    penalty += 1000.0 * (PI / 18.0 + excess).powi(2) * dt;
+                }
+            }
+        }
+        s_prev = s;
+    }
+    penalty
+}
+
 /// Evaluate a segment over `n` samples: energy (4.32)–(4.42) and every penalty in one pass.
 pub fn check_segment(
     job: &Job,
@@ -66,10 +159,15 @@ pub fn check_segment(
     let model = job.robot().as_ref();
     let tipping_margin = job.planner().tipping_margin_n();
     let collisions = !matches!(segment.kind, SegmentKind::TaskIn | SegmentKind::TaskOut);
+    let required_m = job.planner().clearance_m() + crate::planning::TIGHTNESS_M;
+    let cap_m = required_m + SWEEP_ALLOWANCE_CAP_M;
+    let mut points = RobotPoints::default();
     let tf = segment.time_law.duration_s();
     let dt = tf / (n - 1) as f64;
     let mut out = SegmentCheck::default();
+    out.joint_limit_penalty = limits_between_samples(model, segment, n);
     let mut hits = 0usize;
+    let mut previous: Option<f64> = None;
     let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
         let q = s.q;
         let edges = edge_normal_forces(model, data);
@@ -86,14 +184,28 @@ pub fn check_segment(
         if collisions {
             let platform = Vector3::new(q[0], q[1], q[2]);
             forward_kinematics(model, data, &platform, &qa);
-            let mut depth = world.arm_penetration(model, data).depth_m;
+            // A platform move carries the arm at rest: only its distance from the world
+            // changes (the distance from its own platform is that of the stop).
+            let (mut clearance, own) = world.arm_clearances(model, data, cap_m);
             if segment.kind == SegmentKind::PlatformMove {
-                depth = depth.max(
-                    world
-                        .platform_penetration(model, &data.world_from_platform)
-                        .depth_m,
-                );
+                clearance = clearance.min(world.platform_clearance(
+                    model,
+                    &data.world_from_platform,
+                    cap_m,
+                ));
+            } else {
+                clearance = clearance.min(own);
             }
+            // At the sample, and over the interval from the previous one by the midpoint rule:
+            // the distance stays above (d_prev + d − sweep) / 2, with the sweep estimated
+            // from the two samples' coordinates (the plan's certificate bounds it exactly).
+            let d = clearance.distance_m;
+            let mut depth = clearance.deficit_m(required_m);
+            let sweep = points.advance(model, data);
+            if let Some(dp) = previous {
+                depth = depth.max(required_m - 0.5 * (dp + d - sweep));
+            }
+            previous = Some(d);
             if depth > 0.0 {
                 hits += 1;
                 out.collision_depth_m = out.collision_depth_m.max(depth);
