@@ -74,29 +74,30 @@ fn the_same_job_gives_a_bit_identical_plan() {
 }
 
 #[test]
-fn an_obstacle_on_the_safe_line_is_reported_with_the_check_task_and_segment() {
-    // Case 1 with a box on the safe line between tasks 1 and 2: the benchmark ignores
-    // obstacles (5.1), so its plan must say exactly where it collides.
+fn an_obstacle_on_the_safe_line_is_driven_around() {
+    // Case 1 with a box on the safe line between tasks 1 and 2: the straight move of the
+    // thesis' rule would run into it, so the benchmark routes the platform around it and
+    // keeps the rule everywhere else.
     let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let free = plan_benchmark(&load(1)).unwrap();
     doc["obstacles"] = serde_json::json!([{"center_m": [-0.6, 3.8], "size_m": [0.2, 0.2, 0.2]}]);
     let job =
         parse_job_with_overrides(&doc.to_string(), Some(PlannerKind::Benchmark), None).unwrap();
     let plan = plan_benchmark(&job).unwrap();
-    assert!(!plan.feasible);
-    let v = plan
-        .feasibility
-        .violations
-        .iter()
-        .find(|v| v.check == mmplan::planning::Check::PlatformCollision)
-        .expect("a platform collision");
-    assert_eq!(v.task, 1, "on the way to the second task");
-    assert_eq!(v.kind, mmplan::trajectory::SegmentKind::PlatformMove);
+    assert!(plan.feasible, "{}", plan.feasibility.describe());
+    let moves = |p: &mmplan::planning::Plan, task: usize| {
+        p.segments
+            .iter()
+            .filter(|s| s.task == task && s.kind == mmplan::trajectory::SegmentKind::PlatformMove)
+            .count()
+    };
     assert!(
-        v.amount > 0.01 && v.amount < 0.5,
-        "penetration {} m",
-        v.amount
+        moves(&plan, 1) > moves(&free, 1),
+        "the move to task 2 is routed"
     );
-    assert!(plan.feasibility.describe().contains("PlatformCollision"));
+    assert_eq!(moves(&plan, 0), moves(&free, 0));
+    assert_eq!(plan.stops, free.stops, "the stops are the rule's");
+    assert!(plan.centre_path_m > free.centre_path_m);
 }

@@ -14,19 +14,41 @@
 //! * Paths with p5 = 0 (4.12), linear s(t), durations by (4.29)–(4.31); the arm rests in
 //!   q_rest while the platform moves and takes the IK branch nearest to q_rest whose task
 //!   line is feasible.
+//!
+//! The thesis' room is empty; in a plant layout the rule is kept wherever it works and
+//! bent only where it does not:
+//! * **Routing.** A straight platform move that would meet a wall or an obstacle (platform
+//!   box, or the arm at rest) is replaced by the shortest collision-free route with
+//!   [`BenchmarkRules::clearance_m`] around the footprint ([`super::route`]), driven as a
+//!   chain of straight rest-to-rest moves. A safe-line point that is itself blocked is left
+//!   out: the platform is routed straight to the stop and does not back out afterwards.
+//! * **Other stops.** When the rule's stop is infeasible (a collision at the stop, no IK
+//!   branch that follows the task line, an arm move that collides, leaves the limits or
+//!   tips, or no route to the stop), the stops at the reach fractions [`REACH_FRACTIONS`]
+//!   and heading offsets [`HEADING_OFFSETS_RAD`] are tried in that order (offsets outer);
+//!   the first feasible one is taken.
 
+use super::optimized::check_segment;
+use super::route::{platform_route, straight_move_is_clear};
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan};
-use crate::collision::CollisionWorld;
+use crate::collision::{CollisionWorld, Penetration};
 use crate::job::{Job, PlannerKind, Task};
-use crate::math::wrap_pi;
-use crate::robot::RobotModel;
+use crate::kinematics::forward_kinematics;
+use crate::math::{world_from_platform, wrap_pi};
+use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::{
     QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, platform_move_duration_s,
 };
 use nalgebra::Vector3;
 
-/// The benchmark's two free numbers.
+/// Reach fractions κ tried for a stop, nearest to the thesis' 0.6 first.
+pub const REACH_FRACTIONS: [f64; 7] = [0.6, 0.5, 0.7, 0.4, 0.8, 0.3, 0.9];
+/// Offsets of the platform heading from the task heading tried for a stop [rad], the
+/// thesis' alignment first; the arm base stays on the approach line.
+pub const HEADING_OFFSETS_RAD: [f64; 5] = [0.0, 0.1, -0.1, 0.2, -0.2];
+
+/// The benchmark's free numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BenchmarkRules {
     /// Distance of the platform centre from the task's wall on the safe line [m].
@@ -34,6 +56,8 @@ pub struct BenchmarkRules {
     /// Fraction κ of the horizontal reach d_m (4.3) between the shoulder and the wrist at
     /// the task point.
     pub reach_fraction: f64,
+    /// Clearance around the footprint of a move routed around walls and obstacles [m].
+    pub clearance_m: f64,
 }
 
 impl Default for BenchmarkRules {
@@ -41,19 +65,26 @@ impl Default for BenchmarkRules {
         BenchmarkRules {
             safe_distance_m: 1.2,
             reach_fraction: 0.6,
+            clearance_m: 0.02,
         }
     }
 }
 
 /// The platform pose at a task's stop: facing the task, arm base on the approach line.
 pub fn benchmark_stop(model: &RobotModel, task: &Task, rules: &BenchmarkRules) -> Vector3<f64> {
-    let theta = task.heading_rad();
+    stop_at(model, task, rules.reach_fraction, 0.0)
+}
+
+/// The stop with the arm base `L_m,4 + κ · d_m` behind the task on the approach line and
+/// the platform heading `θ_task + heading_offset`.
+fn stop_at(model: &RobotModel, task: &Task, kappa: f64, heading_offset: f64) -> Vector3<f64> {
+    let theta = task.heading_rad() + heading_offset;
     let dir = task.approach_direction();
     let shoulder_z = model.arm_base_height_m() + model.dh[0].d_m;
     let reach = model.dh[1].a_m + model.dh[3].d_m;
     let dz = task.position_m().z - shoulder_z;
     let d_m = (reach * reach - dz * dz).max(0.0).sqrt(); // (4.3), NOTES 6
-    let base = task.position_m() - dir * (model.tool_length_m() + rules.reach_fraction * d_m);
+    let base = task.position_m() - dir * (model.tool_length_m() + kappa * d_m);
     let offset = crate::math::rot_z(theta) * model.platform.arm_base_in_platform;
     Vector3::new(base.x - offset.x, base.y - offset.y, theta)
 }
@@ -77,37 +108,206 @@ fn platform_segment(
     })
 }
 
-/// The benchmark's segments for `job`, or the task and check that makes it infeasible.
+/// What the benchmark plans with: the job, its world and the scratch of the checks.
+struct Context<'a> {
+    job: &'a Job,
+    world: &'a CollisionWorld,
+    rules: &'a BenchmarkRules,
+    data: RobotData,
+}
+
+/// One task's visit: the moves to the stop, the four arm segments, the moves back out.
+struct Visit {
+    segments: Vec<Segment>,
+    /// Where the platform waits for the next task.
+    end: Vector3<f64>,
+}
+
+impl Context<'_> {
+    fn model(&self) -> &RobotModel {
+        self.job.robot().as_ref()
+    }
+
+    /// Deepest intrusion of the platform at `pose` with the arm at rest.
+    fn rest_penetration(&mut self, pose: &Vector3<f64>) -> Penetration {
+        let model = self.job.robot().as_ref();
+        forward_kinematics(model, &mut self.data, pose, &model.q_rest);
+        self.world
+            .platform_penetration(model, &world_from_platform(pose))
+            .max(self.world.arm_penetration(model, &self.data))
+    }
+
+    /// The poses of a collision-free platform move `from → to`: the straight move when it
+    /// is clear, else the route around what is in the way.
+    fn moves(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> Result<Vec<Vector3<f64>>, String> {
+        let (model, world) = (self.model(), self.world);
+        if straight_move_is_clear(model, world, from, to) {
+            return Ok(vec![*from, *to]);
+        }
+        let walls = self.job.workspace().walls();
+        platform_route(model, world, &walls, from, to, self.rules.clearance_m).ok_or_else(|| {
+            format!(
+                "no collision-free platform route from ({:.2}, {:.2}) to ({:.2}, {:.2})",
+                from.x, from.y, to.x, to.y
+            )
+        })
+    }
+
+    /// Platform segments through `poses`.
+    fn platform_segments(&self, task: usize, poses: &[Vector3<f64>]) -> Vec<Segment> {
+        let a_max = self.job.planner().a_max_m_s2();
+        poses
+            .windows(2)
+            .filter_map(|w| platform_segment(self.model(), task, w[0], w[1], a_max))
+            .collect()
+    }
+
+    /// The arm segments of task `i` at `stop`, each arm move checked for collisions, joint
+    /// limits and tipping.
+    fn arm_segments(&mut self, i: usize, stop: &Vector3<f64>) -> Result<[Segment; 4], String> {
+        let arm = arm_segments_at_stop(self.job, self.world, &mut self.data, i, stop).map_err(
+            |e| match e {
+                PlanError::Task { reason, .. } => reason,
+                other => other.to_string(),
+            },
+        )?;
+        let n = self.job.planner().samples_per_segment();
+        let arm_moves =
+            |s: &&Segment| matches!(s.kind, SegmentKind::ArmToTask | SegmentKind::ArmToRest);
+        for seg in arm.iter().filter(arm_moves) {
+            let q_hint = self.model().q_rest;
+            let c = check_segment(self.job, self.world, &mut self.data, seg, n, &q_hint);
+            if c.penalty() > 0.0 {
+                return Err(format!(
+                    "the arm's {:?} move is infeasible (collision {:.3} m, joint-limit penalty \
+                     {:.3}, tipping deficit {:.1} N)",
+                    seg.kind, c.collision_depth_m, c.joint_limit_penalty, c.tipping_deficit_n
+                ));
+            }
+        }
+        Ok(arm)
+    }
+
+    /// Task `i` from `here` with the stop `stop`, or why that stop does not work.
+    fn visit(
+        &mut self,
+        i: usize,
+        here: &Vector3<f64>,
+        stop: Vector3<f64>,
+    ) -> Result<Visit, String> {
+        let job = self.job;
+        let task = &job.tasks()[i];
+        let mut stop = stop;
+        // Keep θ continuous: turn the short way from the current heading.
+        stop.z = here.z + wrap_pi(stop.z - here.z);
+        let at_stop = self.rest_penetration(&stop);
+        if let Some(hit) = at_stop.hit {
+            return Err(format!(
+                "{} at the stop by {:.3} m",
+                hit.describe(self.model()),
+                at_stop.depth_m
+            ));
+        }
+        let (normal, edge) = job.workspace().edge_facing(&task.approach_direction().xy());
+        let dir = task.approach_direction();
+        let stop_distance = edge - normal.dot(&stop.xy());
+        let back = (self.rules.safe_distance_m - stop_distance).max(0.0);
+        let denom = normal.dot(&dir.xy()).max(1e-9);
+        let mut safe = Vector3::new(
+            stop.x - dir.x * back / denom,
+            stop.y - dir.y * back / denom,
+            stop.z,
+        );
+        let mut arm = self.arm_segments(i, &stop)?;
+        let safe_is_clear = self.rest_penetration(&safe).is_clear();
+        let mut segments = Vec::new();
+        let arrival = if safe_is_clear {
+            let to_safe = self.moves(here, &safe)?;
+            // A route may end a whole turn off: carry it on to the stop.
+            let turns = to_safe[to_safe.len() - 1].z - safe.z;
+            safe.z += turns;
+            stop.z += turns;
+            let to_stop = self.moves(&safe, &stop)?;
+            segments.extend(self.platform_segments(i, &to_safe));
+            to_stop
+        } else {
+            self.moves(here, &stop)?
+        };
+        segments.extend(self.platform_segments(i, &arrival));
+        let arrived = arrival[arrival.len() - 1];
+        if arrived.z != stop.z || arrived != stop {
+            arm = self.arm_segments(i, &arrived)?;
+        }
+        segments.extend(arm);
+        let end = if safe_is_clear {
+            safe.z = arrived.z;
+            let back_out = self.moves(&arrived, &safe)?;
+            segments.extend(self.platform_segments(i, &back_out));
+            back_out[back_out.len() - 1]
+        } else {
+            arrived
+        };
+        Ok(Visit { segments, end })
+    }
+}
+
+/// The stops tried for a task: the rule's first, then every other reach fraction and
+/// heading offset (offsets outer).
+fn candidate_stops(model: &RobotModel, task: &Task, rules: &BenchmarkRules) -> Vec<Vector3<f64>> {
+    let mut stops = vec![benchmark_stop(model, task, rules)];
+    for &offset in &HEADING_OFFSETS_RAD {
+        for &kappa in &REACH_FRACTIONS {
+            if offset != 0.0 || kappa != rules.reach_fraction {
+                stops.push(stop_at(model, task, kappa, offset));
+            }
+        }
+    }
+    stops
+}
+
+/// The benchmark's segments for `job`, or the task and why no stop of it is feasible.
 pub fn benchmark_segments(
     job: &Job,
     rules: &BenchmarkRules,
     world: &CollisionWorld,
 ) -> Result<Vec<Segment>, PlanError> {
     let model = job.robot().as_ref();
-    let mut data = model.create_data();
-    let opts = job.planner();
-    let a_max = opts.a_max_m_s2();
+    let mut ctx = Context {
+        job,
+        world,
+        rules,
+        data: model.create_data(),
+    };
     let mut segments = Vec::new();
     let mut here = job.start_platform();
     for (i, task) in job.tasks().iter().enumerate() {
-        let mut stop = benchmark_stop(model, task, rules);
-        // Keep θ continuous: turn the short way from the current heading.
-        stop.z = here.z + wrap_pi(stop.z - here.z);
-        let (normal, edge) = job.workspace().edge_facing(&task.approach_direction().xy());
-        let dir = task.approach_direction();
-        let stop_distance = edge - normal.dot(&stop.xy());
-        let back = (rules.safe_distance_m - stop_distance).max(0.0);
-        let denom = normal.dot(&dir.xy()).max(1e-9);
-        let safe = Vector3::new(
-            stop.x - dir.x * back / denom,
-            stop.y - dir.y * back / denom,
-            stop.z,
-        );
-        segments.extend(platform_segment(model, i, here, safe, a_max));
-        segments.extend(platform_segment(model, i, safe, stop, a_max));
-        segments.extend(arm_segments_at_stop(job, world, &mut data, i, &stop)?);
-        segments.extend(platform_segment(model, i, stop, safe, a_max));
-        here = safe;
+        let stops = candidate_stops(model, task, rules);
+        let mut first_reason = None;
+        let mut visit = None;
+        for stop in &stops {
+            match ctx.visit(i, &here, *stop) {
+                Ok(v) => {
+                    visit = Some(v);
+                    break;
+                }
+                Err(reason) => {
+                    first_reason.get_or_insert(reason);
+                }
+            }
+        }
+        let Some(visit) = visit else {
+            return Err(PlanError::Task {
+                task: i,
+                reason: format!(
+                    "no feasible benchmark stop among {} tried (reach fractions 0.3–0.9, \
+                     heading offsets up to ±0.2 rad); at the thesis' stop: {}",
+                    stops.len(),
+                    first_reason.unwrap_or_default()
+                ),
+            });
+        };
+        segments.extend(visit.segments);
+        here = visit.end;
     }
     Ok(segments)
 }
@@ -124,4 +324,37 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
     let world = job.collision_world();
     let segments = benchmark_segments(job, &rules, &world)?;
     assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(n: u32) -> Job {
+        let path = format!(
+            "{}/examples/thesis-case{n}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        Job::from_json_str(&text, &crate::job::JobLimits::default()).unwrap()
+    }
+
+    /// Table 5.4's benchmark cases in the empty room: the thesis' rule unchanged, the
+    /// energies bit for bit as the rule gives them (case 1: 379.01 J, case 4: 500.88 J).
+    #[test]
+    fn the_rule_is_kept_bit_for_bit_where_the_room_is_free() {
+        for (n, bits, segments) in [
+            (1, 0x4077b02d88778792u64, 21),
+            (4, 0x407f4e0b43839c22, 28),
+            (5, 0x407f4e0b43839c22, 28),
+        ] {
+            let plan = plan_benchmark(&case(n)).unwrap();
+            let e = plan.energy.total_j();
+            assert!(plan.feasible, "case {n}");
+            assert_eq!(plan.segments.len(), segments, "case {n}");
+            assert_eq!(e.to_bits(), bits, "case {n}: {e} J");
+        }
+        let plan = plan_benchmark(&case(1)).unwrap();
+        assert_eq!(format!("{:.2}", plan.energy.total_j()), "379.01");
+    }
 }

@@ -8,6 +8,7 @@ mod feasibility;
 pub mod optimized;
 mod plan;
 mod planner;
+mod route;
 mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
