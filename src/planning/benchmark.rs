@@ -330,13 +330,83 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
 mod tests {
     use super::*;
 
-    fn case(n: u32) -> Job {
+    fn document(n: u32) -> serde_json::Value {
         let path = format!(
             "{}/examples/thesis-case{n}.json",
             env!("CARGO_MANIFEST_DIR")
         );
-        let text = std::fs::read_to_string(path).unwrap();
-        Job::from_json_str(&text, &crate::job::JobLimits::default()).unwrap()
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    fn job(doc: &serde_json::Value) -> Job {
+        Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    fn case(n: u32) -> Job {
+        job(&document(n))
+    }
+
+    /// Case 1 with floor boxes `(x, y, size x, size y)`, 0.2 m high.
+    fn case1_with(boxes: &[[f64; 4]]) -> Job {
+        let mut doc = document(1);
+        doc["obstacles"] = boxes
+            .iter()
+            .map(|b| serde_json::json!({"center_m": [b[0], b[1]], "size_m": [b[2], b[3], 0.2]}))
+            .collect();
+        job(&doc)
+    }
+
+    fn platform_moves(plan: &Plan, task: usize) -> usize {
+        plan.segments
+            .iter()
+            .filter(|s| s.task == task && s.kind == SegmentKind::PlatformMove)
+            .count()
+    }
+
+    #[test]
+    fn a_box_on_the_safe_line_is_driven_around_and_the_stops_stay_the_rules() {
+        let free = plan_benchmark(&case(1)).unwrap();
+        let plan = plan_benchmark(&case1_with(&[[-0.6, 3.8, 0.2, 0.2]])).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        assert_eq!(plan.stops, free.stops);
+        assert!(platform_moves(&plan, 1) > platform_moves(&free, 1));
+        assert_eq!(platform_moves(&plan, 0), platform_moves(&free, 0));
+        assert!(plan.centre_path_m > free.centre_path_m);
+        let again = plan_benchmark(&case1_with(&[[-0.6, 3.8, 0.2, 0.2]])).unwrap();
+        assert_eq!(plan, again, "deterministic");
+    }
+
+    #[test]
+    fn a_box_at_the_rules_stop_moves_the_stop() {
+        let free = case(1);
+        let model = free.robot().as_ref();
+        let rules = BenchmarkRules::default();
+        let rule = benchmark_stop(model, &free.tasks()[1], &rules);
+        // Heading π/2: the platform's rear edge is at y − half_x; a box just inside it.
+        let rear = rule.y - model.platform.half_x_m;
+        let job = case1_with(&[[rule.x, rear + 0.01, 0.06, 0.06]]);
+        let plan = plan_benchmark(&job).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        let stop = plan.stops[1].platform;
+        assert!(
+            (stop - rule).norm() > 0.01,
+            "moved from {rule:?} to {stop:?}"
+        );
+        let first = benchmark_stop(model, &free.tasks()[0], &rules);
+        assert_eq!(plan.stops[0].platform, first);
+    }
+
+    #[test]
+    fn a_task_without_any_feasible_stop_is_named_with_the_reason() {
+        // A box filling the room in front of the second task's wall.
+        let job = case1_with(&[[0.4, 4.2, 1.6, 1.4]]);
+        let err = plan_benchmark(&job).unwrap_err();
+        let PlanError::Task { task, reason } = &err else {
+            panic!("{err}");
+        };
+        assert_eq!(*task, 1, "{err}");
+        assert!(reason.contains("no feasible benchmark stop"), "{reason}");
+        assert!(reason.contains("obstacles[0]"), "{reason}");
     }
 
     /// Table 5.4's benchmark cases in the empty room: the thesis' rule unchanged, the
