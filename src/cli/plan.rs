@@ -160,16 +160,16 @@ pub fn summary_table(plan: &Plan) -> String {
         plan.wheel_path_m, plan.centre_path_m
     );
     let _ = writeln!(s, "duration       {:9.2} s", plan.duration_s);
-    if let Some((b, saving)) = plan
-        .optimization
-        .as_ref()
-        .and_then(|o| o.benchmark_energy_j.zip(o.saving))
-    {
-        let _ = writeln!(
-            s,
-            "benchmark      {b:9.2} J   (saving {:.1} %)",
-            100.0 * saving
-        );
+    if let Some(o) = plan.optimization.as_ref() {
+        if let Some((b, saving)) = o.benchmark_energy_j.zip(o.saving) {
+            let _ = writeln!(
+                s,
+                "benchmark      {b:9.2} J   (saving {:.1} %)",
+                100.0 * saving
+            );
+        } else if let Some(why) = &o.benchmark_unavailable {
+            let _ = writeln!(s, "benchmark      none, no saving: {why}");
+        }
     }
     let _ = writeln!(
         s,
@@ -268,5 +268,49 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
         Err(PlanCommandError::NoFeasiblePlan(
             plan.feasibility.describe(),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::TerminationReason;
+    use crate::planning::optimized::{OptimizationReport, StageReport};
+
+    #[test]
+    fn the_summary_says_why_there_is_no_saving() {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let job = parse_job_with(
+            &std::fs::read_to_string(path).unwrap(),
+            &Overrides::default(),
+        )
+        .unwrap();
+        let mut plan = plan_job(&job).unwrap();
+        plan.optimization = Some(OptimizationReport {
+            initial: InitialSolution::Fixed,
+            stage1: StageReport {
+                termination: TerminationReason::IterationCap,
+                iterations: 0,
+                evaluations: 0,
+                variables: vec![],
+                cost: 0.0,
+            },
+            segments: vec![],
+            benchmark_energy_j: None,
+            saving: None,
+            benchmark_unavailable: Some("tasks[1]: no feasible benchmark stop".into()),
+            wall_time_s: 0.0,
+            stage1_wall_time_s: 0.0,
+        });
+        let table = summary_table(&plan);
+        assert!(
+            table.contains("benchmark      none, no saving: tasks[1]: no feasible benchmark stop"),
+            "{table}"
+        );
+        let summary = serde_json::to_value(plan.summary()).unwrap();
+        assert_eq!(
+            summary["benchmark_unavailable"],
+            "tasks[1]: no feasible benchmark stop"
+        );
     }
 }

@@ -75,6 +75,9 @@ pub struct PlanSummary {
     /// Saving against the benchmark, a fraction of its energy (optimized plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub saving: Option<f64>,
+    /// Why an optimized plan has no saving: the job has no feasible benchmark plan.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub benchmark_unavailable: Option<String>,
 }
 
 /// Energy totals [J].
@@ -157,6 +160,10 @@ impl Plan {
                 .as_ref()
                 .and_then(|o| o.benchmark_energy_j),
             saving: self.optimization.as_ref().and_then(|o| o.saving),
+            benchmark_unavailable: self
+                .optimization
+                .as_ref()
+                .and_then(|o| o.benchmark_unavailable.clone()),
         }
     }
 }

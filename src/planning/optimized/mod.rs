@@ -309,15 +309,28 @@ fn run_stage2(
     outcomes.into_iter().collect()
 }
 
-/// The optimizer's record of a plan of total energy `total_j` against `benchmark`.
+/// The benchmark plan of `job` when it is feasible, else why there is none.
+fn feasible_benchmark(job: &Job) -> Result<Plan, String> {
+    match plan_benchmark(job) {
+        Ok(plan) if plan.feasible => Ok(plan),
+        Ok(plan) => Err(format!(
+            "the benchmark plan is infeasible: {}",
+            plan.feasibility.describe()
+        )),
+        Err(e) => Err(format!("the benchmark planner found no plan: {e}")),
+    }
+}
+
+/// The optimizer's record of a plan of total energy `total_j` against `benchmark` (or why
+/// there is no benchmark).
 fn optimization_report(
     job: &Job,
     stage1: &OptimizationResult,
     segments: Vec<SegmentOptimization>,
-    benchmark: Option<&Plan>,
+    benchmark: Result<&Plan, &str>,
     total_j: f64,
 ) -> OptimizationReport {
-    let benchmark_j = benchmark.map(|b| b.energy.total_j());
+    let benchmark_j = benchmark.ok().map(|b| b.energy.total_j());
     OptimizationReport {
         initial: job.planner().initial(),
         stage1: StageReport {
@@ -330,6 +343,7 @@ fn optimization_report(
         segments,
         benchmark_energy_j: benchmark_j,
         saving: benchmark_j.map(|b| energy_saving(b, total_j)),
+        benchmark_unavailable: benchmark.err().map(str::to_string),
         wall_time_s: 0.0,
         stage1_wall_time_s: 0.0,
     }
@@ -368,9 +382,15 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         return Err(PlanError::Cancelled);
     }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
-    let benchmark = plan_benchmark(job).ok().filter(|b| b.feasible);
+    let benchmark = feasible_benchmark(job);
     let total_j = plan.energy.total_j();
-    let report = optimization_report(job, &stage1, reports, benchmark.as_ref(), total_j);
+    let report = optimization_report(
+        job,
+        &stage1,
+        reports,
+        benchmark.as_ref().map_err(String::as_str),
+        total_j,
+    );
     plan.optimization = Some(OptimizationReport {
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
@@ -382,9 +402,63 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
             stage1: stage1.history,
             segments: histories,
         },
-        benchmark,
+        benchmark: benchmark.ok(),
     })
 }
 
 /// Platform pose type used by stage decoding.
 pub type PlatformPose = Vector3<f64>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case1_with_obstacles(obstacles: serde_json::Value) -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["obstacles"] = obstacles;
+        Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn without_a_benchmark_plan_the_reason_names_the_task() {
+        let free = case1_with_obstacles(serde_json::json!([]));
+        assert!(feasible_benchmark(&free).is_ok());
+        // A box filling the room in front of the second task's wall.
+        let job = case1_with_obstacles(serde_json::json!([
+            {"center_m": [0.4, 4.2], "size_m": [1.6, 1.4, 0.2]}
+        ]));
+        let why = feasible_benchmark(&job).unwrap_err();
+        assert!(why.contains("tasks[1]"), "{why}");
+        assert!(why.contains("no feasible benchmark stop"), "{why}");
+    }
+
+    #[test]
+    fn the_report_without_a_benchmark_has_no_saving_but_the_reason() {
+        let job = case1_with_obstacles(serde_json::json!([]));
+        let stage1 = OptimizationResult {
+            best: crate::optimize::Candidate { indices: vec![] },
+            best_x: vec![],
+            best_eval: crate::optimize::Evaluation::feasible(1.0),
+            termination: TerminationReason::IterationCap,
+            iterations: 1,
+            evaluations: 1,
+            history: vec![],
+        };
+        let report = optimization_report(&job, &stage1, vec![], Err("no plan"), 100.0);
+        assert_eq!(report.saving, None);
+        assert_eq!(report.benchmark_energy_j, None);
+        assert_eq!(report.benchmark_unavailable.as_deref(), Some("no plan"));
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["saving"], serde_json::Value::Null);
+        assert_eq!(json["benchmark_unavailable"], "no plan");
+        let benchmark = plan_benchmark(&job).unwrap();
+        let report = optimization_report(&job, &stage1, vec![], Ok(&benchmark), 100.0);
+        assert!(report.saving.is_some());
+        let json = serde_json::to_value(&report).unwrap();
+        assert!(json.get("benchmark_unavailable").is_none());
+        let back: OptimizationReport = serde_json::from_value(json).unwrap();
+        assert_eq!(back, report);
+    }
+}

@@ -45,8 +45,13 @@ pub struct OptimizationReport {
     pub segments: Vec<SegmentOptimization>,
     /// Total energy of the benchmark plan of the same job [J].
     pub benchmark_energy_j: Option<f64>,
-    /// `(benchmark − optimized) / benchmark`.
+    /// `(benchmark − optimized) / benchmark`; `None` exactly when there is no feasible
+    /// benchmark plan, and then [`Self::benchmark_unavailable`] says why.
     pub saving: Option<f64>,
+    /// Why the job has no feasible benchmark plan to measure the saving against (the task
+    /// the benchmark planner could not plan, or the checks its plan fails).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub benchmark_unavailable: Option<String>,
     /// Wall time of the optimization [s] (informational; not part of the deterministic plan).
     pub wall_time_s: f64,
     /// Wall time of stage 1 alone [s] (informational).
