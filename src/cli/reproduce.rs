@@ -96,6 +96,22 @@ fn initial_energy(plan: &Plan) -> Option<f64> {
         .sum()
 }
 
+/// The energy of the benchmark plan of an optimized plan's own job [J] and the saving
+/// against it, or why there is none.
+fn layout_baseline(plan: &Plan) -> Result<(f64, f64), String> {
+    let o = plan
+        .optimization
+        .as_ref()
+        .ok_or_else(|| "not an optimized plan".to_string())?;
+    match o.benchmark_energy_j.zip(o.saving) {
+        Some(pair) => Ok(pair),
+        None => Err(o
+            .benchmark_unavailable
+            .clone()
+            .unwrap_or_else(|| "no feasible benchmark plan".into())),
+    }
+}
+
 /// Run all cases and render the tables.
 pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
     let bar = if args.quiet {
@@ -163,22 +179,41 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
     );
     let _ = writeln!(
         s,
-        "| case | benchmark [J] | initial [J] | reduction | optimized [J] | reduction |"
+        "| case | benchmark [J] | initial [J] | reduction | optimized [J] | reduction | \
+         layout baseline [J] | reduction |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let mut unavailable = Vec::new();
     for (case, t_init, t_opt) in TABLE_5_6 {
         let p = &plans[case as usize - 1];
         let bench = plans[if case <= 3 { 0 } else { 3 }].energy.total_j();
         let opt = p.energy.total_j();
         let init = initial_energy(p);
         let pct = |e: f64| 100.0 * (bench - e) / bench;
+        let (layout_j, layout_pct) = match layout_baseline(p) {
+            Ok((b, saving)) => (format!("{b:.2}"), format!("{:.2} %", 100.0 * saving)),
+            Err(why) => {
+                unavailable.push((case, why));
+                ("—".into(), "—".into())
+            }
+        };
         let _ = writeln!(
             s,
-            "| {case} | {bench:.2} | {} | {} / {t_init:.2} % | {opt:.2} | {:.2} / {t_opt:.2} % |",
+            "| {case} | {bench:.2} | {} | {} / {t_init:.2} % | {opt:.2} | {:.2} / {t_opt:.2} % \
+             | {layout_j} | {layout_pct} |",
             init.map_or("—".into(), |e| format!("{e:.2}")),
             init.map_or("—".into(), |e| format!("{:.2}", pct(e))),
             pct(opt)
         );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe benchmark column is the thesis' yardstick: the obstacle-free benchmark of cases 1 \
+         and 4. The layout baseline is the benchmark planner on the same job, driving around \
+         its obstacles."
+    );
+    for (case, why) in unavailable {
+        let _ = writeln!(s, "case {case}: no layout baseline: {why}");
     }
     let _ = writeln!(
         s,
