@@ -28,8 +28,9 @@
 //!   and heading offsets [`HEADING_OFFSETS_RAD`] are tried in that order (offsets outer);
 //!   the first feasible one is taken.
 
+use super::clearance::straight_move_is_clear;
 use super::optimized::check_segment;
-use super::route::{platform_route, straight_move_is_clear};
+use super::route::platform_route;
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan};
 use crate::collision::{CollisionWorld, Penetration};

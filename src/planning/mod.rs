@@ -3,6 +3,7 @@
 
 mod assemble;
 mod benchmark;
+mod clearance;
 mod control;
 mod feasibility;
 pub mod optimized;

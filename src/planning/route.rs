@@ -2,23 +2,24 @@
 //!
 //! The search runs A* over a lattice of platform poses (x, y on [`CELL_M`] cells inside the
 //! workspace, [`HEADINGS`] headings) with the arm at rest. A lattice pose is free when the
-//! platform footprint, inflated on every side by the required clearance, and the arm at rest
+//! platform footprint and the arm's link capsules, each inflated by the required clearance,
 //! are clear of walls and obstacles. Moves: one cell to any of the 8 neighbours (cost: the
 //! distance) or one heading step in place (cost: the wheel arc `r·Δθ`, r the half diagonal
 //! of the footprint, as in (4.30)). The end poses join the lattice through straight moves to
-//! nearby lattice poses; every move is checked at poses [`CHECK_STEP_M`] apart (the arm at
-//! rest sweeps far when the platform turns). The lattice path is then merged into straight runs and shortcut
-//! greedily (from each waypoint, the farthest later waypoint reachable in a straight move).
+//! nearby lattice poses. Every move is checked at poses
+//! [`super::clearance::CHECK_STEP_M`] apart: the arm at rest sweeps far when the platform
+//! turns. The lattice path is then merged into straight runs and shortcut greedily (from
+//! each waypoint, the farthest later waypoint reachable in a straight move).
 //!
 //! Required clearance at a pose p: `min(c, ½·d)`, d the horizontal distance of p from the
 //! nearer end pose. The end poses are given by the caller (a task's stop can stand closer to
 //! the wall than c), so the route may start and end within c but must open up the clearance
 //! as it leaves them.
 
+use super::clearance::{Clearance, move_length_m, turn_radius_m};
 use crate::collision::{CollisionWorld, Walls};
-use crate::kinematics::forward_kinematics;
-use crate::math::{world_from_platform, wrap_pi};
-use crate::robot::{RobotData, RobotModel};
+use crate::math::wrap_pi;
+use crate::robot::RobotModel;
 use nalgebra::Vector3;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -28,107 +29,8 @@ use std::f64::consts::TAU;
 pub const CELL_M: f64 = 0.05;
 /// Lattice headings per turn.
 pub const HEADINGS: usize = 16;
-/// Largest distance between the poses checked along a straight move [m of centre path or of
-/// wheel arc].
-pub const CHECK_STEP_M: f64 = 0.01;
 /// Lattice cells (per axis) around an end pose that it may join directly.
 const JOIN_CELLS: i64 = 2;
-
-/// Checks platform poses (arm at rest) against a world with a given inflation of the
-/// platform footprint and of the arm's link capsules.
-pub struct Clearance<'a> {
-    model: &'a RobotModel,
-    /// The model with the footprint inflated (platform check).
-    platform: RobotModel,
-    /// The model with the link radii inflated and its own platform box shrunk to a point on
-    /// the floor, so that the arm at rest is checked against the world only.
-    arm: RobotModel,
-    world: &'a CollisionWorld,
-    data: RobotData,
-}
-
-impl<'a> Clearance<'a> {
-    pub fn new(model: &'a RobotModel, world: &'a CollisionWorld) -> Self {
-        let mut arm = model.clone();
-        arm.platform.half_x_m = 1e-9;
-        arm.platform.half_y_m = 1e-9;
-        arm.platform.height_m = 1e-9;
-        Clearance {
-            model,
-            platform: model.clone(),
-            arm,
-            world,
-            data: model.create_data(),
-        }
-    }
-
-    /// The platform at `pose` with its footprint grown by `inflation_m` on every side, and
-    /// the arm at rest with its link capsules grown by `inflation_m`, are clear (touching
-    /// counts as clear).
-    pub fn pose_is_clear(&mut self, pose: &Vector3<f64>, inflation_m: f64) -> bool {
-        self.platform.platform.half_x_m = self.model.platform.half_x_m + inflation_m;
-        self.platform.platform.half_y_m = self.model.platform.half_y_m + inflation_m;
-        let world_from_platform = world_from_platform(pose);
-        if !self
-            .world
-            .platform_penetration(&self.platform, &world_from_platform)
-            .is_clear()
-        {
-            return false;
-        }
-        for (link, real) in self.arm.links.iter_mut().zip(&self.model.links) {
-            link.radius_m = real.radius_m + inflation_m;
-        }
-        forward_kinematics(self.model, &mut self.data, pose, &self.model.q_rest);
-        if inflation_m == 0.0 {
-            return self
-                .world
-                .arm_penetration(self.model, &self.data)
-                .is_clear();
-        }
-        self.world.arm_penetration(&self.arm, &self.data).is_clear()
-    }
-
-    /// The straight platform move `from → to` (x, y and θ interpolated together, the path of
-    /// a quartic with p5 = 0) is clear at poses at most [`CHECK_STEP_M`] apart, with the
-    /// inflation `inflation(pose)` at each.
-    pub fn move_is_clear(
-        &mut self,
-        from: &Vector3<f64>,
-        to: &Vector3<f64>,
-        inflation: impl Fn(&Vector3<f64>) -> f64,
-    ) -> bool {
-        let n = (move_length_m(self.model, from, to) / CHECK_STEP_M)
-            .ceil()
-            .max(1.0) as usize;
-        (0..=n).all(|k| {
-            let pose = from + (to - from) * (k as f64 / n as f64);
-            self.pose_is_clear(&pose, inflation(&pose))
-        })
-    }
-}
-
-/// Half diagonal of the footprint: the wheel's lever arm when the platform turns.
-fn turn_radius_m(model: &RobotModel) -> f64 {
-    model.platform.half_x_m.hypot(model.platform.half_y_m)
-}
-
-/// The larger of the centre path and the wheel arc of a straight move (4.30).
-fn move_length_m(model: &RobotModel, from: &Vector3<f64>, to: &Vector3<f64>) -> f64 {
-    (to.xy() - from.xy())
-        .norm()
-        .max(turn_radius_m(model) * (to.z - from.z).abs())
-}
-
-/// The straight move `from → to` is clear for the real footprint and the arm at rest.
-pub fn straight_move_is_clear(
-    model: &RobotModel,
-    world: &CollisionWorld,
-    from: &Vector3<f64>,
-    to: &Vector3<f64>,
-) -> bool {
-    Clearance::new(model, world).move_is_clear(from, to, |_| 0.0)
-}
 
 /// A* queue entry: smallest estimate first, then smallest state index.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -258,7 +160,7 @@ fn search(
     to: &Vector3<f64>,
     required: &dyn Fn(&Vector3<f64>) -> f64,
 ) -> Option<Vec<usize>> {
-    let r = turn_radius_m(check.model);
+    let r = turn_radius_m(check.model());
     let step = TAU / HEADINGS as f64;
     let n = lattice.len();
     let goal = n;
@@ -419,111 +321,5 @@ fn shortcut(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::collision::FloorBox;
-    use crate::math::Pose;
-    use crate::trajectory::QuarticPath;
-    use nalgebra::Translation3;
-    use std::f64::consts::FRAC_PI_2;
-
-    /// The thesis workspace x ∈ [−3, 3], y ∈ [−1, 5] with floor boxes `(x, y, half x, half y)`,
-    /// 0.4 m high.
-    fn room(boxes: &[[f64; 4]]) -> (Walls, CollisionWorld) {
-        let walls = Walls {
-            x_min_m: -3.0,
-            x_max_m: 3.0,
-            y_min_m: -1.0,
-            y_max_m: 5.0,
-            height_m: 0.5,
-            thickness_m: 0.1,
-        };
-        let boxes = boxes.iter().map(|b| FloorBox {
-            world_from_box: Pose::from_parts(
-                Translation3::new(b[0], b[1], 0.2),
-                nalgebra::Rotation3::identity(),
-            ),
-            half_extents_m: Vector3::new(b[2], b[3], 0.2),
-        });
-        let world = CollisionWorld::new(&walls, boxes);
-        (walls, world)
-    }
-
-    /// Every route move, sampled densely as the quartic with p5 = 0 the planner drives, is
-    /// clear for the real footprint with the arm at rest.
-    fn assert_clear_at_dense_samples(
-        model: &RobotModel,
-        world: &CollisionWorld,
-        r: &[Vector3<f64>],
-    ) {
-        let mut check = Clearance::new(model, world);
-        for w in r.windows(2) {
-            let path = QuarticPath::new(w[0], w[1], Vector3::zeros());
-            for k in 0..=400 {
-                let pose = path.eval(k as f64 / 400.0).0;
-                assert!(check.pose_is_clear(&pose, 0.0), "collides at {pose:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn a_free_straight_move_stays_one_move() {
-        let model = RobotModel::vincitech();
-        let (walls, world) = room(&[]);
-        let (from, to) = (
-            Vector3::new(-1.5, 2.0, 0.0),
-            Vector3::new(1.5, 2.5, FRAC_PI_2),
-        );
-        let route = platform_route(&model, &world, &walls, &from, &to, 0.02).unwrap();
-        assert_eq!(route, vec![from, to]);
-    }
-
-    #[test]
-    fn a_box_in_the_way_is_driven_around_with_the_clearance() {
-        let model = RobotModel::vincitech();
-        let (walls, world) = room(&[[0.0, 2.0, 0.3, 0.3]]);
-        let (from, to) = (Vector3::new(-1.8, 2.0, 0.0), Vector3::new(1.8, 2.0, 0.0));
-        assert!(!straight_move_is_clear(&model, &world, &from, &to));
-        let route = platform_route(&model, &world, &walls, &from, &to, 0.05).unwrap();
-        assert!(route.len() >= 3, "{route:?}");
-        assert_eq!((route[0], route[route.len() - 1]), (from, to));
-        assert_clear_at_dense_samples(&model, &world, &route);
-        // Away from the ends the footprint keeps the clearance.
-        let mut check = Clearance::new(&model, &world);
-        for w in &route[1..route.len() - 1] {
-            assert!(check.pose_is_clear(w, 0.049), "{w:?}");
-        }
-        // The detour is short: around a 0.6 m box with a 0.9 m wide platform.
-        let length: f64 = route
-            .windows(2)
-            .map(|w| (w[1].xy() - w[0].xy()).norm())
-            .sum();
-        assert!(length < 3.6 + 1.2, "route length {length} m");
-    }
-
-    #[test]
-    fn a_route_is_deterministic() {
-        let model = RobotModel::vincitech();
-        let (walls, world) = room(&[[0.0, 2.0, 0.3, 0.3], [0.8, 3.0, 0.1, 0.6]]);
-        let (from, to) = (
-            Vector3::new(-1.8, 2.0, 0.3),
-            Vector3::new(1.8, 2.4, FRAC_PI_2),
-        );
-        let a = platform_route(&model, &world, &walls, &from, &to, 0.02).unwrap();
-        let b = platform_route(&model, &world, &walls, &from, &to, 0.02).unwrap();
-        assert_eq!(a, b);
-        assert_clear_at_dense_samples(&model, &world, &a);
-    }
-
-    #[test]
-    fn a_closed_off_goal_has_no_route() {
-        let model = RobotModel::vincitech();
-        // A full-width barrier across the room at y = 2.
-        let (walls, world) = room(&[[0.0, 2.0, 3.1, 0.05]]);
-        let (from, to) = (Vector3::new(0.0, 0.5, 0.0), Vector3::new(0.0, 3.5, 0.0));
-        assert_eq!(
-            platform_route(&model, &world, &walls, &from, &to, 0.02),
-            None
-        );
-    }
-}
+#[path = "route_tests.rs"]
+mod tests;

@@ -1,0 +1,114 @@
+//! Whether the platform with the arm at rest is clear of walls and obstacles, at one pose or
+//! along a straight platform move, with the footprint and the link capsules inflated by a
+//! clearance.
+
+use crate::collision::CollisionWorld;
+use crate::kinematics::forward_kinematics;
+use crate::math::world_from_platform;
+use crate::robot::{RobotData, RobotModel};
+use nalgebra::Vector3;
+
+/// Largest distance between the poses checked along a straight move [m of centre path or of
+/// wheel arc].
+pub const CHECK_STEP_M: f64 = 0.01;
+
+/// Checks platform poses (arm at rest) against a world with a given inflation of the
+/// platform footprint and of the arm's link capsules.
+pub struct Clearance<'a> {
+    model: &'a RobotModel,
+    /// The model with the footprint inflated (platform check).
+    platform: RobotModel,
+    /// The model with the link radii inflated and its own platform box shrunk to a point on
+    /// the floor, so that the arm at rest is checked against the world only.
+    arm: RobotModel,
+    world: &'a CollisionWorld,
+    data: RobotData,
+}
+
+impl<'a> Clearance<'a> {
+    pub fn new(model: &'a RobotModel, world: &'a CollisionWorld) -> Self {
+        let mut arm = model.clone();
+        arm.platform.half_x_m = 1e-9;
+        arm.platform.half_y_m = 1e-9;
+        arm.platform.height_m = 1e-9;
+        Clearance {
+            model,
+            platform: model.clone(),
+            arm,
+            world,
+            data: model.create_data(),
+        }
+    }
+
+    /// The robot whose poses are checked.
+    pub fn model(&self) -> &'a RobotModel {
+        self.model
+    }
+
+    /// The platform at `pose` with its footprint grown by `inflation_m` on every side, and
+    /// the arm at rest with its link capsules grown by `inflation_m`, are clear (touching
+    /// counts as clear).
+    pub fn pose_is_clear(&mut self, pose: &Vector3<f64>, inflation_m: f64) -> bool {
+        self.platform.platform.half_x_m = self.model.platform.half_x_m + inflation_m;
+        self.platform.platform.half_y_m = self.model.platform.half_y_m + inflation_m;
+        let world_from_platform = world_from_platform(pose);
+        if !self
+            .world
+            .platform_penetration(&self.platform, &world_from_platform)
+            .is_clear()
+        {
+            return false;
+        }
+        for (link, real) in self.arm.links.iter_mut().zip(&self.model.links) {
+            link.radius_m = real.radius_m + inflation_m;
+        }
+        forward_kinematics(self.model, &mut self.data, pose, &self.model.q_rest);
+        if inflation_m == 0.0 {
+            return self
+                .world
+                .arm_penetration(self.model, &self.data)
+                .is_clear();
+        }
+        self.world.arm_penetration(&self.arm, &self.data).is_clear()
+    }
+
+    /// The straight platform move `from → to` (x, y and θ interpolated together, the path of
+    /// a quartic with p5 = 0) is clear at poses at most [`CHECK_STEP_M`] apart, with the
+    /// inflation `inflation(pose)` at each.
+    pub fn move_is_clear(
+        &mut self,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+        inflation: impl Fn(&Vector3<f64>) -> f64,
+    ) -> bool {
+        let n = (move_length_m(self.model, from, to) / CHECK_STEP_M)
+            .ceil()
+            .max(1.0) as usize;
+        (0..=n).all(|k| {
+            let pose = from + (to - from) * (k as f64 / n as f64);
+            self.pose_is_clear(&pose, inflation(&pose))
+        })
+    }
+}
+
+/// Half diagonal of the footprint: the wheel's lever arm when the platform turns.
+pub fn turn_radius_m(model: &RobotModel) -> f64 {
+    model.platform.half_x_m.hypot(model.platform.half_y_m)
+}
+
+/// The larger of the centre path and the wheel arc of a straight move (4.30).
+pub fn move_length_m(model: &RobotModel, from: &Vector3<f64>, to: &Vector3<f64>) -> f64 {
+    (to.xy() - from.xy())
+        .norm()
+        .max(turn_radius_m(model) * (to.z - from.z).abs())
+}
+
+/// The straight move `from → to` is clear for the real footprint and the arm at rest.
+pub fn straight_move_is_clear(
+    model: &RobotModel,
+    world: &CollisionWorld,
+    from: &Vector3<f64>,
+    to: &Vector3<f64>,
+) -> bool {
+    Clearance::new(model, world).move_is_clear(from, to, |_| 0.0)
+}
