@@ -110,9 +110,10 @@ impl Lattice {
     }
 }
 
-/// The shortest collision-free platform route from `from` to `to` with the arm at rest, for
-/// the footprint inflated by `clearance_m` (relaxed near the end poses, see the module
-/// documentation): the poses between straight platform moves, `from` first and `to` last.
+/// A collision-free platform route from `from` to `to` with the arm at rest, for the
+/// footprint and the links inflated by `clearance_m` (relaxed near the end poses, see the
+/// module documentation) — the shortest on the lattice, then shortcut: the poses between
+/// straight platform moves, `from` first and `to` last.
 /// A straight move that is already clear is the route `[from, to]`. The last pose's θ may
 /// differ from `to.z` by whole turns when the route has to turn the long way. `None` when
 /// the lattice holds no route.
