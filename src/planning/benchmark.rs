@@ -28,9 +28,8 @@
 //!   and heading offsets [`HEADING_OFFSETS_RAD`] are tried in that order (offsets outer);
 //!   the first feasible one is taken.
 
-use super::clearance::straight_move_is_clear;
 use super::optimized::check_segment;
-use super::route::platform_route;
+use super::route::Router;
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan};
 use crate::collision::{CollisionWorld, Penetration};
@@ -115,6 +114,7 @@ struct Context<'a> {
     world: &'a CollisionWorld,
     rules: &'a BenchmarkRules,
     data: RobotData,
+    router: Router<'a>,
 }
 
 /// One task's visit: the moves to the stop, the four arm segments, the moves back out.
@@ -140,13 +140,15 @@ impl Context<'_> {
 
     /// The poses of a collision-free platform move `from → to`: the straight move when it
     /// is clear, else the route around what is in the way.
-    fn moves(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> Result<Vec<Vector3<f64>>, String> {
-        let (model, world) = (self.model(), self.world);
-        if straight_move_is_clear(model, world, from, to) {
+    fn moves(
+        &mut self,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+    ) -> Result<Vec<Vector3<f64>>, String> {
+        if self.router.straight_is_clear(from, to) {
             return Ok(vec![*from, *to]);
         }
-        let walls = self.job.workspace().walls();
-        platform_route(model, world, &walls, from, to, self.rules.clearance_m).ok_or_else(|| {
+        self.router.route(from, to).ok_or_else(|| {
             format!(
                 "no collision-free platform route from ({:.2}, {:.2}) to ({:.2}, {:.2})",
                 from.x, from.y, to.x, to.y
@@ -273,11 +275,13 @@ pub fn benchmark_segments(
     world: &CollisionWorld,
 ) -> Result<Vec<Segment>, PlanError> {
     let model = job.robot().as_ref();
+    let walls = job.workspace().walls();
     let mut ctx = Context {
         job,
         world,
         rules,
         data: model.create_data(),
+        router: Router::new(model, world, &walls, rules.clearance_m),
     };
     let mut segments = Vec::new();
     let mut here = job.start_platform();

@@ -81,13 +81,34 @@ impl<'a> Clearance<'a> {
         to: &Vector3<f64>,
         inflation: impl Fn(&Vector3<f64>) -> f64,
     ) -> bool {
-        let n = (move_length_m(self.model, from, to) / CHECK_STEP_M)
-            .ceil()
-            .max(1.0) as usize;
+        let n = self.pieces(from, to, CHECK_STEP_M);
         (0..=n).all(|k| {
             let pose = from + (to - from) * (k as f64 / n as f64);
             self.pose_is_clear(&pose, inflation(&pose))
         })
+    }
+
+    /// The poses strictly between the ends of the straight move `from → to`, at most `step_m`
+    /// apart, are clear with the inflation `inflation(pose)` at each.
+    pub fn between_is_clear(
+        &mut self,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+        step_m: f64,
+        inflation: impl Fn(&Vector3<f64>) -> f64,
+    ) -> bool {
+        let n = self.pieces(from, to, step_m);
+        (1..n).all(|k| {
+            let pose = from + (to - from) * (k as f64 / n as f64);
+            self.pose_is_clear(&pose, inflation(&pose))
+        })
+    }
+
+    /// Pieces of at most `step_m` (centre path or wheel arc) a straight move splits into.
+    fn pieces(&self, from: &Vector3<f64>, to: &Vector3<f64>, step_m: f64) -> usize {
+        (move_length_m(self.model, from, to) / step_m)
+            .ceil()
+            .max(1.0) as usize
     }
 }
 

@@ -6,10 +6,11 @@
 //! are clear of walls and obstacles. Moves: one cell to any of the 8 neighbours (cost: the
 //! distance) or one heading step in place (cost: the wheel arc `r·Δθ`, r the half diagonal
 //! of the footprint, as in (4.30)). The end poses join the lattice through straight moves to
-//! nearby lattice poses. Every move is checked at poses
-//! [`super::clearance::CHECK_STEP_M`] apart: the arm at rest sweeps far when the platform
-//! turns. The lattice path is then merged into straight runs and shortcut greedily (from
-//! each waypoint, the farthest later waypoint reachable in a straight move).
+//! nearby lattice poses. Every lattice move is checked between its ends too (the arm at rest
+//! sweeps far when the platform turns). The lattice path is then merged into straight runs
+//! and shortcut greedily (from each waypoint, the farthest later waypoint reachable in a
+//! straight move); every move of the route is checked at poses
+//! [`super::clearance::CHECK_STEP_M`] apart.
 //!
 //! Required clearance at a pose p: `min(c, ½·d)`, d the horizontal distance of p from the
 //! nearer end pose. The end poses are given by the caller (a task's stop can stand closer to
@@ -29,6 +30,10 @@ use std::f64::consts::TAU;
 pub const CELL_M: f64 = 0.05;
 /// Lattice headings per turn.
 pub const HEADINGS: usize = 16;
+/// Largest distance between the poses checked along a lattice move [m of centre path or of
+/// wheel arc]: coarser than the final check, whose clearance covers the poses in between; the
+/// route's moves are checked at [`super::clearance::CHECK_STEP_M`] after the shortcut.
+const LATTICE_CHECK_STEP_M: f64 = 0.04;
 /// Lattice cells (per axis) around an end pose that it may join directly.
 const JOIN_CELLS: i64 = 2;
 
@@ -92,14 +97,19 @@ impl Lattice {
     }
     /// Lattice states within [`JOIN_CELLS`] of `pose` at the two headings around its θ.
     fn near(&self, pose: &Vector3<f64>) -> Vec<usize> {
-        let ci = ((pose.x - self.x0) / CELL_M).round() as i64;
-        let cj = ((pose.y - self.y0) / CELL_M).round() as i64;
         let step = TAU / HEADINGS as f64;
         let k0 = (pose.z.rem_euclid(TAU) / step).floor() as usize % HEADINGS;
+        self.around(pose, JOIN_CELLS, &[k0, (k0 + 1) % HEADINGS])
+    }
+
+    /// Lattice states within `cells` of `pose` (per axis) at the headings `headings`.
+    fn around(&self, pose: &Vector3<f64>, cells: i64, headings: &[usize]) -> Vec<usize> {
+        let ci = ((pose.x - self.x0) / CELL_M).round() as i64;
+        let cj = ((pose.y - self.y0) / CELL_M).round() as i64;
         let mut out = Vec::new();
-        for k in [k0, (k0 + 1) % HEADINGS] {
-            for j in cj - JOIN_CELLS..=cj + JOIN_CELLS {
-                for i in ci - JOIN_CELLS..=ci + JOIN_CELLS {
+        for &k in headings {
+            for j in cj - cells..=cj + cells {
+                for i in ci - cells..=ci + cells {
                     if (0..self.nx as i64).contains(&i) && (0..self.ny as i64).contains(&j) {
                         out.push(self.index(i as usize, j as usize, k));
                     }
@@ -113,10 +123,9 @@ impl Lattice {
 /// A collision-free platform route from `from` to `to` with the arm at rest, for the
 /// footprint and the links inflated by `clearance_m` (relaxed near the end poses, see the
 /// module documentation) — the shortest on the lattice, then shortcut: the poses between
-/// straight platform moves, `from` first and `to` last.
-/// A straight move that is already clear is the route `[from, to]`. The last pose's θ may
-/// differ from `to.z` by whole turns when the route has to turn the long way. `None` when
-/// the lattice holds no route.
+/// straight platform moves, `from` first and `to` last. A straight move that is already
+/// clear is the route `[from, to]`. The last pose's θ may differ from `to.z` by whole turns
+/// when the route has to turn the long way. `None` when the lattice holds no route.
 pub fn platform_route(
     model: &RobotModel,
     world: &CollisionWorld,
@@ -125,42 +134,94 @@ pub fn platform_route(
     to: &Vector3<f64>,
     clearance_m: f64,
 ) -> Option<Vec<Vector3<f64>>> {
-    let mut check = Clearance::new(model, world);
-    let (a, b) = (from.xy(), to.xy());
-    let required = |p: &Vector3<f64>| {
-        let d = (p.xy() - a).norm().min((p.xy() - b).norm());
-        clearance_m.min(0.5 * d)
-    };
-    if check.move_is_clear(from, to, required) {
-        return Some(vec![*from, *to]);
-    }
-    let lattice = Lattice::new(walls);
-    let states = search(&lattice, &mut check, from, to, &required)?;
-    // Lattice headings lie in [0, 2π): follow θ continuously from `from`.
-    let mut poses = vec![*from];
-    for s in states {
-        let p = lattice.pose(s);
-        let prev = poses[poses.len() - 1].z;
-        poses.push(Vector3::new(p.x, p.y, prev + wrap_pi(p.z - prev)));
-    }
-    // Arrive at `to.z`, or whole turns off it when the route turned the long way.
-    let prev = poses[poses.len() - 1].z;
-    let turns = ((prev + wrap_pi(to.z - prev) - to.z) / TAU).round();
-    poses.push(Vector3::new(to.x, to.y, to.z + turns * TAU));
-    let r = turn_radius_m(model);
-    poses.dedup_by(|b, a| move_length_m(model, a, b) < 1e-9);
-    let poses = merge_straight_runs(&poses, r);
-    shortcut(&mut check, &poses, &required)
+    Router::new(model, world, walls, clearance_m).route(from, to)
 }
 
-/// A* from `from` to `to` over the lattice; the lattice states of the route in order.
+/// Routes in one world, remembering which lattice states a start pose reaches once a search
+/// from it has run out of states: a later goal from that start with no reached state within
+/// [`JOIN_CELLS`] + 2 cells has no route either (the required clearance differs only within
+/// 2c of the goal, less than two cells more than a join reaches).
+pub struct Router<'a> {
+    model: &'a RobotModel,
+    check: Clearance<'a>,
+    lattice: Lattice,
+    clearance_m: f64,
+    reached_from: Option<(Vector3<f64>, Vec<bool>)>,
+}
+
+impl<'a> Router<'a> {
+    pub fn new(
+        model: &'a RobotModel,
+        world: &'a CollisionWorld,
+        walls: &Walls,
+        clearance_m: f64,
+    ) -> Self {
+        Router {
+            model,
+            check: Clearance::new(model, world),
+            lattice: Lattice::new(walls),
+            clearance_m,
+            reached_from: None,
+        }
+    }
+
+    /// The straight move `from → to` is clear for the real footprint and the arm at rest.
+    pub fn straight_is_clear(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> bool {
+        self.check.move_is_clear(from, to, |_| 0.0)
+    }
+
+    /// See [`platform_route`].
+    pub fn route(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Vec<Vector3<f64>>> {
+        let (a, b, c) = (from.xy(), to.xy(), self.clearance_m);
+        let required = |p: &Vector3<f64>| {
+            let d = (p.xy() - a).norm().min((p.xy() - b).norm());
+            c.min(0.5 * d)
+        };
+        if self.check.move_is_clear(from, to, required) {
+            return Some(vec![*from, *to]);
+        }
+        if let Some((start, reached)) = &self.reached_from {
+            let all: Vec<usize> = (0..HEADINGS).collect();
+            let near = self.lattice.around(to, JOIN_CELLS + 2, &all);
+            if start == from && !near.iter().any(|&s| reached[s]) {
+                return None;
+            }
+        }
+        let lattice = &self.lattice;
+        let states = match search(lattice, &mut self.check, from, to, &required) {
+            Ok(states) => states,
+            Err(reached) => {
+                self.reached_from = Some((*from, reached));
+                return None;
+            }
+        };
+        // Lattice headings lie in [0, 2π): follow θ continuously from `from`.
+        let mut poses = vec![*from];
+        for s in states {
+            let p = lattice.pose(s);
+            let prev = poses[poses.len() - 1].z;
+            poses.push(Vector3::new(p.x, p.y, prev + wrap_pi(p.z - prev)));
+        }
+        // Arrive at `to.z`, or whole turns off it when the route turned the long way.
+        let prev = poses[poses.len() - 1].z;
+        let turns = ((prev + wrap_pi(to.z - prev) - to.z) / TAU).round();
+        poses.push(Vector3::new(to.x, to.y, to.z + turns * TAU));
+        let model = self.model;
+        poses.dedup_by(|b, a| move_length_m(model, a, b) < 1e-9);
+        let poses = merge_straight_runs(&poses, turn_radius_m(model));
+        shortcut(&mut self.check, &poses, &required)
+    }
+}
+
+/// A* from `from` to `to` over the lattice; the lattice states of the route in order, or,
+/// when there is none, which states `from` reaches.
 fn search(
     lattice: &Lattice,
     check: &mut Clearance<'_>,
     from: &Vector3<f64>,
     to: &Vector3<f64>,
     required: &dyn Fn(&Vector3<f64>) -> f64,
-) -> Option<Vec<usize>> {
+) -> Result<Vec<usize>, Vec<bool>> {
     let r = turn_radius_m(check.model());
     let step = TAU / HEADINGS as f64;
     let n = lattice.len();
@@ -233,7 +294,12 @@ fn search(
             let g = c + step_cost;
             if g < cost[next]
                 && is_free(next, check)
-                && check.move_is_clear(&p, &joined(&lattice.pose(next), &p), required)
+                && check.between_is_clear(
+                    &p,
+                    &joined(&lattice.pose(next), &p),
+                    LATTICE_CHECK_STEP_M,
+                    required,
+                )
             {
                 cost[next] = g;
                 parent[next] = state;
@@ -265,7 +331,7 @@ fn search(
         }
     }
     if cost[goal].is_infinite() {
-        return None;
+        return Err(cost[..n].iter().map(|c| c.is_finite()).collect());
     }
     let mut states = Vec::new();
     let mut s = parent[goal];
@@ -274,7 +340,7 @@ fn search(
         s = parent[s];
     }
     states.reverse();
-    Some(states)
+    Ok(states)
 }
 
 /// Drop the poses inside runs of moves in the same direction of (x, y, r·θ).

@@ -104,3 +104,22 @@ fn a_closed_off_goal_has_no_route() {
         None
     );
 }
+
+#[test]
+fn a_router_remembers_what_a_start_cannot_reach() {
+    let model = RobotModel::vincitech();
+    // A pen against the y_max wall, closed on three sides.
+    let (walls, world) = room(&[
+        [-0.8, 4.0, 0.05, 1.0],
+        [1.0, 4.0, 0.05, 1.0],
+        [0.1, 3.0, 0.95, 0.05],
+    ]);
+    let mut router = Router::new(&model, &world, &walls, 0.02);
+    let from = Vector3::new(-2.0, 1.0, 0.0);
+    assert_eq!(router.route(&from, &Vector3::new(0.1, 4.2, 0.0)), None);
+    assert_eq!(router.route(&from, &Vector3::new(0.2, 4.3, 0.3)), None);
+    let outside = Vector3::new(2.0, 1.5, 0.0);
+    let route = router.route(&from, &outside).unwrap();
+    assert_eq!(route[route.len() - 1], outside);
+    assert_clear_at_dense_samples(&model, &world, &route);
+}
