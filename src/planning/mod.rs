@@ -14,11 +14,13 @@ mod stops;
 
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
+pub use clearance::{Clearance, straight_move_is_clear};
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
+pub use route::{Router, platform_route};
 pub use stops::{
     TaskConfiguration, TaskConfigurationError, check_task_line, choose_task_configuration,
     task_arm_segments,
