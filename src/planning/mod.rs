@@ -10,7 +10,9 @@ mod feasibility;
 pub mod optimized;
 mod plan;
 mod planner;
+mod pose_check;
 mod reach_map;
+mod route;
 mod stop_search;
 mod stops;
 
@@ -26,7 +28,9 @@ pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
+pub use pose_check::{PoseCheck, straight_move_is_clear};
 pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};
+pub use route::{Router, platform_route};
 pub use stop_search::{NoStop, map_stops};
 pub use stops::{
     LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,
