@@ -1,0 +1,513 @@
+//! Generated plant layouts (tests/support/layouts.rs): the generator is deterministic and its
+//! documents validate with the tasks where it says; the reference search finds stops where
+//! they exist; and the optimizer plans, with an independently checked certificate, at least
+//! 99 % of the layouts whose every task has a reference stop.
+//!
+//! The property test plans `MMPLAN_LAYOUT_JOBS` layouts (default 200, seeds 0..n) plus the
+//! [`REGRESSION_SEEDS`] and prints every failure with its seed, task and reason.
+
+#[path = "support/layouts.rs"]
+mod layouts;
+
+use layouts::{
+    APPROACH_M, CLEARANCE_M, ConnectivityGrid, Layout, MAX_HEADING_DEVIATION_RAD, MAX_OBSTACLES,
+    MAX_TASKS, ObstacleKind, PLANNER_HAS_CLEARANCE_OPTION, ROOM_X_M, ROOM_Y_M, ReferenceSearch,
+    TASK_ABOVE_WALL_M, TASK_Z_M, WALL_HEIGHT_M, Wall, layout,
+};
+use mmplan::collision::CollisionWorld;
+use mmplan::job::{Job, JobLimits, Task, TaskDoc};
+use mmplan::kinematics::forward_kinematics;
+use mmplan::planning::{Plan, PlanControl, plan};
+use mmplan::robot::{RobotData, RobotModel};
+use nalgebra::{Vector3, Vector6};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::time::Instant;
+
+/// Layouts the planner once failed on; each must be planned with a certificate.
+const REGRESSION_SEEDS: &[u64] = &[];
+
+/// Smallest share of the solvable layouts the optimizer must plan.
+const REQUIRED_PASS_RATE: f64 = 0.99;
+
+/// The optimizer with a small budget, so that 200 layouts plan in a few minutes.
+fn planner_options(seed: u64) -> serde_json::Value {
+    serde_json::json!({
+        "kind": "optimized",
+        "seed": seed,
+        "max_iterations": 30,
+        "time_budget_s": 5.0,
+    })
+}
+
+fn layout_count() -> u64 {
+    std::env::var("MMPLAN_LAYOUT_JOBS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200)
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+// ---------------------------------------------------------------------------------------
+// The generator
+
+#[test]
+fn the_generator_is_deterministic() {
+    for seed in [0, 1, 17, 199] {
+        let (a, b) = (layout(seed), layout(seed));
+        assert_eq!(a, b, "seed {seed}");
+        assert_eq!(
+            a.json(planner_options(0)),
+            b.json(planner_options(0)),
+            "seed {seed}"
+        );
+    }
+    assert_ne!(layout(3).document, layout(4).document);
+}
+
+/// Where a task sits in its wall: which wall's thickness band holds it, and its distance
+/// along the wall from the wall's nearer end.
+fn wall_of(job: &Job, task: &Task) -> Option<(Wall, f64)> {
+    let ws = job.workspace();
+    let (t, p) = (ws.wall_thickness_m(), task.position_m());
+    let within = |v: f64, lo: f64, hi: f64| v >= lo && v <= hi;
+    let (x0, x1, y0, y1) = (ws.x_min_m(), ws.x_max_m(), ws.y_min_m(), ws.y_max_m());
+    let along_x = within(p.x, x0, x1);
+    let along_y = within(p.y, y0, y1);
+    let end_x = (p.x - x0).min(x1 - p.x);
+    let end_y = (p.y - y0).min(y1 - p.y);
+    if along_y && within(p.x, x0 - t, x0) {
+        Some((Wall::XMin, end_y))
+    } else if along_y && within(p.x, x1, x1 + t) {
+        Some((Wall::XMax, end_y))
+    } else if along_x && within(p.y, y0 - t, y0) {
+        Some((Wall::YMin, end_x))
+    } else if along_x && within(p.y, y1, y1 + t) {
+        Some((Wall::YMax, end_x))
+    } else {
+        None
+    }
+}
+
+#[test]
+fn every_layout_validates_with_its_tasks_on_the_walls_at_the_stated_heights() {
+    let mut sizes = Vec::new();
+    let (mut off_origin, mut corner_tasks, mut low, mut high, mut near_corner_starts) =
+        (0, 0, 0, 0, 0);
+    let mut kinds: BTreeMap<String, usize> = BTreeMap::new();
+    let mut walls: BTreeMap<String, usize> = BTreeMap::new();
+    let model = RobotModel::vincitech();
+    for seed in 0..200 {
+        let l = layout(seed);
+        let job = l.job(planner_options(0));
+        let ws = job.workspace();
+        let (w, d) = (ws.width_x_m(), ws.depth_y_m());
+        assert!(
+            w >= ROOM_X_M.0 - 0.01 && w <= ROOM_X_M.1 + 0.01,
+            "seed {seed}: {w}"
+        );
+        assert!(
+            d >= ROOM_Y_M.0 - 0.01 && d <= ROOM_Y_M.1 + 0.01,
+            "seed {seed}: {d}"
+        );
+        sizes.push((w * d).round() as i64);
+        off_origin += usize::from(ws.x_min_m() != 0.0 || ws.y_min_m() != 0.0);
+        let h = ws.wall_height_m();
+        assert!(h >= WALL_HEIGHT_M.0 && h <= WALL_HEIGHT_M.1, "seed {seed}");
+        assert!(job.obstacles().len() <= MAX_OBSTACLES, "seed {seed}");
+        assert!((1..=MAX_TASKS).contains(&job.tasks().len()), "seed {seed}");
+        for (i, t) in job.tasks().iter().enumerate() {
+            let (wall, end) =
+                wall_of(&job, t).unwrap_or_else(|| panic!("seed {seed} task {i} not in a wall"));
+            assert_eq!(wall, l.spots[i].wall, "seed {seed} task {i}");
+            assert!(
+                end >= 0.3 - 1e-9,
+                "seed {seed} task {i}: {end} m from the corner"
+            );
+            corner_tasks += usize::from(end <= 0.7 + 1e-9);
+            *walls.entry(format!("{wall:?}")).or_default() += 1;
+            let z = t.position_m().z;
+            assert!(z >= h + TASK_ABOVE_WALL_M - 1e-12, "seed {seed} task {i}");
+            assert!(
+                z >= TASK_Z_M.0 && z <= TASK_Z_M.1,
+                "seed {seed} task {i}: z {z}"
+            );
+            low += usize::from(z < 0.35);
+            high += usize::from(z > 0.8);
+            let dev = wrap(t.heading_rad() - wall.into_wall_heading()).abs();
+            assert!(
+                dev <= MAX_HEADING_DEVIATION_RAD + 1e-12,
+                "seed {seed} task {i}"
+            );
+            let a = t.approach_distance_m();
+            assert!(
+                a >= APPROACH_M.0 && a <= APPROACH_M.1,
+                "seed {seed} task {i}"
+            );
+        }
+        // The wall spots stay free and the room stays connected.
+        let obstacles = l.obstacle_rects();
+        for (k, o) in obstacles.iter().enumerate() {
+            for (i, s) in l.spot_rects().iter().enumerate() {
+                assert!(!o.overlaps(s, 0.0), "seed {seed}: obstacle {k} on task {i}");
+            }
+        }
+        assert!(
+            ConnectivityGrid::new(&model, &l.room, &obstacles).is_connected(),
+            "seed {seed}"
+        );
+        for k in &l.obstacle_kinds {
+            *kinds.entry(format!("{k:?}")).or_default() += 1;
+        }
+        near_corner_starts += usize::from(l.start_near_corner);
+    }
+    sizes.sort();
+    sizes.dedup();
+    assert!(sizes.len() >= 20, "room sizes {sizes:?}");
+    assert!(off_origin >= 100, "{off_origin} rooms off the origin");
+    assert!(corner_tasks >= 100, "{corner_tasks} corner tasks");
+    assert!(low >= 20 && high >= 20, "low {low}, high {high}");
+    assert_eq!(walls.len(), 4, "{walls:?}");
+    for k in [
+        ObstacleKind::Rack,
+        ObstacleKind::Pillar,
+        ObstacleKind::Corridor,
+        ObstacleKind::Scattered,
+    ] {
+        assert!(
+            kinds.get(&format!("{k:?}")).copied().unwrap_or(0) >= 10,
+            "{kinds:?}"
+        );
+    }
+    assert!(near_corner_starts >= 20, "{near_corner_starts}");
+}
+
+#[test]
+fn the_clearance_option_constant_matches_the_validator() {
+    let text = std::fs::read_to_string(format!(
+        "{}/examples/thesis-case2.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["planner"]["clearance_m"] = serde_json::json!(CLEARANCE_M);
+    let accepted = Job::from_json_str(&doc.to_string(), &JobLimits::default()).is_ok();
+    assert_eq!(
+        accepted, PLANNER_HAS_CLEARANCE_OPTION,
+        "planner.clearance_m accepted: {accepted}; set PLANNER_HAS_CLEARANCE_OPTION to match"
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// The reference search
+
+fn thesis_case(n: usize) -> Job {
+    let path = format!(
+        "{}/examples/thesis-case{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    Job::from_json_str(
+        &std::fs::read_to_string(path).unwrap(),
+        &JobLimits::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_reference_finds_a_stop_for_a_thesis_task() {
+    let job = thesis_case(1);
+    let search = ReferenceSearch::new(&job);
+    let stop = search
+        .stop(&job.tasks()[0])
+        .expect("thesis case 1, task 0 has a stop");
+    // The stop it reports is clear and reaches the task start.
+    let model = job.robot();
+    let world = job.collision_world();
+    let mut data = model.create_data();
+    let state = State {
+        platform: stop.platform,
+        q: stop.q_start,
+    };
+    assert_eq!(state.check(model, &world, &mut data, 0.0), None);
+    forward_kinematics(model, &mut data, &stop.platform, &stop.q_start);
+    let tip = data.world_from_frame[6].translation.vector;
+    assert!((tip - job.tasks()[0].start_point_m()).norm() < 1e-9);
+}
+
+#[test]
+fn the_reference_finds_no_stop_for_a_task_1_5_m_above_the_floor() {
+    let job = thesis_case(1);
+    let task = Task::try_from(TaskDoc {
+        position_m: [-2.0, 5.05, 1.5],
+        heading_rad: FRAC_PI_2,
+        approach_distance_m: 0.1,
+    })
+    .unwrap();
+    assert_eq!(ReferenceSearch::new(&job).stop(&task), None);
+}
+
+// ---------------------------------------------------------------------------------------
+// The certificate
+
+/// A platform pose and arm configuration.
+struct State {
+    platform: Vector3<f64>,
+    q: Vector6<f64>,
+}
+
+impl State {
+    /// What is wrong with the state beyond `tolerance` [m, rad]: joint limits, the platform
+    /// or the arm penetrating the world (or the arm its own platform or the floor).
+    fn check(
+        &self,
+        model: &RobotModel,
+        world: &CollisionWorld,
+        data: &mut RobotData,
+        tolerance: f64,
+    ) -> Option<String> {
+        let excess = model.limit_excess(&self.q);
+        if excess > tolerance {
+            return Some(format!("joint limits exceeded by {excess:.2e} rad"));
+        }
+        forward_kinematics(model, data, &self.platform, &self.q);
+        let p = world.platform_penetration(model, &data.world_from_platform);
+        if p.depth_m > tolerance {
+            return Some(format!(
+                "platform penetrates {:.2e} m ({})",
+                p.depth_m,
+                p.hit.map(|h| h.describe(model)).unwrap_or_default()
+            ));
+        }
+        let a = world.arm_penetration(model, data);
+        if a.depth_m > tolerance {
+            return Some(format!(
+                "arm penetrates {:.2e} m ({})",
+                a.depth_m,
+                a.hit.map(|h| h.describe(model)).unwrap_or_default()
+            ));
+        }
+        None
+    }
+}
+
+/// Cubic Hermite interpolation at fraction `s` of an interval of `dt` seconds.
+fn hermite<const N: usize>(
+    a: &nalgebra::SVector<f64, N>,
+    da: &nalgebra::SVector<f64, N>,
+    b: &nalgebra::SVector<f64, N>,
+    db: &nalgebra::SVector<f64, N>,
+    dt: f64,
+    s: f64,
+) -> nalgebra::SVector<f64, N> {
+    let (s2, s3) = (s * s, s * s * s);
+    a * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + da * ((s3 - 2.0 * s2 + s) * dt)
+        + b * (-2.0 * s3 + 3.0 * s2)
+        + db * ((s3 - s2) * dt)
+}
+
+/// Penetration and limit tolerance at the stored samples [m, rad] ...
+const SAMPLE_TOLERANCE: f64 = 1e-9;
+/// ... and between them, where the cubic only approximates the trajectory [m, rad].
+const INTERPOLATION_TOLERANCE: f64 = 1e-4;
+/// Interpolated points checked in each interval between two samples.
+const POINTS_PER_INTERVAL: usize = 4;
+
+/// Check the plan's certificate independently: the planner calls it feasible, and at every
+/// sample and at interpolated points between samples the robot stays within the joint
+/// limits and out of the world.
+fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
+    if !plan.feasible {
+        return Err(format!("infeasible plan: {}", plan.feasibility.describe()));
+    }
+    let model = job.robot();
+    let world = job.collision_world();
+    let mut data = model.create_data();
+    for (k, s) in plan.samples.iter().enumerate() {
+        let state = State {
+            platform: s.platform,
+            q: s.q,
+        };
+        if let Some(e) = state.check(model, &world, &mut data, SAMPLE_TOLERANCE) {
+            return Err(format!("sample {k} (t = {:.3} s): {e}", s.t_s));
+        }
+    }
+    for (k, w) in plan.samples.windows(2).enumerate() {
+        let (a, b) = (&w[0], &w[1]);
+        let dt = b.t_s - a.t_s;
+        if dt <= 0.0 {
+            continue;
+        }
+        for p in 1..=POINTS_PER_INTERVAL {
+            let s = p as f64 / (POINTS_PER_INTERVAL + 1) as f64;
+            let state = State {
+                platform: hermite(
+                    &a.platform,
+                    &a.platform_velocity,
+                    &b.platform,
+                    &b.platform_velocity,
+                    dt,
+                    s,
+                ),
+                q: hermite(&a.q, &a.qd, &b.q, &b.qd, dt, s),
+            };
+            if let Some(e) = state.check(model, &world, &mut data, INTERPOLATION_TOLERANCE) {
+                return Err(format!(
+                    "between samples {k} and {} (t = {:.3} s): {e}",
+                    k + 1,
+                    a.t_s + s * dt
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// The property
+
+/// What became of one layout.
+enum Outcome {
+    /// Task `0` has no reference stop.
+    Unsolvable(usize),
+    Certified,
+    Failed {
+        task: Option<usize>,
+        reason: String,
+    },
+}
+
+fn run(l: &Layout) -> Outcome {
+    let job = l.job(planner_options(l.seed));
+    if let Err(task) = ReferenceSearch::new(&job).job_stops(&job) {
+        return Outcome::Unsolvable(task);
+    }
+    match plan(
+        &job,
+        PlanControl {
+            cancel: None,
+            progress: None,
+        },
+    ) {
+        Err(mmplan::planning::PlanError::Task { task, reason }) => Outcome::Failed {
+            task: Some(task),
+            reason,
+        },
+        Err(e) => Outcome::Failed {
+            task: None,
+            reason: e.to_string(),
+        },
+        Ok(result) => match certificate(&job, &result.plan) {
+            Ok(()) => Outcome::Certified,
+            Err(reason) => Outcome::Failed {
+                task: result.plan.feasibility.violations.first().map(|v| v.task),
+                reason,
+            },
+        },
+    }
+}
+
+/// The reason without its numbers, to group failures by.
+fn reason_group(reason: &str) -> String {
+    let head = reason.split(" (").next().unwrap_or(reason);
+    let head: String = head
+        .chars()
+        .map(|c| if c.is_ascii_digit() { '#' } else { c })
+        .collect();
+    head.chars().take(110).collect()
+}
+
+/// Plan `seeds` and report; returns (solvable, certified, failures).
+fn property(seeds: &[u64]) -> (usize, usize, Vec<(u64, Option<usize>, String)>) {
+    let t0 = Instant::now();
+    let outcomes: Vec<(u64, Outcome, f64)> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let t = Instant::now();
+            let o = run(&layout(seed));
+            (seed, o, t.elapsed().as_secs_f64())
+        })
+        .collect();
+    let mut solvable = 0;
+    let mut certified = 0;
+    let mut failures = Vec::new();
+    let mut unsolvable: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    for (seed, o, _) in &outcomes {
+        match o {
+            Outcome::Unsolvable(task) => {
+                let l = layout(*seed);
+                let s = &l.spots[*task];
+                let z = l.document.tasks[*task].position_m[2];
+                let why = if s.corner_distance_m <= 0.7 {
+                    "corner"
+                } else if z < 0.4 {
+                    "low"
+                } else if z > 0.8 {
+                    "high"
+                } else {
+                    "other"
+                };
+                unsolvable.entry(why.into()).or_default().push(*seed);
+            }
+            Outcome::Certified => {
+                solvable += 1;
+                certified += 1;
+            }
+            Outcome::Failed { task, reason } => {
+                solvable += 1;
+                failures.push((*seed, *task, reason.clone()));
+            }
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let slowest = outcomes.iter().map(|o| o.2).fold(0.0, f64::max);
+    println!(
+        "layouts: {} planned, {solvable} solvable by the reference, {certified} certified \
+         ({:.1} %), {:.0} s wall, slowest layout {slowest:.1} s",
+        seeds.len(),
+        100.0 * certified as f64 / solvable.max(1) as f64,
+        wall
+    );
+    for (why, s) in &unsolvable {
+        println!(
+            "  unsolvable ({why} task first without a stop): {} {s:?}",
+            s.len()
+        );
+    }
+    let mut groups: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    for (seed, task, reason) in &failures {
+        println!("  FAIL seed {seed} task {task:?}: {reason}");
+        groups.entry(reason_group(reason)).or_default().push(*seed);
+    }
+    for (g, s) in &groups {
+        println!("  failure group ({}): {g}: {s:?}", s.len());
+    }
+    (solvable, certified, failures)
+}
+
+#[test]
+fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
+    let mut seeds: Vec<u64> = (0..layout_count()).collect();
+    seeds.extend(REGRESSION_SEEDS);
+    seeds.sort();
+    seeds.dedup();
+    let (solvable, certified, _) = property(&seeds);
+    assert!(solvable > 0, "no layout is solvable");
+    let rate = certified as f64 / solvable as f64;
+    assert!(
+        rate >= REQUIRED_PASS_RATE,
+        "{certified} of {solvable} solvable layouts certified ({:.1} %, need {:.0} %)",
+        100.0 * rate,
+        100.0 * REQUIRED_PASS_RATE
+    );
+}
+
+#[test]
+fn the_regression_seeds_are_planned() {
+    let (_, _, failures) = property(REGRESSION_SEEDS);
+    assert!(failures.is_empty(), "{failures:?}");
+}
