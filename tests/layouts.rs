@@ -17,7 +17,7 @@ use layouts::{
 use mmplan::collision::CollisionWorld;
 use mmplan::job::{Job, JobLimits, Task, TaskDoc};
 use mmplan::kinematics::forward_kinematics;
-use mmplan::planning::{Plan, PlanControl, plan};
+use mmplan::planning::{Plan, PlanControl, choose_task_configuration, plan};
 use mmplan::robot::{RobotData, RobotModel};
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
@@ -31,13 +31,23 @@ const REGRESSION_SEEDS: &[u64] = &[];
 /// Smallest share of the solvable layouts the optimizer must plan.
 const REQUIRED_PASS_RATE: f64 = 0.99;
 
-/// The optimizer with a small budget, so that 200 layouts plan in a few minutes.
+/// Iteration cap of each optimization: small, so that 200 layouts plan in a few minutes
+/// (`MMPLAN_LAYOUT_ITERATIONS` overrides it).
+const MAX_ITERATIONS: u32 = 30;
+/// Wall-clock budget of each job [s].
+const TIME_BUDGET_S: f64 = 3.0;
+
+/// The optimizer with a small budget.
 fn planner_options(seed: u64) -> serde_json::Value {
+    let iterations = std::env::var("MMPLAN_LAYOUT_ITERATIONS")
+        .ok()
+        .and_then(|s| s.parse::<u32>().ok())
+        .unwrap_or(MAX_ITERATIONS);
     serde_json::json!({
         "kind": "optimized",
         "seed": seed,
-        "max_iterations": 30,
-        "time_budget_s": 5.0,
+        "max_iterations": iterations,
+        "time_budget_s": TIME_BUDGET_S,
     })
 }
 
@@ -239,6 +249,40 @@ fn the_reference_finds_a_stop_for_a_thesis_task() {
 }
 
 #[test]
+fn every_reference_stop_passes_the_planners_own_task_check() {
+    for seed in 0..20 {
+        let job = layout(seed).job(planner_options(0));
+        let Ok(stops) = ReferenceSearch::new(&job).job_stops(&job) else {
+            continue;
+        };
+        let model = job.robot();
+        let world = job.collision_world();
+        let mut data = model.create_data();
+        for (i, (task, stop)) in job.tasks().iter().zip(&stops).enumerate() {
+            let state = State {
+                platform: stop.platform,
+                q: model.q_rest,
+            };
+            assert_eq!(
+                state.check(model, &world, &mut data, 0.0),
+                None,
+                "seed {seed}"
+            );
+            let config = choose_task_configuration(
+                model,
+                &mut data,
+                &stop.platform,
+                task,
+                job.planner().singularity_margin(),
+                Some(&world),
+                &model.q_rest,
+            );
+            assert!(config.is_ok(), "seed {seed} task {i}: {config:?}");
+        }
+    }
+}
+
+#[test]
 fn the_reference_finds_no_stop_for_a_task_1_5_m_above_the_floor() {
     let job = thesis_case(1);
     let task = Task::try_from(TaskDoc {
@@ -271,23 +315,23 @@ impl State {
     ) -> Option<String> {
         let excess = model.limit_excess(&self.q);
         if excess > tolerance {
-            return Some(format!("joint limits exceeded by {excess:.2e} rad"));
+            return Some(format!("joint limits exceeded ({excess:.2e} rad)"));
         }
         forward_kinematics(model, data, &self.platform, &self.q);
         let p = world.platform_penetration(model, &data.world_from_platform);
         if p.depth_m > tolerance {
             return Some(format!(
-                "platform penetrates {:.2e} m ({})",
-                p.depth_m,
-                p.hit.map(|h| h.describe(model)).unwrap_or_default()
+                "platform penetrates the world ({}, {:.2e} m)",
+                p.hit.map(|h| h.describe(model)).unwrap_or_default(),
+                p.depth_m
             ));
         }
         let a = world.arm_penetration(model, data);
         if a.depth_m > tolerance {
             return Some(format!(
-                "arm penetrates {:.2e} m ({})",
-                a.depth_m,
-                a.hit.map(|h| h.describe(model)).unwrap_or_default()
+                "arm penetrates the world ({}, {:.2e} m)",
+                a.hit.map(|h| h.describe(model)).unwrap_or_default(),
+                a.depth_m
             ));
         }
         None
@@ -333,7 +377,7 @@ fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
             q: s.q,
         };
         if let Some(e) = state.check(model, &world, &mut data, SAMPLE_TOLERANCE) {
-            return Err(format!("sample {k} (t = {:.3} s): {e}", s.t_s));
+            return Err(format!("{e} at a sample (sample {k}, t = {:.3} s)", s.t_s));
         }
     }
     for (k, w) in plan.samples.windows(2).enumerate() {
@@ -357,7 +401,7 @@ fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
             };
             if let Some(e) = state.check(model, &world, &mut data, INTERPOLATION_TOLERANCE) {
                 return Err(format!(
-                    "between samples {k} and {} (t = {:.3} s): {e}",
+                    "{e} between samples (samples {k}–{}, t = {:.3} s)",
                     k + 1,
                     a.t_s + s * dt
                 ));
@@ -411,14 +455,19 @@ fn run(l: &Layout) -> Outcome {
     }
 }
 
-/// The reason without its numbers, to group failures by.
+/// The reason without its details and numbers, to group failures by.
 fn reason_group(reason: &str) -> String {
-    let head = reason.split(" (").next().unwrap_or(reason);
-    let head: String = head
-        .chars()
-        .map(|c| if c.is_ascii_digit() { '#' } else { c })
-        .collect();
-    head.chars().take(110).collect()
+    let mut depth = 0usize;
+    let mut head = String::new();
+    for c in reason.chars() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth = depth.saturating_sub(1),
+            _ if depth == 0 => head.push(if c.is_ascii_digit() { '#' } else { c }),
+            _ => {}
+        }
+    }
+    head.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// Plan `seeds` and report; returns (solvable, certified, failures).
