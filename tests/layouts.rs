@@ -364,10 +364,19 @@ const POINTS_PER_INTERVAL: usize = 4;
 /// Check the plan's certificate independently: the planner calls it feasible, and at every
 /// sample and at interpolated points between samples the robot stays within the joint
 /// limits and out of the world.
-fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
+fn certificate(job: &Job, plan: &Plan) -> Result<(), (Option<usize>, String)> {
     if !plan.feasible {
-        return Err(format!("infeasible plan: {}", plan.feasibility.describe()));
+        return Err((
+            plan.feasibility.violations.first().map(|v| v.task),
+            format!("infeasible plan: {}", plan.feasibility.describe()),
+        ));
     }
+    let task_of = |k: usize| {
+        plan.samples
+            .get(k)
+            .and_then(|s| plan.segments.get(s.segment))
+            .map(|s| s.task)
+    };
     let model = job.robot();
     let world = job.collision_world();
     let mut data = model.create_data();
@@ -377,7 +386,10 @@ fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
             q: s.q,
         };
         if let Some(e) = state.check(model, &world, &mut data, SAMPLE_TOLERANCE) {
-            return Err(format!("{e} at a sample (sample {k}, t = {:.3} s)", s.t_s));
+            return Err((
+                task_of(k),
+                format!("{e} at a sample (sample {k}, t = {:.3} s)", s.t_s),
+            ));
         }
     }
     for (k, w) in plan.samples.windows(2).enumerate() {
@@ -400,10 +412,13 @@ fn certificate(job: &Job, plan: &Plan) -> Result<(), String> {
                 q: hermite(&a.q, &a.qd, &b.q, &b.qd, dt, s),
             };
             if let Some(e) = state.check(model, &world, &mut data, INTERPOLATION_TOLERANCE) {
-                return Err(format!(
-                    "{e} between samples (samples {k}–{}, t = {:.3} s)",
-                    k + 1,
-                    a.t_s + s * dt
+                return Err((
+                    task_of(k + 1),
+                    format!(
+                        "{e} between samples (samples {k}–{}, t = {:.3} s)",
+                        k + 1,
+                        a.t_s + s * dt
+                    ),
                 ));
             }
         }
@@ -447,10 +462,7 @@ fn run(l: &Layout) -> Outcome {
         },
         Ok(result) => match certificate(&job, &result.plan) {
             Ok(()) => Outcome::Certified,
-            Err(reason) => Outcome::Failed {
-                task: result.plan.feasibility.violations.first().map(|v| v.task),
-                reason,
-            },
+            Err((task, reason)) => Outcome::Failed { task, reason },
         },
     }
 }
@@ -491,12 +503,12 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<(u64, Option<usize>, String)>) 
                 let l = layout(*seed);
                 let s = &l.spots[*task];
                 let z = l.document.tasks[*task].position_m[2];
-                let why = if s.corner_distance_m <= 0.7 {
-                    "corner"
+                let why = if z > 0.8 {
+                    "high"
                 } else if z < 0.4 {
                     "low"
-                } else if z > 0.8 {
-                    "high"
+                } else if s.corner_distance_m <= 0.7 {
+                    "corner"
                 } else {
                     "other"
                 };
