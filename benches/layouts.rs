@@ -1,0 +1,225 @@
+//! The optimizer with its default options on the generated plant layouts of
+//! tests/support/layouts.rs: `cargo bench --bench layouts -- [--jobs N] [--threads N]`.
+//!
+//! Prints how many layouts were planned against how many the reference search finds
+//! solvable, the clearance of the planned trajectories, how many jobs have a benchmark plan
+//! to compare with, the energy saving against it, and the wall time per job.
+
+#[path = "../tests/support/layouts.rs"]
+#[allow(dead_code)]
+mod layouts;
+
+use clap::Parser;
+use layouts::{CLEARANCE_M, PLANNER_HAS_CLEARANCE_OPTION, ReferenceSearch, arm_clear, layout};
+use mmplan::collision::CollisionWorld;
+use mmplan::job::Job;
+use mmplan::kinematics::forward_kinematics;
+use mmplan::planning::{Plan, PlanControl, PlanResult};
+use mmplan::robot::{RobotData, RobotModel};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Options of the benchmark.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "layouts",
+    about = "Plan the generated plant layouts with the default optimizer options"
+)]
+struct BenchArgs {
+    /// Layouts to plan (seeds 0..N).
+    #[arg(long, default_value_t = 200)]
+    jobs: u64,
+    /// Worker threads of the pool the jobs run on.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Passed by `cargo bench`; ignored.
+    #[arg(long, hide = true)]
+    bench: bool,
+}
+
+/// What became of one layout.
+struct Row {
+    solvable: bool,
+    wall_s: f64,
+    result: Result<PlanResult, String>,
+    /// Smallest distance of the robot to the world over the samples [m].
+    clearance_m: Option<f64>,
+}
+
+/// Whether the robot at every sample of `plan` keeps `c` to the walls, the obstacles and
+/// (for the arm) the floor.
+fn clear_by(
+    model: &RobotModel,
+    world: &CollisionWorld,
+    data: &mut RobotData,
+    plan: &Plan,
+    c: f64,
+) -> bool {
+    let grown = layouts::with_clearance(model, c);
+    plan.samples.iter().all(|s| {
+        forward_kinematics(model, data, &s.platform, &s.q);
+        world
+            .platform_penetration(&grown.platform, &data.world_from_platform)
+            .is_clear()
+            && arm_clear(model, &grown.links, world, data, &s.platform, Some(&s.q))
+    })
+}
+
+/// The smallest robot–world distance over the samples, by bisection on a grown robot to
+/// 0.05 mm (0 when a sample penetrates; capped at 0.2 m).
+fn min_sample_clearance_m(job: &Job, plan: &Plan) -> f64 {
+    let model = job.robot().as_ref();
+    let world = job.collision_world();
+    let mut data = model.create_data();
+    let (mut lo, mut hi) = (0.0, 0.2);
+    if !clear_by(model, &world, &mut data, plan, lo) {
+        return 0.0;
+    }
+    if clear_by(model, &world, &mut data, plan, hi) {
+        return hi;
+    }
+    while hi - lo > 5e-5 {
+        let mid = 0.5 * (lo + hi);
+        if clear_by(model, &world, &mut data, plan, mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+fn run(seed: u64) -> Row {
+    // The default options: the optimizer, 400 iterations, a 60 s budget.
+    let job = layout(seed).job(serde_json::json!({}));
+    let solvable = ReferenceSearch::new(&job).job_stops(&job).is_ok();
+    let t0 = Instant::now();
+    let result = mmplan::planning::plan(&job, PlanControl::default()).map_err(|e| e.to_string());
+    let wall_s = t0.elapsed().as_secs_f64();
+    let clearance_m = result
+        .as_ref()
+        .ok()
+        .filter(|r| r.plan.feasible)
+        .map(|r| min_sample_clearance_m(&job, &r.plan));
+    Row {
+        solvable,
+        wall_s,
+        result,
+        clearance_m,
+    }
+}
+
+/// `p`-quantile (nearest rank) of sorted `v`.
+fn quantile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    v[k]
+}
+
+fn distribution(mut v: Vec<f64>, scale: f64, unit: &str) -> String {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return "none".into();
+    }
+    format!(
+        "n {}, min {:.2}, p5 {:.2}, median {:.2}, p95 {:.2}, max {:.2} {unit}",
+        v.len(),
+        scale * v[0],
+        scale * quantile(&v, 0.05),
+        scale * quantile(&v, 0.5),
+        scale * quantile(&v, 0.95),
+        scale * v[v.len() - 1]
+    )
+}
+
+fn bench(args: &BenchArgs) -> Result<String, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    let rows: Vec<Row> = pool.install(|| (0..args.jobs).into_par_iter().map(run).collect());
+    let total_s = t0.elapsed().as_secs_f64();
+    let feasible = |r: &Row| r.result.as_ref().is_ok_and(|r| r.plan.feasible);
+    let solvable = rows.iter().filter(|r| r.solvable).count();
+    let planned_solvable = rows.iter().filter(|r| r.solvable && feasible(r)).count();
+    let planned_other = rows.iter().filter(|r| !r.solvable && feasible(r)).count();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "layouts: {} jobs on {} threads, {total_s:.1} s; planner.clearance_m {}",
+        args.jobs,
+        args.threads,
+        if PLANNER_HAS_CLEARANCE_OPTION {
+            format!("{CLEARANCE_M} m")
+        } else {
+            "not supported (planned without)".into()
+        }
+    );
+    let _ = writeln!(
+        s,
+        "planned / solvable: {planned_solvable} / {solvable} ({:.1} %); planned without a \
+         reference stop for every task: {planned_other} of {}",
+        100.0 * planned_solvable as f64 / solvable.max(1) as f64,
+        rows.len() - solvable
+    );
+    let _ = writeln!(
+        s,
+        "clearance (smallest robot–world distance over the samples, computed here): {}",
+        distribution(
+            rows.iter().filter_map(|r| r.clearance_m).collect(),
+            1000.0,
+            "mm"
+        )
+    );
+    let ok: Vec<&PlanResult> = rows
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok())
+        .filter(|r| r.plan.feasible)
+        .collect();
+    let _ = writeln!(
+        s,
+        "with a benchmark plan: {} of {} planned",
+        ok.iter().filter(|r| r.benchmark.is_some()).count(),
+        ok.len()
+    );
+    let _ = writeln!(
+        s,
+        "saving against the benchmark: {}",
+        distribution(
+            ok.iter()
+                .filter_map(|r| r.benchmark_comparison())
+                .map(|c| c.saving)
+                .collect(),
+            100.0,
+            "%"
+        )
+    );
+    let mut walls: Vec<f64> = rows.iter().map(|r| r.wall_s).collect();
+    walls.sort_by(f64::total_cmp);
+    let _ = writeln!(
+        s,
+        "wall time per job: median {:.2} s, p95 {:.2} s, max {:.2} s",
+        quantile(&walls, 0.5),
+        quantile(&walls, 0.95),
+        walls.last().copied().unwrap_or(f64::NAN)
+    );
+    Ok(s)
+}
+
+fn main() -> ExitCode {
+    match bench(&BenchArgs::parse()) {
+        Ok(report) => {
+            print!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("layouts benchmark: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
