@@ -142,7 +142,24 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         .build()
         .map_err(|e| e.to_string())?;
     let t0 = Instant::now();
-    let rows: Vec<Row> = pool.install(|| (0..args.jobs).into_par_iter().map(run).collect());
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let rows: Vec<Row> = pool.install(|| {
+        (0..args.jobs)
+            .into_par_iter()
+            .map(|seed| {
+                let row = run(seed);
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if n % 20 == 0 {
+                    eprintln!(
+                        "{n} of {} jobs after {:.0} s",
+                        args.jobs,
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+                row
+            })
+            .collect()
+    });
     let total_s = t0.elapsed().as_secs_f64();
     let feasible = |r: &Row| r.result.as_ref().is_ok_and(|r| r.plan.feasible);
     let solvable = rows.iter().filter(|r| r.solvable).count();
@@ -169,7 +186,8 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
     );
     let _ = writeln!(
         s,
-        "clearance (smallest robot–world distance over the samples, computed here): {}",
+        "clearance (smallest robot–world distance over the samples, computed here, capped at \
+         200 mm): {}",
         distribution(
             rows.iter().filter_map(|r| r.clearance_m).collect(),
             1000.0,

@@ -87,7 +87,7 @@ fn the_generator_is_deterministic() {
 fn wall_of(job: &Job, task: &Task) -> Option<(Wall, f64)> {
     let ws = job.workspace();
     let (t, p) = (ws.wall_thickness_m(), task.position_m());
-    let within = |v: f64, lo: f64, hi: f64| v >= lo && v <= hi;
+    let within = |v: f64, lo: f64, hi: f64| (lo..=hi).contains(&v);
     let (x0, x1, y0, y1) = (ws.x_min_m(), ws.x_max_m(), ws.y_min_m(), ws.y_max_m());
     let along_x = within(p.x, x0, x1);
     let along_y = within(p.y, y0, y1);
@@ -120,17 +120,20 @@ fn every_layout_validates_with_its_tasks_on_the_walls_at_the_stated_heights() {
         let ws = job.workspace();
         let (w, d) = (ws.width_x_m(), ws.depth_y_m());
         assert!(
-            w >= ROOM_X_M.0 - 0.01 && w <= ROOM_X_M.1 + 0.01,
+            (ROOM_X_M.0 - 0.01..=ROOM_X_M.1 + 0.01).contains(&w),
             "seed {seed}: {w}"
         );
         assert!(
-            d >= ROOM_Y_M.0 - 0.01 && d <= ROOM_Y_M.1 + 0.01,
+            (ROOM_Y_M.0 - 0.01..=ROOM_Y_M.1 + 0.01).contains(&d),
             "seed {seed}: {d}"
         );
         sizes.push((w * d).round() as i64);
         off_origin += usize::from(ws.x_min_m() != 0.0 || ws.y_min_m() != 0.0);
         let h = ws.wall_height_m();
-        assert!(h >= WALL_HEIGHT_M.0 && h <= WALL_HEIGHT_M.1, "seed {seed}");
+        assert!(
+            (WALL_HEIGHT_M.0..=WALL_HEIGHT_M.1).contains(&h),
+            "seed {seed}"
+        );
         assert!(job.obstacles().len() <= MAX_OBSTACLES, "seed {seed}");
         assert!((1..=MAX_TASKS).contains(&job.tasks().len()), "seed {seed}");
         for (i, t) in job.tasks().iter().enumerate() {
@@ -146,7 +149,7 @@ fn every_layout_validates_with_its_tasks_on_the_walls_at_the_stated_heights() {
             let z = t.position_m().z;
             assert!(z >= h + TASK_ABOVE_WALL_M - 1e-12, "seed {seed} task {i}");
             assert!(
-                z >= TASK_Z_M.0 && z <= TASK_Z_M.1,
+                (TASK_Z_M.0..=TASK_Z_M.1).contains(&z),
                 "seed {seed} task {i}: z {z}"
             );
             low += usize::from(z < 0.35);
@@ -158,7 +161,7 @@ fn every_layout_validates_with_its_tasks_on_the_walls_at_the_stated_heights() {
             );
             let a = t.approach_distance_m();
             assert!(
-                a >= APPROACH_M.0 && a <= APPROACH_M.1,
+                (APPROACH_M.0..=APPROACH_M.1).contains(&a),
                 "seed {seed} task {i}"
             );
         }

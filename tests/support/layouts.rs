@@ -159,10 +159,8 @@ impl Rect2 {
     /// Whether every corner lies inside the room shrunk by `margin`.
     pub fn inside(&self, room: &Room, margin: f64) -> bool {
         self.corners().iter().all(|p| {
-            p[0] >= room.x0 + margin
-                && p[0] <= room.x1 - margin
-                && p[1] >= room.y0 + margin
-                && p[1] <= room.y1 - margin
+            (room.x0 + margin..=room.x1 - margin).contains(&p[0])
+                && (room.y0 + margin..=room.y1 - margin).contains(&p[1])
         })
     }
 }
