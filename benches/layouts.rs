@@ -149,7 +149,7 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
             .map(|seed| {
                 let row = run(seed);
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if n % 20 == 0 {
+                if n.is_multiple_of(20) {
                     eprintln!(
                         "{n} of {} jobs after {:.0} s",
                         args.jobs,

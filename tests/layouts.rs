@@ -488,8 +488,11 @@ fn reason_group(reason: &str) -> String {
     head.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// A layout the optimizer failed on: seed, task (when known), reason.
+type Failure = (u64, Option<usize>, String);
+
 /// Plan `seeds` and report; returns (solvable, certified, failures).
-fn property(seeds: &[u64]) -> (usize, usize, Vec<(u64, Option<usize>, String)>) {
+fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
     let t0 = Instant::now();
     let outcomes: Vec<(u64, Outcome, f64)> = seeds
         .par_iter()
