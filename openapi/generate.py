@@ -47,12 +47,27 @@ progress = obj({"stage": {"type": "string"}, "segment": nullable({"type": "integ
                 "best_cost": nullable(num), "evaluations": {"type": "integer", "minimum": 0}})
 links = obj({k: {"type": "string"} for k in ["self", "events", "cancel", "plan", "trajectory", "history",
                                              "top_view_svg", "energy_svg", "convergence_svg", "vda5050"]})
+failure = {"type": "object", "required": ["type", "detail"], "properties": {
+    "type": {"enum": ["no-feasible-stop", "task-unplannable", "segment-unplannable", "infeasible-plan",
+                      "time-budget-exceeded", "abandoned", "internal-error"],
+             "description": "What kind of failure: no platform stop serves a task; another reason a task or a "
+                            "segment cannot be planned; a plan that fails the feasibility pass; the time budget; "
+                            "attempts that did not finish; an error inside the service"},
+    "detail": {"type": "string", "description": "The whole explanation in one line"},
+    "task": {"type": "integer", "minimum": 0, "description": "0-based tasks[i] of the job document"},
+    "check": {"type": "string", "description": "The blocking check: reach, joint_limits, singularity, clearance, "
+                                               "path, energy_estimate for stops; a feasibility check "
+                                               "(joint_limits, singularity, tipping, platform_collision, "
+                                               "arm_collision, clearance, task_line) for plans"},
+    "amount": {"type": "number", "description": "How far the check is missed, in unit"},
+    "unit": {"type": "string", "description": "m, rad, N, or empty for σ_min"}}}
 job = obj({
     "id": {"type": "string", "format": "uuid"},
     "state": {"enum": ["queued", "running", "succeeded", "failed", "cancelled"]},
     "planner": {"type": "string"}, "seed": {"type": "integer", "minimum": 0},
     "attempts": {"type": "integer", "minimum": 0}, "cancel_requested": {"type": "boolean"},
     "progress": nullable(ref("Progress")), "failure_reason": nullable({"type": "string"}),
+    "failure": nullable(ref("JobFailure")),
     "created_at": {"type": "string", "format": "date-time"},
     "started_at": nullable({"type": "string", "format": "date-time"}),
     "finished_at": nullable({"type": "string", "format": "date-time"}),
@@ -174,7 +189,7 @@ doc = {"openapi": "3.1.0",
                                       "description": "An opaque token; the service keeps only its SHA-256 (`mmplan token hash`)."}},
    "schemas": {
     "JobDocument": {"type": "object", "description": "The job document of the planner (tasks, robot, planner options, seed); validated by the engine, unknown fields rejected"},
-    "Job": job, "JobLinks": links, "Progress": progress,
+    "Job": job, "JobLinks": links, "JobFailure": failure, "Progress": progress,
     "JobList": obj({"jobs": arr(ref("Job")), "next_cursor": nullable({"type": "string"})}),
     "Plan": {"type": "object", "description": "Stops, segments, energies (arm, platform, total, per segment, vs benchmark, saving), seed, solver version, feasibility report"},
     "History": {"type": ["object", "array"], "description": "Convergence histories per stage and segment"},

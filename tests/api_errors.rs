@@ -55,6 +55,8 @@ async fn nan_results_and_infeasible_jobs_fail_with_a_reason_and_store_no_result(
         reason.contains("non-finite number at result.plan.samples[0].q[2]"),
         "{reason}"
     );
+    assert_eq!(nan_job["failure"]["type"], "internal-error", "{nan_job}");
+    assert_eq!(nan_job["failure"]["detail"], reason);
     let r = app
         .client
         .get(app.url(&format!("/v1/jobs/{nan}/trajectory")))
@@ -67,6 +69,7 @@ async fn nan_results_and_infeasible_jobs_fail_with_a_reason_and_store_no_result(
         other["failure_reason"],
         "infeasible: tasks[0] cannot be reached"
     );
+    assert_eq!(other["failure"]["type"], "infeasible-plan", "{other}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -78,6 +81,7 @@ async fn a_job_over_its_time_budget_fails() {
     let done = app.wait_for_end(&id, Duration::from_secs(10)).await;
     assert_eq!(done["state"], "failed");
     assert_eq!(done["failure_reason"], "time budget of 0.2 s exceeded");
+    assert_eq!(done["failure"]["type"], "time-budget-exceeded", "{done}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -127,3 +127,28 @@ async fn cancelling_a_running_optimization_stops_it_within_an_iteration() {
     let end = app.wait_for_end(&id, Duration::from_secs(30)).await;
     assert_eq!(end["state"], "cancelled", "{end}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_task_that_no_stop_can_serve_fails_with_the_task_the_check_and_the_amount() {
+    // A rack along the wall under the task: the platform cannot come within the arm's
+    // reach of the task point without entering the rack's clearance.
+    let mut doc = case(2, Some(20));
+    doc["tasks"] = serde_json::json!([
+        {"position_m": [0.0, 5.05, 0.7], "heading_rad": std::f64::consts::FRAC_PI_2}
+    ]);
+    doc["obstacles"] = serde_json::json!([
+        {"center_m": [0.0, 4.5], "size_m": [2.0, 1.0, 0.6], "yaw_rad": 0.0}
+    ]);
+    let app = spawn_planner_app(|_| {}).await;
+    let id = app.submit_ok(&doc).await;
+    let end = app.wait_for_end(&id, Duration::from_secs(120)).await;
+    assert_eq!(end["state"], "failed", "{end}");
+    let failure = &end["failure"];
+    assert_eq!(failure["type"], "no-feasible-stop", "{end}");
+    assert_eq!(failure["task"], 0, "{end}");
+    assert!(failure["check"].is_string(), "{end}");
+    assert!(failure["amount"].as_f64().unwrap() > 0.0, "{end}");
+    let detail = failure["detail"].as_str().unwrap();
+    assert!(detail.starts_with("tasks[0]: "), "{detail}");
+    assert_eq!(end["failure_reason"], format!("infeasible: {detail}"));
+}

@@ -22,6 +22,7 @@ pub fn job_json(record: &JobRecord, progress: Option<&Progress>) -> Value {
         "cancel_requested": record.cancel_requested,
         "progress": progress,
         "failure_reason": record.failure_reason,
+        "failure": record.failure,
         "created_at": record.created_at,
         "started_at": record.started_at,
         "finished_at": record.finished_at,

@@ -24,8 +24,8 @@ pub enum NoStop {
     )]
     Singularity { best_sigma: f64, margin: f64 },
     #[error(
-        "no platform pose within reach is clear of the world: the best leaves {best_m:.3} m to {} where planner.clearance_m requires {required_m:.3} m",
-        describe(object)
+        "no platform pose within reach is clear of the world: {} where planner.clearance_m requires {required_m:.3} m",
+        best_gap(*best_m, object)
     )]
     Platform {
         best_m: f64,
@@ -34,6 +34,15 @@ pub enum NoStop {
     },
     #[error("from every platform pose within reach that is clear of the world, {0}")]
     Arm(TaskConfigurationError),
+}
+
+fn best_gap(best_m: f64, object: &Option<Object>) -> String {
+    let what = describe(object);
+    if best_m < 0.0 {
+        format!("the best still penetrates {what} by {:.3} m", -best_m)
+    } else {
+        format!("the best leaves {best_m:.3} m to {what}")
+    }
 }
 
 fn describe(object: &Option<Object>) -> String {

@@ -108,7 +108,11 @@ impl From<serde_json::Error> for MalformedBody {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanFailure {
     #[error("infeasible: {reason}")]
-    Infeasible { reason: String },
+    Infeasible {
+        reason: String,
+        /// The structured form: the task, the blocking check and the amount.
+        failure: Option<crate::planning::PlanFailureReport>,
+    },
     #[error("cancelled")]
     Cancelled,
     #[error("internal error: {0}")]

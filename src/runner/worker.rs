@@ -45,6 +45,9 @@ pub enum JobOutcome {
 
 /// What the planning thread hands back: the plan record encoded for storage (or why it could
 /// not be encoded), or why planning failed.
+/// Type of the failure object of a job that failed for a reason inside the service.
+const INTERNAL: &str = "internal-error";
+
 type Planned = Result<Result<StoredResult, RecordError>, PlanFailure>;
 
 /// Claims and runs jobs.
@@ -157,7 +160,7 @@ impl Worker {
         if reason == Some(CancelReason::LeaseLost) {
             return Ok(JobOutcome::Lost(id));
         }
-        let failure = match result {
+        let (kind, failure) = match result {
             Ok(Ok(Ok(Ok(stored)))) => {
                 match self
                     .store
@@ -166,18 +169,21 @@ impl Worker {
                 {
                     Ok(true) => return Ok(JobOutcome::Succeeded(id)),
                     Ok(false) => return Ok(JobOutcome::Lost(id)),
-                    Err(StoreError::NonFinite(what)) => {
-                        format!("the planner produced a non-finite number: {what}")
-                    }
+                    Err(StoreError::NonFinite(what)) => (
+                        INTERNAL,
+                        format!("the planner produced a non-finite number: {what}"),
+                    ),
                     Err(e) => return Err(e),
                 }
             }
-            Ok(Ok(Ok(Err(RecordError::NonFinite { path })))) => {
-                format!("the planner produced a non-finite number at {path}")
-            }
-            Ok(Ok(Ok(Err(e @ RecordError::Corrupt(_))))) => {
-                format!("the planner produced a result that cannot be stored: {e}")
-            }
+            Ok(Ok(Ok(Err(RecordError::NonFinite { path })))) => (
+                INTERNAL,
+                format!("the planner produced a non-finite number at {path}"),
+            ),
+            Ok(Ok(Ok(Err(e @ RecordError::Corrupt(_))))) => (
+                INTERNAL,
+                format!("the planner produced a result that cannot be stored: {e}"),
+            ),
             Ok(Ok(Err(PlanFailure::Cancelled))) => match reason {
                 Some(CancelReason::User) => {
                     let owned = self
@@ -186,6 +192,7 @@ impl Worker {
                             lease,
                             JobState::Cancelled,
                             "cancelled by request",
+                            None,
                             progress,
                         )
                         .await?;
@@ -203,22 +210,58 @@ impl Worker {
                         JobOutcome::Lost(id)
                     });
                 }
-                Some(CancelReason::TimeBudget) => format!(
-                    "time budget of {} s exceeded",
-                    self.config.time_budget.as_secs_f64()
+                Some(CancelReason::TimeBudget) => (
+                    "time-budget-exceeded",
+                    format!(
+                        "time budget of {} s exceeded",
+                        self.config.time_budget.as_secs_f64()
+                    ),
                 ),
-                _ => "the planner stopped as cancelled without a cancel request".to_string(),
+                _ => (
+                    INTERNAL,
+                    "the planner stopped as cancelled without a cancel request".to_string(),
+                ),
             },
-            Ok(Ok(Err(failure))) => failure.to_string(),
-            Ok(Err(panic)) => format!("the planner panicked: {}", panic_message(panic.as_ref())),
-            Err(join) => format!("the planning task ended abnormally: {join}"),
+            Ok(Ok(Err(PlanFailure::Infeasible {
+                reason,
+                failure: Some(report),
+            }))) => {
+                let text = format!("infeasible: {reason}");
+                let report = serde_json::to_value(&report).unwrap_or_default();
+                return self.fail(lease, id, &text, &report, progress).await;
+            }
+            Ok(Ok(Err(failure @ PlanFailure::Infeasible { .. }))) => {
+                ("infeasible-plan", failure.to_string())
+            }
+            Ok(Ok(Err(failure))) => (INTERNAL, failure.to_string()),
+            Ok(Err(panic)) => (
+                INTERNAL,
+                format!("the planner panicked: {}", panic_message(panic.as_ref())),
+            ),
+            Err(join) => (
+                INTERNAL,
+                format!("the planning task ended abnormally: {join}"),
+            ),
         };
+        let report = serde_json::json!({ "type": kind, "detail": failure });
+        self.fail(lease, id, &failure, &report, progress).await
+    }
+
+    /// End the job failed with `text` and the structured `failure` object.
+    async fn fail(
+        &self,
+        lease: Lease<'_>,
+        id: JobId,
+        text: &str,
+        failure: &serde_json::Value,
+        progress: Option<&Progress>,
+    ) -> Result<JobOutcome, StoreError> {
         let owned = self
             .store
-            .finish_unsuccessful(lease, JobState::Failed, &failure, progress)
+            .finish_unsuccessful(lease, JobState::Failed, text, Some(failure), progress)
             .await?;
         Ok(if owned {
-            JobOutcome::Failed(id, failure)
+            JobOutcome::Failed(id, text.to_string())
         } else {
             JobOutcome::Lost(id)
         })

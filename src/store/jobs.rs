@@ -56,6 +56,8 @@ pub struct JobRecord {
     pub cancel_requested: bool,
     pub progress: Option<Progress>,
     pub failure_reason: Option<String>,
+    /// The structured failure of a failed job: `{"type", "detail", ...}`.
+    pub failure: Option<serde_json::Value>,
     pub created_at: String,
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
@@ -74,6 +76,7 @@ pub(super) struct JobRow {
     cancel_requested: bool,
     progress: Option<String>,
     failure_reason: Option<String>,
+    failure: Option<String>,
     created_at: String,
     started_at: Option<String>,
     finished_at: Option<String>,
@@ -82,7 +85,7 @@ pub(super) struct JobRow {
 }
 
 pub(super) const JOB_COLUMNS: &str = "id, state, planner, seed, attempts, cancel_requested, \
-     progress, failure_reason, created_at, started_at, finished_at, updated_at, owner";
+     progress, failure_reason, failure, created_at, started_at, finished_at, updated_at, owner";
 
 fn corrupt(detail: impl std::fmt::Display) -> StoreError {
     StoreError::Corrupt {
@@ -107,6 +110,10 @@ impl TryFrom<JobRow> for JobRecord {
                 None => None,
             },
             failure_reason: r.failure_reason,
+            failure: match r.failure {
+                Some(f) => Some(serde_json::from_str(&f).map_err(corrupt)?),
+                None => None,
+            },
             created_at: r.created_at,
             started_at: r.started_at,
             finished_at: r.finished_at,

@@ -131,8 +131,10 @@ impl Store {
         lease: Lease<'_>,
         state: JobState,
         reason: &str,
+        failure: Option<&serde_json::Value>,
         progress: Option<&Progress>,
     ) -> StoreResult<bool> {
+        let failure = failure.map(|f| f.to_string());
         debug_assert!(matches!(state, JobState::Failed | JobState::Cancelled));
         let progress = progress
             .map(|p| super::results::finite_json(p, "progress"))
@@ -142,7 +144,7 @@ impl Store {
             sqlx::query(
                 "UPDATE jobs SET state = $1, failure_reason = $2, finished_at = $3, \
                  updated_at = $3, lease_owner = NULL, lease_expires_at = NULL, \
-                 progress = COALESCE($7, progress) \
+                 progress = COALESCE($7, progress), failure = $8 \
                  WHERE id = $4 AND attempts = $5 AND state = 'running' AND lease_owner = $6",
             )
             .bind(state.as_str())
@@ -152,6 +154,7 @@ impl Store {
             .bind(i64::from(lease.attempt))
             .bind(lease.owner)
             .bind(&progress)
+            .bind(&failure)
             .execute(db)
             .await?
             .rows_affected()
@@ -198,7 +201,9 @@ impl Store {
         let fail = format!(
             "UPDATE jobs SET state = 'failed', finished_at = $1, updated_at = $1, \
              lease_owner = NULL, lease_expires_at = NULL, failure_reason = \
-             'abandoned after ' || (attempts - drain_requeues) || ' attempts that did not finish' \
+             'abandoned after ' || (attempts - drain_requeues) || ' attempts that did not finish', \
+             failure = '{{\"type\":\"abandoned\",\"detail\":\"abandoned after ' || \
+             (attempts - drain_requeues) || ' attempts that did not finish\"}}' \
              WHERE {scope} AND attempts - drain_requeues >= $2"
         );
         let requeue = format!(

@@ -81,7 +81,7 @@ async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Sto
                 .unwrap()
         } else {
             store
-                .finish_unsuccessful(lease, state, "no", Some(&last))
+                .finish_unsuccessful(lease, state, "no", None, Some(&last))
                 .await
                 .unwrap()
         };
@@ -103,7 +103,13 @@ async fn the_outcome_stores_the_final_progress_with_the_state_change(store: &Sto
         .await
         .unwrap();
     store
-        .finish_unsuccessful(lease, JobState::Cancelled, "cancelled by request", None)
+        .finish_unsuccessful(
+            lease,
+            JobState::Cancelled,
+            "cancelled by request",
+            None,
+            None,
+        )
         .await
         .unwrap();
     let record = store.job(id).await.unwrap().unwrap();

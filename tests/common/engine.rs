@@ -101,6 +101,7 @@ impl PlanEngine for TestEngine {
         if doc.infeasible {
             return Err(PlanFailure::Infeasible {
                 reason: "tasks[0] cannot be reached".into(),
+                failure: None,
             });
         }
         let mut record = record_of(&straight_line_trajectory(&doc.tasks, 0.25), job.seed);
