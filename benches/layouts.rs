@@ -11,10 +11,7 @@ mod layouts;
 
 use clap::Parser;
 use layouts::{CLEARANCE_M, PLANNER_HAS_CLEARANCE_OPTION, ReferenceSearch, layout};
-use mmplan::collision::CollisionWorld;
-use mmplan::job::Job;
-use mmplan::planning::{Plan, PlanControl, PlanResult};
-use mmplan::robot::{RobotData, RobotModel};
+use mmplan::planning::{PlanControl, PlanResult};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::process::ExitCode;

@@ -279,7 +279,7 @@ fn every_reference_stop_passes_the_planners_own_task_check() {
                 &mut data,
                 &stop.platform,
                 task,
-                &TaskMargins::of(job.planner()),
+                &TaskMargins::of(&job),
                 Some(&world),
                 &model.q_rest,
             );

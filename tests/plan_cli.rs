@@ -46,23 +46,19 @@ fn an_invalid_document_exits_2() {
 }
 
 #[test]
-fn an_infeasible_plan_exits_3_naming_the_task_segment_check_and_amount() {
+fn an_infeasible_job_exits_3_naming_the_task_the_check_and_the_amount() {
     // A tipping margin above the static load of an edge (36 kg · 9.81 / 2 ≈ 177 N) cannot be
-    // kept by any plan: the benchmark's plan is written but reported infeasible.
+    // kept at any stop: the benchmark tries its stops and names the first task and why.
     let mut doc = case1();
     doc["planner"]["tipping_margin_n"] = 1000.0.into();
     let dir = tempfile::tempdir().unwrap();
     let output = dir.path().join("plan.json");
-    let (code, out, err) = plan(&doc.to_string(), &["-o", output.to_str().unwrap()]);
+    let (code, _, err) = plan(&doc.to_string(), &["-o", output.to_str().unwrap()]);
     assert_eq!(code, Some(3), "{err}");
-    assert!(out.contains("feasible       NO"), "{out}");
     assert!(err.contains("no feasible plan"), "{err}");
-    assert!(err.contains("Tipping violated by"), "{err}");
-    assert!(
-        err.contains("(tasks[") && err.contains(", segments["),
-        "{err}"
-    );
-    assert!(Path::new(&output).exists());
+    assert!(err.contains("tasks[0]"), "{err}");
+    assert!(err.contains("tipping deficit"), "{err}");
+    assert!(!Path::new(&output).exists(), "no plan is written");
 }
 
 #[test]

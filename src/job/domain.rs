@@ -10,6 +10,24 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// The collision world of `workspace`'s walls and `obstacles`.
+/// How far below its distance at the start pose a job's required clearance is set when the
+/// robot starts closer to the world than `planner.clearance_m` [m].
+pub const START_CLEARANCE_SLACK_M: f64 = 0.001;
+
+/// Distance [m] of the platform and the resting arm at `start` from the walls and obstacles
+/// (capped at 1 m).
+pub(super) fn start_clearance_m(
+    workspace: &Workspace,
+    obstacles: &[BoxObstacle],
+    robot: &RobotModel,
+    start: &Vector3<f64>,
+) -> f64 {
+    let world = collision_world(workspace, obstacles);
+    let mut data = robot.create_data();
+    crate::kinematics::forward_kinematics(robot, &mut data, start, &robot.q_rest);
+    world.robot_clearances(robot, &data, 1.0).0.distance_m
+}
+
 pub fn collision_world(workspace: &Workspace, obstacles: &[BoxObstacle]) -> CollisionWorld {
     CollisionWorld::new(
         &workspace.walls(),
@@ -349,6 +367,9 @@ pub struct Job {
     pub(super) tasks: Vec<Task>,
     pub(super) robot: Arc<RobotModel>,
     pub(super) planner: PlannerOptions,
+    /// Distance of the robot, arm at rest, at the start pose from the walls and obstacles
+    /// [m] (see [`Job::required_clearance_m`]).
+    pub(super) start_clearance_m: f64,
 }
 
 impl Job {
@@ -375,6 +396,18 @@ impl Job {
     /// The collision world of the job: its walls and obstacles.
     pub fn collision_world(&self) -> CollisionWorld {
         collision_world(&self.workspace, &self.obstacles)
+    }
+
+    /// The clearance every plan of the job keeps over continuous time [m]:
+    /// `planner.clearance_m`, or, where the robot already stands closer to the walls or
+    /// obstacles at its start pose, that distance less [`START_CLEARANCE_SLACK_M`] (a bound
+    /// certified over an interval that starts at the start pose stays just below the
+    /// distance there) — a plan never brings the robot closer to the world than the
+    /// clearance or than it starts.
+    pub fn required_clearance_m(&self) -> f64 {
+        self.planner
+            .clearance_m()
+            .min(self.start_clearance_m - START_CLEARANCE_SLACK_M)
     }
     /// The same job with other (independently validated) planner options.
     ///

@@ -152,14 +152,23 @@ impl Job {
             check_safe_distance(&mut v, p, ws);
         }
         match (v.is_ok(), workspace, robot, planner) {
-            (true, Some(workspace), Some(robot), Some(planner)) => Ok(Job {
-                workspace,
-                obstacles,
-                start_platform: start.platform,
-                tasks,
-                robot,
-                planner,
-            }),
+            (true, Some(workspace), Some(robot), Some(planner)) => {
+                let start_clearance_m = super::domain::start_clearance_m(
+                    &workspace,
+                    &obstacles,
+                    &robot,
+                    &start.platform,
+                );
+                Ok(Job {
+                    workspace,
+                    obstacles,
+                    start_platform: start.platform,
+                    tasks,
+                    robot,
+                    planner,
+                    start_clearance_m,
+                })
+            }
             _ => Err(ValidationErrors(v.into_errors())),
         }
     }

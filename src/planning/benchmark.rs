@@ -324,7 +324,7 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
             .planner()
             .benchmark_safe_distance_m()
             .unwrap_or(BenchmarkRules::default().safe_distance_m),
-        clearance_m: job.planner().clearance_m() + super::TIGHTNESS_M,
+        clearance_m: job.required_clearance_m() + super::TIGHTNESS_M,
         ..BenchmarkRules::default()
     };
     let world = job.collision_world();

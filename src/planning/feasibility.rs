@@ -82,7 +82,8 @@ pub struct FeasibilityReport {
     /// the certificate existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_clearance_m: Option<f64>,
-    /// The clearance the plan was required to keep (`planner.clearance_m`) [m].
+    /// The clearance the plan was required to keep (`planner.clearance_m`, or less where the
+    /// robot starts closer to the world: `Job::required_clearance_m`) [m].
     #[serde(default)]
     pub required_clearance_m: f64,
 }
@@ -176,6 +177,7 @@ struct FeasibilityPass<'a> {
     min_edge: f64,
     max_dev: f64,
     min_clearance: f64,
+    required_clearance_m: f64,
 }
 
 impl<'a> FeasibilityPass<'a> {
@@ -192,6 +194,7 @@ impl<'a> FeasibilityPass<'a> {
             min_edge: f64::INFINITY,
             max_dev: 0.0,
             min_clearance: CLEARANCE_REPORT_CAP_M,
+            required_clearance_m: job.required_clearance_m(),
         }
     }
 
@@ -329,7 +332,7 @@ impl<'a> FeasibilityPass<'a> {
     /// the motion cannot be evaluated between samples, which the sample checks report).
     fn certify_segments(&mut self, samples: &[Sample], segments: &[Segment]) -> Vec<Option<f64>> {
         let bounds = SweepBounds::new(self.model);
-        let required = self.options.clearance_m();
+        let required = self.required_clearance_m;
         let mut out = Vec::with_capacity(segments.len());
         let mut states = Vec::new();
         for (k, (segment, summary)) in segments.iter().zip(self.summaries).enumerate() {
@@ -427,7 +430,7 @@ impl<'a> FeasibilityPass<'a> {
             min_edge_force_n: finite_or_zero(self.min_edge),
             max_task_line_deviation_m: self.max_dev,
             min_clearance_m: Some(self.min_clearance),
-            required_clearance_m: self.options.clearance_m(),
+            required_clearance_m: self.required_clearance_m,
         }
     }
 }

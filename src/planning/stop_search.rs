@@ -87,7 +87,7 @@ pub fn map_stops(
 ) -> Result<Vec<Vector3<f64>>, NoStop> {
     let model = job.robot().as_ref();
     let task = &job.tasks()[task_index];
-    let margins = TaskMargins::of(job.planner());
+    let margins = TaskMargins::of(job);
     let required_m = margins.clearance_m + TIGHTNESS_M;
     let slices = reach_slices(model, task);
     let mut candidates = Vec::new();
@@ -282,5 +282,22 @@ mod tests {
                 result.plan.feasibility.describe()
             );
         }
+    }
+
+    #[test]
+    fn a_start_closer_to_a_wall_than_the_clearance_lowers_the_requirement_to_that_distance() {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        // Heading π/2: the footprint's 0.9 m side runs along x, 0.45 m either side; the
+        // tucked arm overhangs towards −x, so the +x side is nearest the x = 3 wall.
+        doc["start"]["x_m"] = (3.0 - 0.45 - 0.01).into();
+        let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
+        let required = job.required_clearance_m();
+        assert!((required - 0.009).abs() < 1e-5, "{required}");
+        assert_eq!(job.planner().clearance_m(), 0.02);
+        let plan = crate::planning::plan_benchmark(&job).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        assert!(plan.feasibility.min_clearance_m.unwrap() >= required);
     }
 }

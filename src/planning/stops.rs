@@ -61,10 +61,11 @@ pub struct TaskMargins {
 }
 
 impl TaskMargins {
-    pub fn of(options: &crate::job::PlannerOptions) -> Self {
+    /// The job's singularity margin and required clearance ([`crate::job::Job::required_clearance_m`]).
+    pub fn of(job: &crate::job::Job) -> Self {
         TaskMargins {
-            singularity: options.singularity_margin(),
-            clearance_m: options.clearance_m(),
+            singularity: job.planner().singularity_margin(),
+            clearance_m: job.required_clearance_m(),
         }
     }
 }
@@ -257,7 +258,7 @@ pub fn arm_segments_at_stop(
         data,
         stop,
         task,
-        &TaskMargins::of(job.planner()),
+        &TaskMargins::of(job),
         Some(world),
         &model.q_rest,
     )

@@ -111,7 +111,7 @@ pub enum PlanFailure {
     Infeasible {
         reason: String,
         /// The structured form: the task, the blocking check and the amount.
-        failure: Option<crate::planning::PlanFailureReport>,
+        failure: Option<Box<crate::planning::PlanFailureReport>>,
     },
     #[error("cancelled")]
     Cancelled,

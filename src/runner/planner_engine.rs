@@ -53,7 +53,7 @@ fn failure(e: PlanError) -> PlanFailure {
         PlanError::Cancelled => PlanFailure::Cancelled,
         other => PlanFailure::Infeasible {
             reason: other.to_string(),
-            failure: other.failure(),
+            failure: other.failure().map(Box::new),
         },
     }
 }
@@ -88,7 +88,7 @@ impl PlanEngine for PlannerEngine {
         if !result.plan.feasible {
             return Err(PlanFailure::Infeasible {
                 reason: result.plan.feasibility.describe(),
-                failure: result.plan.feasibility.failure(),
+                failure: result.plan.feasibility.failure().map(Box::new),
             });
         }
         Ok(PlanRecord { job, result })

@@ -48,6 +48,11 @@ impl<const N: usize> QuarticPath<N> {
         p
     }
 
+    /// The free coefficients p5.
+    pub fn p5(&self) -> SVector<f64, N> {
+        self.p5
+    }
+
     /// The shape coefficient c (0 for the thesis' quartic).
     pub fn shape(&self) -> f64 {
         // p3 = 3Δ + p5 and p4 = −2Δ − 2p5 give Δ = p3·2 + p4 ... recover via q(1) − q0.

@@ -82,13 +82,14 @@ fn run_executor<P: crate::optimize::Problem>(
     Ok(result)
 }
 
-/// Stage 1: the platform stops and paths.
+/// Stage 1: the platform stops and paths, and per task whether its path into the stop is to
+/// be routed around the world (see [`require_feasible_stage1`]).
 fn run_stage1(
     job: &Job,
     world: &CollisionWorld,
     control: PlanControl<'_>,
     budget: Duration,
-) -> Result<(Stage1Decoded, OptimizationResult), PlanError> {
+) -> Result<(Stage1Decoded, OptimizationResult, Vec<bool>), PlanError> {
     let problem = Stage1::new(job, world);
     // The stops are the same for C(i,F) and C(i,R): only stage 2 starts at random (5.6).
     let seed = seed::stage1_seed(job, world, &problem);
@@ -103,37 +104,68 @@ fn run_stage1(
         control,
         |e| control.report(&Progress::stop_optimization(e)),
     )?;
-    require_feasible_stage1(&problem, &result, &seed.no_stop)?;
-    Ok((problem.decode(&result.best_x), result))
+    let routed = require_feasible_stage1(&problem, &result, &seed.no_stop)?;
+    Ok((problem.decode(&result.best_x), result, routed))
 }
 
 /// The segments of a plan through `stops` with stage-1 path coefficients, before stage 2.
+/// A task whose path into the stop is `routed` drives a collision-free route of straight
+/// moves around the world instead ([`crate::planning::platform_route`], footprint and arm at
+/// rest kept the clearance away), each move a platform segment of its own for stage 2.
 fn initial_segments(
     job: &Job,
     world: &CollisionWorld,
     decoded: &Stage1Decoded,
+    routed: &[bool],
 ) -> Result<Vec<Segment>, PlanError> {
     let model = job.robot().as_ref();
     let mut data = model.create_data();
     let a_max = job.planner().a_max_m_s2();
     let mut segments = Vec::new();
     let mut here = job.start_platform();
-    for i in 0..job.tasks().len() {
-        let stop = decoded.stops[i].ok_or_else(|| PlanError::Task {
+    let walls = job.workspace().walls();
+    let clearance = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
+    for (i, &route_it) in routed.iter().enumerate() {
+        let mut stop = decoded.stops[i].ok_or_else(|| PlanError::Task {
             task: i,
             reason: "no arm-base position found from which joint 1 can follow the task line".into(),
         })?;
-        let tf = platform_move_duration_s(model, &here, &stop, a_max);
-        if tf > MIN_MOVE_DURATION_S {
-            segments.push(Segment {
+        let legs: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> = if route_it {
+            let route = crate::planning::platform_route(
+                model, world, &walls, &here, &stop, clearance,
+            )
+            .ok_or_else(|| PlanError::Blocked {
                 task: i,
-                kind: SegmentKind::PlatformMove,
-                motion: SegmentMotion::Platform {
-                    path: QuarticPath::new(here, stop, decoded.path_p5[i]),
-                    q: model.q_rest,
-                },
-                time_law: TimeLaw::linear(tf),
-            });
+                check: crate::planning::BlockingCheck::Path,
+                amount: clearance,
+                reason: format!(
+                    "no route for the platform into the stop keeps planner.clearance_m = {:.3} m \
+                     from the walls and obstacles",
+                    job.required_clearance_m()
+                ),
+            })?;
+            // The route's last pose is the stop, up to whole turns of θ.
+            stop = *route.last().unwrap_or(&stop);
+            route
+                .windows(2)
+                .map(|w| (w[0], w[1], Vector3::zeros()))
+                .collect()
+        } else {
+            vec![(here, stop, decoded.path_p5[i])]
+        };
+        for (from, to, p5) in legs {
+            let tf = platform_move_duration_s(model, &from, &to, a_max);
+            if tf > MIN_MOVE_DURATION_S {
+                segments.push(Segment {
+                    task: i,
+                    kind: SegmentKind::PlatformMove,
+                    motion: SegmentMotion::Platform {
+                        path: QuarticPath::new(from, to, p5),
+                        q: model.q_rest,
+                    },
+                    time_law: TimeLaw::linear(tf),
+                });
+            }
         }
         segments.extend(arm_segments_at_stop(job, world, &mut data, i, &stop)?);
         here = stop;
@@ -184,13 +216,21 @@ fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanErr
 /// Stage 1 must end with a feasible solution; otherwise the error names the first task
 /// (`tasks[i]`) whose stop or path is still penalized in the best candidate, the check that
 /// blocks it and by how much.
+///
+/// A candidate penalized only for the paths into its stops (every stop itself serves its
+/// task) is accepted: those paths are routed around the world instead; the flags say which.
 fn require_feasible_stage1(
     problem: &Stage1<'_>,
     stage1: &OptimizationResult,
     no_stop: &[Option<crate::planning::NoStop>],
-) -> Result<(), PlanError> {
+) -> Result<Vec<bool>, PlanError> {
+    let n = no_stop.len();
     if stage1.is_feasible() {
-        return Ok(());
+        return Ok(vec![false; n]);
+    }
+    let blocks = problem.blocks(&stage1.best_x);
+    if blocks.iter().all(|b| b.is_none_or(|b| !b.is_at_stop())) {
+        return Ok(blocks.iter().map(Option::is_some).collect());
     }
     // A task the reachability map found no stop for: that is the reason.
     if let Some((task, e)) = no_stop
@@ -200,7 +240,6 @@ fn require_feasible_stage1(
     {
         return Err(e.plan_error(task));
     }
-    let blocks = problem.blocks(&stage1.best_x);
     let (task, block) = blocks
         .iter()
         .enumerate()
@@ -235,12 +274,11 @@ fn require_feasible_stage1(
 fn segment_initial_solution(
     job: &Job,
     problem: &SegmentProblem<'_>,
-    decoded: &Stage1Decoded,
     template: &Segment,
     k: usize,
 ) -> InitialSolution {
     let p5 = match &template.motion {
-        SegmentMotion::Platform { .. } => decoded.path_p5[template.task].as_slice().to_vec(),
+        SegmentMotion::Platform { path, .. } => path.p5().as_slice().to_vec(),
         _ => Vec::new(),
     };
     let given = problem.template_indices(&p5);
@@ -264,7 +302,6 @@ type SegmentOutcome = (Segment, SegmentOptimization, SegmentHistory);
 /// the arm configuration before each segment.
 struct Stage2Input<'a> {
     world: &'a CollisionWorld,
-    decoded: &'a Stage1Decoded,
     templates: &'a [Segment],
     hints: &'a [Vector6<f64>],
     budget: Duration,
@@ -280,7 +317,7 @@ fn optimize_segment(
     let template = &input.templates[k];
     let n = input.templates.len();
     let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
-    let initial = segment_initial_solution(job, &problem, input.decoded, template, k);
+    let initial = segment_initial_solution(job, &problem, template, k);
     let key = StreamKey::new(job.planner().seed(), 2, k as u32);
     let result = run_executor(
         &problem,
@@ -376,13 +413,12 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     let started = Instant::now();
     let budget = Duration::from_secs_f64(job.planner().time_budget_s());
     let world = job.collision_world();
-    let (decoded, stage1) = run_stage1(job, &world, control, budget / 2)?;
+    let (decoded, stage1, routed) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
-    let templates = initial_segments(job, &world, &decoded)?;
+    let templates = initial_segments(job, &world, &decoded, &routed)?;
     let hints = q_hints(job, &templates)?;
     let input = Stage2Input {
         world: &world,
-        decoded: &decoded,
         templates: &templates,
         hints: &hints,
         budget: budget.saturating_sub(started.elapsed()),
@@ -440,6 +476,34 @@ mod tests {
             serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         doc["obstacles"] = obstacles;
         Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn a_stop_behind_a_rack_is_reached_by_a_route_around_it() {
+        // A rack from the wall 2.5 m into the room between the first two tasks: no quartic
+        // path (its bend is at most 0.0625 · p5 = 1.25 m) gets the footprint around it.
+        let path = format!("{}/examples/thesis-case2.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["obstacles"] = serde_json::json!([
+            {"center_m": [-1.0, 3.75], "size_m": [0.3, 2.5, 1.0]}
+        ]);
+        doc["planner"]["max_iterations"] = 20.into();
+        let job = Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap();
+        let control = PlanControl {
+            cancel: None,
+            progress: None,
+        };
+        let result = plan_optimized(&job, control).unwrap();
+        let plan = &result.plan;
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        let moves_into_task_1 = plan
+            .segments
+            .iter()
+            .filter(|s| s.task == 1 && s.kind == SegmentKind::PlatformMove)
+            .count();
+        assert!(moves_into_task_1 > 1, "{moves_into_task_1} platform moves");
+        assert!(plan.feasibility.min_clearance_m.unwrap() >= 0.02);
     }
 
     #[test]

@@ -194,7 +194,7 @@ impl<'a> Stage1<'a> {
             data,
             stop,
             &self.job.tasks()[task],
-            &TaskMargins::of(self.job.planner()),
+            &TaskMargins::of(self.job),
             Some(self.world),
             &model.q_rest,
         );
@@ -291,7 +291,7 @@ impl<'a> Stage1<'a> {
     /// The clearance a stop and the path samples must keep: `planner.clearance_m` plus the
     /// certificate's tightness, so that the motion between samples is certified too [m].
     fn required_m(&self) -> f64 {
-        self.job.planner().clearance_m() + TIGHTNESS_M
+        self.job.required_clearance_m() + TIGHTNESS_M
     }
 }
 

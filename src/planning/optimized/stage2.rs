@@ -159,13 +159,15 @@ pub fn check_segment(
     let model = job.robot().as_ref();
     let tipping_margin = job.planner().tipping_margin_n();
     let collisions = !matches!(segment.kind, SegmentKind::TaskIn | SegmentKind::TaskOut);
-    let required_m = job.planner().clearance_m() + crate::planning::TIGHTNESS_M;
+    let required_m = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
     let cap_m = required_m + SWEEP_ALLOWANCE_CAP_M;
     let mut points = RobotPoints::default();
     let tf = segment.time_law.duration_s();
     let dt = tf / (n - 1) as f64;
-    let mut out = SegmentCheck::default();
-    out.joint_limit_penalty = limits_between_samples(model, segment, n);
+    let mut out = SegmentCheck {
+        joint_limit_penalty: limits_between_samples(model, segment, n),
+        ..SegmentCheck::default()
+    };
     let mut hits = 0usize;
     let mut previous: Option<f64> = None;
     let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
