@@ -560,8 +560,9 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
 }
 
 #[test]
-#[ignore = "the optimizer certifies 20 of 178 solvable layouts (11 %): stage 1 finds no stop \
-            near corners, walls and obstacles, and plans penetrate obstacles between samples"]
+#[ignore = "the optimizer certifies 151 of 178 solvable layouts (84.8 %, 30 iterations): arm \
+            moves between rest and the task start that stage 2 leaves beyond the limits or \
+            within the clearance, and stage 1 ending with a stop inside the clearance"]
 fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
     let mut seeds: Vec<u64> = (0..layout_count()).collect();
     seeds.extend(REGRESSION_SEEDS);
@@ -579,7 +580,7 @@ fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
 }
 
 #[test]
-#[ignore = "every regression seed still fails on the current optimizer"]
+#[ignore = "9 of the 10 regression seeds are certified; seed 24 still ends stage 1 inside the clearance of obstacles[1]"]
 fn the_regression_seeds_are_planned() {
     let (_, _, failures) = property(REGRESSION_SEEDS);
     assert!(failures.is_empty(), "{failures:?}");
