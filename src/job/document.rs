@@ -102,8 +102,11 @@ pub struct PlannerOptionsDoc {
     pub initial: InitialSolution,
     /// Wall-clock budget [s], in (0, 3600]; default 60.
     pub time_budget_s: f64,
-    /// Peak acceleration of rest-to-rest motions a_max (4.29) [m/s²]; default 3.0 (derived
-    /// from Table 5.5 in NOTES).
+    /// The parameter a_max of the thesis' duration rule (4.29)–(4.31) [m/s²]: each move's
+    /// duration is `√(6 d / a_max)` for its distance d (the peak acceleration of the
+    /// rest-to-rest cubic of that duration). It is not a limit: stage 2 reshapes the speed
+    /// within each duration and may exceed it; the robot's acceleration limits are
+    /// `robot.limits`. Default 3.0 (derived from Table 5.5 in NOTES).
     pub a_max_m_s2: f64,
     /// Samples along each trajectory segment, in 11..=2001; default 101.
     pub samples_per_segment: usize,

@@ -183,8 +183,12 @@ impl Context<'_> {
             if c.penalty() > 0.0 {
                 return Err(format!(
                     "the arm's {:?} move is infeasible (collision {:.3} m, joint-limit penalty \
-                     {:.3}, tipping deficit {:.1} N)",
-                    seg.kind, c.collision_depth_m, c.joint_limit_penalty, c.tipping_deficit_n
+                     {:.3}, tipping deficit {:.1} N, motion-limit excess {:.3})",
+                    seg.kind,
+                    c.collision_depth_m,
+                    c.joint_limit_penalty,
+                    c.tipping_deficit_n,
+                    c.motion_limit_excess
                 ));
             }
         }
@@ -328,7 +332,8 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
         ..BenchmarkRules::default()
     };
     let world = job.collision_world();
-    let segments = benchmark_segments(job, &rules, &world)?;
+    let mut segments = benchmark_segments(job, &rules, &world)?;
+    super::stretch_all(job, &mut segments)?;
     assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
 }
 

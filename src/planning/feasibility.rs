@@ -3,13 +3,16 @@
 //! task lines. Each check reports how far it is violated (thesis 6.2), not only a flag.
 
 use super::continuous::{CLEARANCE_REPORT_CAP_M, SegmentSweep, SweepBounds};
+use super::motion_limits::{certify_rates, state_excess};
 use crate::collision::CollisionWorld;
 use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
 use crate::job::{Job, PlannerOptions};
 use crate::kinematics::{compute_jacobian, forward_kinematics, min_singular_value};
 use crate::math::rotation_log;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
-use crate::trajectory::{Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine};
+use crate::trajectory::{
+    Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine, segment_state,
+};
 use serde::{Deserialize, Serialize};
 
 /// The checks of the feasibility pass.
@@ -31,6 +34,18 @@ pub enum Check {
     Clearance,
     /// Distance of the tool from its straight task line, or its orientation error [m, rad].
     TaskLine,
+    /// Excess of the platform speed |(ẋ, ẏ)| over the robot's limit [m/s].
+    PlatformSpeed,
+    /// Excess of the platform acceleration |(ẍ, ÿ)| over the robot's limit [m/s²].
+    PlatformAcceleration,
+    /// Excess of the yaw rate |θ̇| over the robot's limit [rad/s].
+    PlatformYawRate,
+    /// Excess of the yaw acceleration |θ̈| over the robot's limit [rad/s²].
+    PlatformYawAcceleration,
+    /// Excess of a joint rate |q̇_i| over the robot's limit [rad/s].
+    JointVelocity,
+    /// Excess of a joint torque |τ_i| (Newton–Euler, (4.33)) over the robot's limit [N·m].
+    JointTorque,
 }
 
 impl Check {
@@ -42,6 +57,11 @@ impl Check {
             Check::PlatformCollision | Check::ArmCollision | Check::Clearance | Check::TaskLine => {
                 "m"
             }
+            Check::PlatformSpeed => "m/s",
+            Check::PlatformAcceleration => "m/s²",
+            Check::PlatformYawRate | Check::JointVelocity => "rad/s",
+            Check::PlatformYawAcceleration => "rad/s²",
+            Check::JointTorque => "N·m",
         }
     }
 }
@@ -147,14 +167,14 @@ pub fn check_samples(
     let mut starts = boundary_starts.iter().peekable();
     for (k, s) in samples.iter().enumerate() {
         pass.check_joint_limits(k, s);
-        pass.check_tipping(k, s);
+        pass.check_dynamics(k, s);
         pass.check_collisions(k, s);
         if let SegmentMotion::Line { line, .. } = &segments[s.segment].motion {
             pass.check_task_line(k, s, line);
         }
         while let Some(b) = starts.next_if(|b| b.sample == k) {
             pass.check_joint_limits(k, &b.state);
-            pass.check_tipping(k, &b.state);
+            pass.check_dynamics(k, &b.state);
             pass.check_collisions(k, &b.state);
         }
     }
@@ -251,8 +271,8 @@ impl<'a> FeasibilityPass<'a> {
     }
 
     /// Wheel normal forces from the Newton–Euler model against the tipping margin
-    /// (Appendix A).
-    fn check_tipping(&mut self, k: usize, s: &Sample) {
+    /// (Appendix A), and the robot's velocity, acceleration and torque limits.
+    fn check_dynamics(&mut self, k: usize, s: &Sample) {
         let mut q = Coords::zeros();
         let mut qd = Coords::zeros();
         let mut qdd = Coords::zeros();
@@ -263,13 +283,35 @@ impl<'a> FeasibilityPass<'a> {
         qdd.fixed_rows_mut::<3>(0)
             .copy_from(&s.platform_acceleration);
         qdd.fixed_rows_mut::<6>(3).copy_from(&s.qdd);
-        rnea(self.model, &mut self.data, &q, &qd, &qdd);
+        let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
+        self.check_motion_limits(k, s, &tau);
         let edges = edge_normal_forces(self.model, &self.data);
         self.min_edge = edges.iter().cloned().fold(self.min_edge, f64::min);
         let deficit = tipping_deficit(&edges, self.options.tipping_margin_n());
         if deficit > 0.0 {
             let detail = format!("edge forces {edges:.1?} N");
             self.record(Check::Tipping, deficit, k, s, detail);
+        }
+    }
+
+    /// The robot's motion limits at a state whose generalized forces are `tau`.
+    fn check_motion_limits(&mut self, k: usize, s: &Sample, tau: &Coords) {
+        let limits = self.model.limits;
+        if !limits.any() {
+            return;
+        }
+        let tau_arm = tau.fixed_rows::<6>(3).into_owned();
+        let mut found = Vec::new();
+        state_excess(
+            &limits,
+            &s.platform_velocity,
+            &s.platform_acceleration,
+            &s.qd,
+            &tau_arm,
+            |check, amount, detail| found.push((check, amount, detail)),
+        );
+        for (check, amount, detail) in found {
+            self.record(check, amount, k, s, detail);
         }
     }
 
@@ -362,6 +404,7 @@ impl<'a> FeasibilityPass<'a> {
                 segment,
                 required_m: required,
             };
+            self.certify_limits_between(samples, segment, k, first, last);
             let Ok(cert) = sweep.certify(&mut self.data, &states) else {
                 out.push(None);
                 continue;
@@ -416,6 +459,53 @@ impl<'a> FeasibilityPass<'a> {
             out.push(Some(cert.min_clearance_m));
         }
         out
+    }
+
+    /// The motion limits between the samples `first..=last` of segment `k`: certified for the
+    /// kinematic limits of platform and arm moves ([`certify_rates`]); torques, and every
+    /// limit on task lines, checked at the middle of each sample interval.
+    fn certify_limits_between(
+        &mut self,
+        samples: &[Sample],
+        segment: &Segment,
+        k: usize,
+        first: usize,
+        last: usize,
+    ) {
+        let limits = self.model.limits;
+        if !limits.any() || last <= first {
+            return;
+        }
+        let tf = segment.time_law.duration_s();
+        let n = (last - first) as f64;
+        let mut found = Vec::new();
+        for (i, sample) in samples.iter().enumerate().take(last).skip(first) {
+            let (t_a, t_b) = (tf * (i - first) as f64 / n, tf * (i + 1 - first) as f64 / n);
+            found.clear();
+            certify_rates(&limits, segment, t_a, t_b, &mut found);
+            let mut state = *sample;
+            state.segment = k;
+            for (check, amount, detail) in found.drain(..) {
+                self.record(check, amount, i, &state, detail);
+            }
+            // The middle of the interval, for the torques and the task lines.
+            let Ok((q, qd, qdd)) = segment_state(
+                self.model,
+                &mut self.data,
+                segment,
+                0.5 * (t_a + t_b),
+                &sample.q,
+            ) else {
+                continue;
+            };
+            let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
+            let mut mid = state;
+            mid.platform_velocity = qd.fixed_rows::<3>(0).into_owned();
+            mid.platform_acceleration = qdd.fixed_rows::<3>(0).into_owned();
+            mid.qd = qd.fixed_rows::<6>(3).into_owned();
+            mid.t_s = state.t_s + 0.5 * (t_b - t_a);
+            self.check_motion_limits(i, &mid, &tau);
+        }
     }
 
     /// The report over `samples_checked` samples, violations in the order of [`Check`].

@@ -7,6 +7,7 @@ mod continuous;
 mod control;
 mod failure;
 mod feasibility;
+mod motion_limits;
 pub mod optimized;
 mod plan;
 mod planner;
@@ -15,6 +16,7 @@ mod reach_map;
 mod route;
 mod stop_search;
 mod stops;
+mod time_scaling;
 
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
@@ -25,6 +27,7 @@ pub use continuous::{
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use failure::{BlockingCheck, FailureKind, PlanFailureReport};
 pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
+pub use motion_limits::{RateBound, certify_rates, rate_bound, state_excess};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
@@ -35,4 +38,7 @@ pub use stop_search::{NoStop, map_stops};
 pub use stops::{
     LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,
     choose_task_configuration, task_arm_segments,
+};
+pub use time_scaling::{
+    LIMIT_USE, ScalingError, min_time_scale, q_hints, scaled, stretch_all, stretch_to_limits,
 };

@@ -243,7 +243,8 @@ pub fn task_arm_segments(
 }
 
 /// The arm configuration and the four arm segments of task `task_index` at `stop`, with the
-/// job's margins (shared by the benchmark and the optimizer); the error names the task.
+/// job's margins (shared by the benchmark and the optimizer), each stretched where the rule's
+/// duration breaks a motion limit; the error names the task.
 pub fn arm_segments_at_stop(
     job: &crate::job::Job,
     world: &CollisionWorld,
@@ -271,12 +272,21 @@ pub fn arm_segments_at_stop(
             reason: e.to_string(),
         }
     })?;
-    Ok(task_arm_segments(
+    let mut segments = task_arm_segments(
         model,
         task_index,
         task,
         stop,
         &config,
         job.planner().a_max_m_s2(),
-    ))
+    );
+    // Durations long enough for the robot's motion limits (the arm starts from rest).
+    super::stretch_all(job, &mut segments).map_err(|e| match e {
+        super::PlanError::Segment { kind, reason, .. } => super::PlanError::Task {
+            task: task_index,
+            reason: format!("{kind:?}: {reason}"),
+        },
+        other => other,
+    })?;
+    Ok(segments)
 }

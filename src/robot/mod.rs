@@ -14,10 +14,12 @@
 //! y along the 0.9 m side, z up; world pose `[x, y, θ]` (3.1)–(3.3).
 
 mod data;
+mod limits;
 mod model;
 mod spec;
 
 pub use data::RobotData;
+pub use limits::{MotionLimits, MotionLimitsSpec, check_limits_spec};
 pub use model::{Body, DhJoint, LinkGeometry, ModelError, Platform, RobotModel};
 pub use spec::{DhRowSpec, JointLimitSpec, LinkSpec, PlatformSpec, RobotSpec};
 

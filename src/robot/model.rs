@@ -1,5 +1,6 @@
 //! [`RobotModel`]: the immutable, validated, derived form of a [`RobotSpec`].
 
+use super::limits::MotionLimits;
 use super::spec::{PlatformSpec, RobotSpec};
 use super::{N_JOINTS, RobotData};
 use crate::math::Pose;
@@ -98,6 +99,8 @@ pub struct RobotModel {
     pub total_mass_kg: f64,
     /// Sum of the arm link lengths L_m,1..4, used by the duration rule (4.31) [m].
     pub arm_length_sum_m: f64,
+    /// Velocity, acceleration and torque limits (unbounded where the document states none).
+    pub limits: MotionLimits,
 }
 
 const ALPHA_FAMILY: [f64; 6] = [-FRAC_PI_2, 0.0, FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, 0.0];
@@ -115,6 +118,7 @@ impl RobotModel {
         check_dh_spec(&mut v, &spec);
         check_joint_spec(&mut v, &spec);
         check_link_specs(&mut v, &spec);
+        super::limits::check_limits_spec(&mut v, &spec.limits);
         if !v.is_ok() {
             return Err(ValidationErrors(v.into_errors()));
         }
@@ -141,6 +145,7 @@ impl RobotModel {
             arm_mass_kg: arm_mass,
             total_mass_kg: arm_mass + m,
             arm_length_sum_m: arm_length_sum,
+            limits: MotionLimits::from_spec(&spec.limits),
             spec,
         })
     }

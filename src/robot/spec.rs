@@ -1,6 +1,7 @@
 //! The robot as data: a JSON-serialisable description a job may supply. The built-in default is
 //! the VinciTech mobile manipulator of Appendix B.
 
+use super::limits::MotionLimitsSpec;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -23,6 +24,10 @@ pub struct RobotSpec {
     /// Viscous wheel friction k_fric [N·s/m] of (4.34); 0 in the thesis.
     #[serde(default)]
     pub wheel_friction_n_s_per_m: f64,
+    /// Velocity, acceleration and torque limits; each omitted limit is unbounded (the thesis
+    /// states none), so only the tipping margin binds the dynamics.
+    #[serde(default, skip_serializing_if = "MotionLimitsSpec::is_unbounded")]
+    pub limits: MotionLimitsSpec,
 }
 
 /// The platform box; its mass is homogeneous, its centre of mass at half its height.
@@ -170,6 +175,7 @@ impl RobotSpec {
             ],
             gravity_m_s2: 9.81,
             wheel_friction_n_s_per_m: 0.0,
+            limits: MotionLimitsSpec::default(),
         }
     }
 }

@@ -95,44 +95,21 @@ impl<const N: usize> QuarticPath<N> {
     /// Bernstein form), widened by the rounding of their computation. They converge to the
     /// exact range as the interval shrinks; at the ends they are exact.
     pub fn range_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
-        const BINOMIAL: [[f64; 6]; 6] = [
-            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-            [1.0, 2.0, 1.0, 0.0, 0.0, 0.0],
-            [1.0, 3.0, 3.0, 1.0, 0.0, 0.0],
-            [1.0, 4.0, 6.0, 4.0, 1.0, 0.0],
-            [1.0, 5.0, 10.0, 10.0, 5.0, 1.0],
-        ];
+        bernstein_range(&self.monomials(), s_a, s_b)
+    }
+
+    /// Certified bounds of `|dq/ds|` and `|d²q/ds²|` per coordinate over `s ∈ [s_a, s_b]`
+    /// (Bernstein enclosures of the derivative polynomials, as [`Self::range_on`]).
+    pub fn derivative_bounds_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
         let c = self.monomials();
-        let h = s_b - s_a;
-        // Coefficients in u of q(s_a + h u): d_k = h^k Σ_{j ≥ k} C(j, k) c_j s_a^(j−k).
-        let mut d = [SVector::<f64, N>::zeros(); 6];
-        let mut scale = SVector::<f64, N>::zeros();
-        let mut h_k: f64 = 1.0;
-        for (k, dk) in d.iter_mut().enumerate() {
-            let mut a_pow: f64 = 1.0;
-            for j in k..6 {
-                *dk += c[j] * (BINOMIAL[j][k] * a_pow);
-                // The magnitude of the summands bounds the rounding of their cancellation.
-                scale += c[j].abs() * (BINOMIAL[j][k] * a_pow.abs() * h_k.abs());
-                a_pow *= s_a;
-            }
-            *dk *= h_k;
-            h_k *= h;
-        }
-        // Bernstein coefficients of degree 5: b_i = Σ_{k ≤ i} C(i, k) / C(5, k) d_k.
-        let mut lo = SVector::<f64, N>::repeat(f64::INFINITY);
-        let mut hi = SVector::<f64, N>::repeat(f64::NEG_INFINITY);
-        for (i, row) in BINOMIAL.iter().enumerate() {
-            let mut b = SVector::<f64, N>::zeros();
-            for (k, dk) in d.iter().enumerate().take(i + 1) {
-                b += dk * (row[k] / BINOMIAL[5][k]);
-            }
-            lo = lo.inf(&b);
-            hi = hi.sup(&b);
-        }
-        let rounding = scale * 1e-13 + SVector::repeat(1e-15);
-        (lo - rounding, hi + rounding)
+        let zero = SVector::<f64, N>::zeros();
+        let d1 = [c[1], c[2] * 2.0, c[3] * 3.0, c[4] * 4.0, c[5] * 5.0, zero];
+        let d2 = [c[2] * 2.0, c[3] * 6.0, c[4] * 12.0, c[5] * 20.0, zero, zero];
+        let abs_max = |(lo, hi): (SVector<f64, N>, SVector<f64, N>)| lo.abs().sup(&hi.abs());
+        (
+            abs_max(bernstein_range(&d1, s_a, s_b)),
+            abs_max(bernstein_range(&d2, s_a, s_b)),
+        )
     }
 
     /// Position, velocity and acceleration in time for `s(t)` with `ṡ`, `s̈` (chain rule (4.10)).
@@ -146,6 +123,53 @@ impl<const N: usize> QuarticPath<N> {
         let (q, dq, ddq) = self.eval(s);
         (q, dq * s_dot, ddq * (s_dot * s_dot) + dq * s_ddot)
     }
+}
+
+/// Certified bounds `(lo, hi)` per coordinate of the quintic `Σ c_j s^j` over
+/// `s ∈ [s_a, s_b]`: the extreme Bernstein coefficients on that interval (convex-hull
+/// property), widened by the rounding of their computation.
+fn bernstein_range<const N: usize>(
+    c: &[SVector<f64, N>; 6],
+    s_a: f64,
+    s_b: f64,
+) -> (SVector<f64, N>, SVector<f64, N>) {
+    const BINOMIAL: [[f64; 6]; 6] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0, 0.0, 0.0],
+        [1.0, 4.0, 6.0, 4.0, 1.0, 0.0],
+        [1.0, 5.0, 10.0, 10.0, 5.0, 1.0],
+    ];
+    let h = s_b - s_a;
+    // Coefficients in u of q(s_a + h u): d_k = h^k Σ_{j ≥ k} C(j, k) c_j s_a^(j−k).
+    let mut d = [SVector::<f64, N>::zeros(); 6];
+    let mut scale = SVector::<f64, N>::zeros();
+    let mut h_k: f64 = 1.0;
+    for (k, dk) in d.iter_mut().enumerate() {
+        let mut a_pow: f64 = 1.0;
+        for j in k..6 {
+            *dk += c[j] * (BINOMIAL[j][k] * a_pow);
+            // The magnitude of the summands bounds the rounding of their cancellation.
+            scale += c[j].abs() * (BINOMIAL[j][k] * a_pow.abs() * h_k.abs());
+            a_pow *= s_a;
+        }
+        *dk *= h_k;
+        h_k *= h;
+    }
+    // Bernstein coefficients of degree 5: b_i = Σ_{k ≤ i} C(i, k) / C(5, k) d_k.
+    let mut lo = SVector::<f64, N>::repeat(f64::INFINITY);
+    let mut hi = SVector::<f64, N>::repeat(f64::NEG_INFINITY);
+    for (i, row) in BINOMIAL.iter().enumerate() {
+        let mut b = SVector::<f64, N>::zeros();
+        for (k, dk) in d.iter().enumerate().take(i + 1) {
+            b += dk * (row[k] / BINOMIAL[5][k]);
+        }
+        lo = lo.inf(&b);
+        hi = hi.sup(&b);
+    }
+    let rounding = scale * 1e-13 + SVector::repeat(1e-15);
+    (lo - rounding, hi + rounding)
 }
 
 #[cfg(test)]
@@ -266,6 +290,32 @@ mod tests {
             // Tight: within the second-order term of the width.
             let slack = (seen_lo - lo).max().max((hi - seen_hi).max());
             prop_assert!(slack <= (b - a) * (b - a) * curvature + 1e-9, "slack {slack}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_derivative_bounds_enclose_the_slope_and_curvature_on_the_interval(
+            q0 in proptest::array::uniform3(-5.0f64..5.0),
+            qf in proptest::array::uniform3(-5.0f64..5.0),
+            p5 in proptest::array::uniform3(-40.0f64..40.0),
+            c in -3.0f64..3.0,
+            a in 0.0f64..1.0,
+            w in 0.0f64..1.0,
+        ) {
+            let path = QuarticPath::with_shape(
+                Vector3::from(q0), Vector3::from(qf), Vector3::from(p5), c);
+            let b = a + w * (1.0 - a);
+            let (d1, d2) = path.derivative_bounds_on(a, b);
+            for k in 0..=400 {
+                let (_, dq, ddq) = path.eval(a + (b - a) * k as f64 / 400.0);
+                prop_assert!((dq.abs() - d1).max() <= 0.0, "{dq} vs {d1}");
+                prop_assert!((ddq.abs() - d2).max() <= 0.0, "{ddq} vs {d2}");
+            }
+            // At a point the bounds are the derivatives themselves.
+            let (p1, p2) = path.derivative_bounds_on(a, a);
+            let (_, dq, ddq) = path.eval(a);
+            prop_assert!((p1 - dq.abs()).abs().max() < 1e-9 && (p2 - ddq.abs()).abs().max() < 1e-9);
         }
     }
 }

@@ -1,12 +1,103 @@
 //! The time law `s(t) = b2 t + b3 t²` of a segment (4.22)–(4.25).
 
-/// `s(t) = b2 t + b3 t²` on `[0, tf]` with `s(0) = 0`, `s(tf) = 1`, `b2 = (1 − b3 tf²)/tf`
-/// (4.23); `|b3| ≤ 1/tf²` keeps `ṡ ≥ 0` (4.25). The benchmark uses b3 = 0 (linear s).
+/// Intervals of the path coordinate in a [`SpeedProfile`]: `s_i = i / PROFILE_INTERVALS`.
+pub const PROFILE_INTERVALS: usize = 100;
+
+/// A time law given by the squared path speed `x_i = ṡ²` at the grid points `s_i`, with
+/// constant path acceleration `u_i = (x_{i+1} − x_i) / (2 Δs)` on each interval — the form
+/// time-optimal path parametrisation produces (TOPP-RA). Interval `i` lasts
+/// `2 Δs / (√x_i + √x_{i+1})`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedProfile {
+    x: [f64; PROFILE_INTERVALS + 1],
+    /// Time at each grid point [s]; `t[0] = 0`.
+    t: [f64; PROFILE_INTERVALS + 1],
+}
+
+impl SpeedProfile {
+    /// The profile of squared path speeds `x` (all ≥ 0, no two consecutive zeros).
+    pub fn new(x: [f64; PROFILE_INTERVALS + 1]) -> Option<Self> {
+        let ds = 1.0 / PROFILE_INTERVALS as f64;
+        let mut t = [0.0; PROFILE_INTERVALS + 1];
+        for i in 0..PROFILE_INTERVALS {
+            let v = x[i].max(0.0).sqrt() + x[i + 1].max(0.0).sqrt();
+            if !(v > 0.0 && v.is_finite()) {
+                return None;
+            }
+            t[i + 1] = t[i] + 2.0 * ds / v;
+        }
+        Some(SpeedProfile { x, t })
+    }
+
+    fn duration_s(&self) -> f64 {
+        self.t[PROFILE_INTERVALS]
+    }
+
+    /// The same profile run `k` times slower.
+    fn scaled(&self, k: f64) -> Self {
+        SpeedProfile {
+            x: self.x.map(|x| x / (k * k)),
+            t: self.t.map(|t| t * k),
+        }
+    }
+
+    /// Interval index, its start time and `(ṡ_i, u_i)`.
+    fn interval(&self, t_s: f64) -> (usize, f64, f64) {
+        let i = self
+            .t
+            .partition_point(|&ti| ti <= t_s)
+            .clamp(1, PROFILE_INTERVALS)
+            - 1;
+        let ds = 1.0 / PROFILE_INTERVALS as f64;
+        let u = (self.x[i + 1] - self.x[i]) / (2.0 * ds);
+        (i, self.x[i].max(0.0).sqrt(), u)
+    }
+
+    fn eval(&self, t_s: f64) -> (f64, f64, f64) {
+        let t = t_s.clamp(0.0, self.duration_s());
+        let (i, sd0, u) = self.interval(t);
+        let tau = t - self.t[i];
+        let ds = 1.0 / PROFILE_INTERVALS as f64;
+        let s = (i as f64 * ds + sd0 * tau + 0.5 * u * tau * tau).min((i + 1) as f64 * ds);
+        ((s).min(1.0), (sd0 + u * tau).max(0.0), u)
+    }
+
+    fn rate_bounds(&self, t_a: f64, t_b: f64) -> (f64, f64) {
+        let (ia, _, _) = self.interval(t_a);
+        let (ib, _, _) = self.interval(t_b);
+        let (_, sd_a, u_a) = self.eval(t_a);
+        let (_, sd_b, _) = self.eval(t_b);
+        let mut sd = sd_a.max(sd_b);
+        let mut u = u_a.abs();
+        let ds = 1.0 / PROFILE_INTERVALS as f64;
+        for i in ia..=ib.min(PROFILE_INTERVALS - 1) {
+            sd = sd.max(self.x[i + 1].max(0.0).sqrt());
+            u = u.max(((self.x[i + 1] - self.x[i]) / (2.0 * ds)).abs());
+        }
+        (sd, u)
+    }
+}
+
+// The profile is carried inline (1.6 kB) so that segments stay `Copy` and allocation-free in
+// the optimizer's hot loop.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Law {
+    /// `s(t) = b2 t + b3 t²` (4.22)–(4.25).
+    Quadratic {
+        duration_s: f64,
+        b2: f64,
+        b3: f64,
+    },
+    Profile(SpeedProfile),
+}
+
+/// The time law `s(t)` of a segment: the thesis' `s(t) = b2 t + b3 t²` on `[0, tf]` with
+/// `s(0) = 0`, `s(tf) = 1`, `b2 = (1 − b3 tf²)/tf` (4.23) and `|b3| ≤ 1/tf²` keeping `ṡ ≥ 0`
+/// (4.25) — the benchmark uses b3 = 0 (linear s) — or a [`SpeedProfile`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeLaw {
-    duration_s: f64,
-    b2: f64,
-    b3: f64,
+    law: Law,
 }
 
 impl TimeLaw {
@@ -16,9 +107,11 @@ impl TimeLaw {
         let tf = duration_s;
         let b3 = b3_fraction.clamp(-1.0, 1.0) / (tf * tf);
         TimeLaw {
-            duration_s: tf,
-            b2: (1.0 - b3 * tf * tf) / tf,
-            b3,
+            law: Law::Quadratic {
+                duration_s: tf,
+                b2: (1.0 - b3 * tf * tf) / tf,
+                b3,
+            },
         }
     }
 
@@ -27,23 +120,67 @@ impl TimeLaw {
         Self::new(duration_s, 0.0)
     }
 
-    pub fn duration_s(&self) -> f64 {
-        self.duration_s
+    /// A time law following `profile`.
+    pub fn profile(profile: SpeedProfile) -> Self {
+        TimeLaw {
+            law: Law::Profile(profile),
+        }
     }
 
+    /// Whether the law is a [`SpeedProfile`].
+    pub fn is_profile(&self) -> bool {
+        matches!(self.law, Law::Profile(_))
+    }
+
+    pub fn duration_s(&self) -> f64 {
+        match &self.law {
+            Law::Quadratic { duration_s, .. } => *duration_s,
+            Law::Profile(p) => p.duration_s(),
+        }
+    }
+
+    /// b3 of (4.22) [1/s²]; 0 for a profile.
     pub fn b3(&self) -> f64 {
-        self.b3
+        match &self.law {
+            Law::Quadratic { b3, .. } => *b3,
+            Law::Profile(_) => 0.0,
+        }
+    }
+
+    /// The same law run `k` times slower (`k` > 0): `s(t/k)`, so ṡ scales by `1/k` and s̈ by
+    /// `1/k²`; a quadratic law keeps its b3 fraction.
+    pub fn scaled(&self, k: f64) -> Self {
+        match &self.law {
+            Law::Quadratic { duration_s, b3, .. } => {
+                TimeLaw::new(duration_s * k, b3 * duration_s * duration_s)
+            }
+            Law::Profile(p) => TimeLaw::profile(p.scaled(k)),
+        }
+    }
+
+    /// Bounds `(max ṡ, max |s̈|)` over `[t_a, t_b]`: for the quadratic law ṡ is linear in t
+    /// and s̈ constant; a profile's ṡ is piecewise linear and its s̈ piecewise constant.
+    pub fn rate_bounds(&self, t_a: f64, t_b: f64) -> (f64, f64) {
+        match &self.law {
+            Law::Quadratic { .. } => {
+                let (_, sd_a, sdd) = self.eval(t_a);
+                let (_, sd_b, _) = self.eval(t_b);
+                (sd_a.abs().max(sd_b.abs()), sdd.abs())
+            }
+            Law::Profile(p) => p.rate_bounds(t_a, t_b),
+        }
     }
 
     /// `(s, ṡ, s̈)` at time `t_s` ∈ [0, tf].
     #[inline]
     pub fn eval(&self, t_s: f64) -> (f64, f64, f64) {
-        let t = t_s.clamp(0.0, self.duration_s);
-        (
-            self.b2 * t + self.b3 * t * t,
-            self.b2 + 2.0 * self.b3 * t,
-            2.0 * self.b3,
-        )
+        match &self.law {
+            Law::Quadratic { duration_s, b2, b3 } => {
+                let t = t_s.clamp(0.0, *duration_s);
+                (b2 * t + b3 * t * t, b2 + 2.0 * b3 * t, 2.0 * b3)
+            }
+            Law::Profile(p) => p.eval(t_s),
+        }
     }
 }
 
@@ -75,5 +212,47 @@ mod tests {
         assert!(TimeLaw::new(tf, 1.0).eval(0.0).1.abs() < 1e-15);
         assert!(TimeLaw::new(tf, -1.0).eval(tf).1.abs() < 1e-15);
         assert_eq!(TimeLaw::linear(tf).eval(1.0), (0.5, 0.5, 0.0));
+    }
+
+    #[test]
+    fn a_constant_speed_profile_is_the_linear_law_and_scales_like_it() {
+        let profile = SpeedProfile::new([0.25; PROFILE_INTERVALS + 1]).unwrap();
+        let law = TimeLaw::profile(profile);
+        // ṡ = 0.5 everywhere: s = t/2 over 2 s.
+        assert!((law.duration_s() - 2.0).abs() < 1e-12);
+        for t in [0.0, 0.3, 1.0, 1.7, 2.0] {
+            let (s, sd, sdd) = law.eval(t);
+            assert!((s - t / 2.0).abs() < 1e-12 && (sd - 0.5).abs() < 1e-12 && sdd == 0.0);
+        }
+        let slow = law.scaled(2.0);
+        assert!((slow.duration_s() - 4.0).abs() < 1e-12);
+        assert!((slow.eval(1.0).0 - 0.25).abs() < 1e-12);
+        assert!(SpeedProfile::new([0.0; PROFILE_INTERVALS + 1]).is_none());
+    }
+
+    proptest! {
+        #[test]
+        fn a_profile_runs_from_0_to_1_and_its_speed_integrates_to_its_path(
+            x in proptest::collection::vec(0.05f64..4.0, PROFILE_INTERVALS + 1),
+        ) {
+            let law = TimeLaw::profile(SpeedProfile::new(std::array::from_fn(|i| x[i])).unwrap());
+            let tf = law.duration_s();
+            prop_assert!(law.eval(0.0).0.abs() < 1e-12);
+            prop_assert!((law.eval(tf).0 - 1.0).abs() < 1e-9);
+            // ∫ ṡ dt over a fine grid matches s, and s never decreases.
+            let n = 4000;
+            let (mut s_int, mut last) = (0.0, 0.0);
+            for k in 1..=n {
+                let (t0, t1) = (tf * (k - 1) as f64 / n as f64, tf * k as f64 / n as f64);
+                s_int += 0.5 * (law.eval(t0).1 + law.eval(t1).1) * (t1 - t0);
+                let s = law.eval(t1).0;
+                prop_assert!(s >= last - 1e-12);
+                last = s;
+            }
+            prop_assert!((s_int - 1.0).abs() < 1e-3, "{s_int}");
+            let (sd_max, _) = law.rate_bounds(0.0, tf);
+            let peak = x.iter().cloned().fold(0.0f64, f64::max).sqrt();
+            prop_assert!((sd_max - peak).abs() < 1e-12);
+        }
     }
 }

@@ -173,46 +173,6 @@ fn initial_segments(
     Ok(segments)
 }
 
-/// Arm configuration just before each segment (for task-line branch continuity): the end
-/// configuration of the segment before it.
-fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, PlanError> {
-    let model = job.robot().as_ref();
-    let mut data = model.create_data();
-    let mut hints = Vec::with_capacity(segments.len());
-    let mut q = model.q_rest;
-    for (k, s) in segments.iter().enumerate() {
-        hints.push(q);
-        q = match &s.motion {
-            SegmentMotion::Platform { q, .. } => *q,
-            SegmentMotion::Arm { path, .. } => path.eval(1.0).0,
-            SegmentMotion::Line {
-                line,
-                outward: true,
-            } => line.q_start,
-            SegmentMotion::Line {
-                line,
-                outward: false,
-            } => {
-                // March along the line so that the tracked branch stays continuous.
-                let mut qk = line.q_start;
-                for step in 1..=20 {
-                    qk = line
-                        .joint_state(model, &mut data, f64::from(step) / 20.0, 0.0, 0.0, &qk)
-                        .map_err(|e| PlanError::Segment {
-                            segment: k,
-                            task: s.task,
-                            kind: s.kind,
-                            reason: e.to_string(),
-                        })?
-                        .q;
-                }
-                qk
-            }
-        };
-    }
-    Ok(hints)
-}
-
 /// Stage 1 must end with a feasible solution; otherwise the error names the first task
 /// (`tasks[i]`) whose stop or path is still penalized in the best candidate, the check that
 /// blocks it and by how much.
@@ -415,8 +375,9 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     let world = job.collision_world();
     let (decoded, stage1, routed) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
-    let templates = initial_segments(job, &world, &decoded, &routed)?;
-    let hints = q_hints(job, &templates)?;
+    let mut templates = initial_segments(job, &world, &decoded, &routed)?;
+    super::stretch_all(job, &mut templates)?;
+    let hints = super::q_hints(job, &templates)?;
     let input = Stage2Input {
         world: &world,
         templates: &templates,
@@ -438,6 +399,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     if control.is_cancelled() {
         return Err(PlanError::Cancelled);
     }
+    super::stretch_all(job, &mut segments)?;
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
     let benchmark = feasible_benchmark(job);
     let total_j = plan.energy.total_j();

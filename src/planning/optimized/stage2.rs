@@ -11,6 +11,7 @@ use crate::dynamics::{edge_normal_forces, tipping_deficit};
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
 use crate::optimize::{Evaluation, Problem, VariableSpec};
+use crate::planning::state_excess;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, walk_segment};
 use nalgebra::Point3;
@@ -36,6 +37,9 @@ pub struct SegmentCheck {
     pub collision_fraction: f64,
     /// Largest edge-force shortfall below the tipping margin [N].
     pub tipping_deficit_n: f64,
+    /// Largest excess of a velocity, acceleration or torque limit of the robot at a sample,
+    /// each limit used to [`crate::planning::LIMIT_USE`] (in the limit's unit).
+    pub motion_limit_excess: f64,
     /// The task line could not be followed.
     pub line_failed: bool,
 }
@@ -49,6 +53,9 @@ impl SegmentCheck {
         }
         if self.tipping_deficit_n > 0.0 {
             p += 1e3 * (1.0 + 0.01 * self.tipping_deficit_n);
+        }
+        if self.motion_limit_excess > 0.0 {
+            p += 1e3 * (1.0 + self.motion_limit_excess);
         }
         if self.line_failed {
             p += 1e6;
@@ -170,8 +177,20 @@ pub fn check_segment(
     };
     let mut hits = 0usize;
     let mut previous: Option<f64> = None;
+    let limits = model.limits.scaled(crate::planning::LIMIT_USE);
     let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
         let q = s.q;
+        if limits.any() {
+            let tau_arm = data.generalized_forces.fixed_rows::<6>(3).into_owned();
+            state_excess(
+                &limits,
+                &s.qd.fixed_rows::<3>(0).into_owned(),
+                &s.qdd.fixed_rows::<3>(0).into_owned(),
+                &s.qd.fixed_rows::<6>(3).into_owned(),
+                &tau_arm,
+                |_, amount, _| out.motion_limit_excess = out.motion_limit_excess.max(amount),
+            );
+        }
         let edges = edge_normal_forces(model, data);
         out.tipping_deficit_n = out
             .tipping_deficit_n

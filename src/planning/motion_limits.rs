@@ -1,0 +1,267 @@
+//! The robot's motion limits on a plan ([`MotionLimits`]): platform speed and acceleration,
+//! yaw rate and acceleration, joint velocities and joint torques — at every state the
+//! feasibility pass checks and, for the polynomial platform and arm moves, certified between
+//! the samples.
+
+use super::feasibility::Check;
+use crate::robot::{MotionLimits, N_JOINTS};
+use crate::trajectory::{Segment, SegmentMotion};
+use nalgebra::{Vector3, Vector6};
+
+/// Report every limit a state exceeds through `f(check, excess, detail)`: the platform rate
+/// and acceleration `[ẋ, ẏ, θ̇]`, `[ẍ, ÿ, θ̈]`, the joint rates q̇ and the joint torques τ of
+/// the Newton–Euler model (4.33).
+pub fn state_excess(
+    limits: &MotionLimits,
+    platform_velocity: &Vector3<f64>,
+    platform_acceleration: &Vector3<f64>,
+    qd: &Vector6<f64>,
+    tau_arm: &Vector6<f64>,
+    mut f: impl FnMut(Check, f64, String),
+) {
+    let mut scalar = |check: Check, value: f64, limit: f64, what: &str| {
+        if value > limit {
+            f(check, value - limit, format!("{what}{value:.4} > {limit}"));
+        }
+    };
+    scalar(
+        Check::PlatformSpeed,
+        platform_velocity.xy().norm(),
+        limits.platform_speed_m_s,
+        "",
+    );
+    scalar(
+        Check::PlatformAcceleration,
+        platform_acceleration.xy().norm(),
+        limits.platform_acceleration_m_s2,
+        "",
+    );
+    scalar(
+        Check::PlatformYawRate,
+        platform_velocity.z.abs(),
+        limits.platform_yaw_rate_rad_s,
+        "",
+    );
+    scalar(
+        Check::PlatformYawAcceleration,
+        platform_acceleration.z.abs(),
+        limits.platform_yaw_acceleration_rad_s2,
+        "",
+    );
+    for i in 0..N_JOINTS {
+        let joint = format!("joint {}: ", i + 1);
+        scalar(
+            Check::JointVelocity,
+            qd[i].abs(),
+            limits.joint_velocity_rad_s[i],
+            &joint,
+        );
+        scalar(
+            Check::JointTorque,
+            tau_arm[i].abs(),
+            limits.joint_torque_n_m[i],
+            &joint,
+        );
+    }
+}
+
+/// Certified bounds of the kinematic rates a polynomial segment reaches over a time interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateBound {
+    pub platform_speed_m_s: f64,
+    pub platform_acceleration_m_s2: f64,
+    pub yaw_rate_rad_s: f64,
+    pub yaw_acceleration_rad_s2: f64,
+    pub joint_velocity_rad_s: Vector6<f64>,
+}
+
+/// The rates of `segment` over `[t_a, t_b]` are at most these: `|q̇| ≤ |q'|·ṡ` and
+/// `|q̈| ≤ |q''|·ṡ² + |q'|·|s̈|` (chain rule (4.10)) with the Bernstein bounds of the path's
+/// derivatives and the time law's rate bounds. `None` for task lines, whose joint motion is
+/// no polynomial.
+pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
+    let law = &segment.time_law;
+    let (s_a, s_b) = (law.eval(t_a).0, law.eval(t_b).0);
+    let (sd, sdd) = law.rate_bounds(t_a, t_b);
+    match &segment.motion {
+        SegmentMotion::Platform { path, .. } => {
+            let (d1, d2) = path.derivative_bounds_on(s_a, s_b);
+            let acc = d2 * (sd * sd) + d1 * sdd;
+            Some(RateBound {
+                platform_speed_m_s: d1.xy().norm() * sd,
+                platform_acceleration_m_s2: acc.xy().norm(),
+                yaw_rate_rad_s: d1.z * sd,
+                yaw_acceleration_rad_s2: acc.z,
+                joint_velocity_rad_s: Vector6::zeros(),
+            })
+        }
+        SegmentMotion::Arm { path, .. } => {
+            let (d1, _) = path.derivative_bounds_on(s_a, s_b);
+            Some(RateBound {
+                platform_speed_m_s: 0.0,
+                platform_acceleration_m_s2: 0.0,
+                yaw_rate_rad_s: 0.0,
+                yaw_acceleration_rad_s2: 0.0,
+                joint_velocity_rad_s: d1 * sd,
+            })
+        }
+        SegmentMotion::Line { .. } => None,
+    }
+}
+
+/// Halvings of a sample interval before a bound above a limit counts as a violation.
+const MAX_RATE_REFINEMENTS: u32 = 8;
+
+/// The largest certified excess of each kinematic limit over `[t_a, t_b]`, as
+/// `(check, excess, detail)`; intervals whose bound exceeds a limit are halved up to
+/// [`MAX_RATE_REFINEMENTS`] times, and the excess reported is that of the finest bound.
+pub fn certify_rates(
+    limits: &MotionLimits,
+    segment: &Segment,
+    t_a: f64,
+    t_b: f64,
+    out: &mut Vec<(Check, f64, String)>,
+) {
+    certify_rates_at(limits, segment, t_a, t_b, 0, out);
+}
+
+fn certify_rates_at(
+    limits: &MotionLimits,
+    segment: &Segment,
+    t_a: f64,
+    t_b: f64,
+    depth: u32,
+    out: &mut Vec<(Check, f64, String)>,
+) {
+    let Some(b) = rate_bound(segment, t_a, t_b) else {
+        return;
+    };
+    let mut excess: Vec<(Check, f64, String)> = Vec::new();
+    let mut one = |check, value: f64, limit: f64, what: String| {
+        if value > limit {
+            excess.push((check, value - limit, what));
+        }
+    };
+    one(
+        Check::PlatformSpeed,
+        b.platform_speed_m_s,
+        limits.platform_speed_m_s,
+        String::new(),
+    );
+    one(
+        Check::PlatformAcceleration,
+        b.platform_acceleration_m_s2,
+        limits.platform_acceleration_m_s2,
+        String::new(),
+    );
+    one(
+        Check::PlatformYawRate,
+        b.yaw_rate_rad_s,
+        limits.platform_yaw_rate_rad_s,
+        String::new(),
+    );
+    one(
+        Check::PlatformYawAcceleration,
+        b.yaw_acceleration_rad_s2,
+        limits.platform_yaw_acceleration_rad_s2,
+        String::new(),
+    );
+    for i in 0..N_JOINTS {
+        one(
+            Check::JointVelocity,
+            b.joint_velocity_rad_s[i],
+            limits.joint_velocity_rad_s[i],
+            format!("joint {}", i + 1),
+        );
+    }
+    if excess.is_empty() {
+        return;
+    }
+    if depth >= MAX_RATE_REFINEMENTS {
+        for (check, amount, what) in excess {
+            let detail = if what.is_empty() {
+                "between samples".to_string()
+            } else {
+                format!("{what} between samples")
+            };
+            out.push((check, amount, detail));
+        }
+        return;
+    }
+    let mid = 0.5 * (t_a + t_b);
+    certify_rates_at(limits, segment, t_a, mid, depth + 1, out);
+    certify_rates_at(limits, segment, mid, t_b, depth + 1, out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::RobotModel;
+    use crate::trajectory::{QuarticPath, SegmentKind, TimeLaw};
+
+    fn platform_move(d: f64, tf: f64) -> Segment {
+        Segment {
+            task: 0,
+            kind: SegmentKind::PlatformMove,
+            motion: SegmentMotion::Platform {
+                path: QuarticPath::new(
+                    Vector3::zeros(),
+                    Vector3::new(d, 0.0, 0.0),
+                    Vector3::zeros(),
+                ),
+                q: RobotModel::vincitech().q_rest,
+            },
+            time_law: TimeLaw::linear(tf),
+        }
+    }
+
+    fn limits_with_speed(v: f64) -> MotionLimits {
+        MotionLimits {
+            platform_speed_m_s: v,
+            ..MotionLimits::UNBOUNDED
+        }
+    }
+
+    #[test]
+    fn the_cubic_peaks_at_one_and_a_half_times_its_mean_speed_between_samples() {
+        // d(3τ² − 2τ³) peaks at 1.5 d/tf at τ = ½: 1.5 m/s for 2 m in 2 s. Samples at
+        // τ = 0.4 and 0.6 see only 1.44 m/s; the certificate finds the peak between them.
+        let seg = platform_move(2.0, 2.0);
+        let mut out = Vec::new();
+        certify_rates(&limits_with_speed(1.45), &seg, 0.8, 1.2, &mut out);
+        let (check, amount, _) =
+            out.iter()
+                .cloned()
+                .fold((Check::PlatformSpeed, 0.0, String::new()), |a, b| {
+                    if b.1 > a.1 { b } else { a }
+                });
+        assert_eq!(check, Check::PlatformSpeed);
+        assert!((amount - 0.05).abs() < 2e-3, "{amount}");
+        out.clear();
+        certify_rates(&limits_with_speed(1.501), &seg, 0.0, 2.0, &mut out);
+        assert!(out.is_empty(), "{out:?}");
+    }
+
+    #[test]
+    fn a_state_beyond_a_joint_torque_names_the_joint_and_the_excess() {
+        let limits = MotionLimits {
+            joint_torque_n_m: [10.0; 6],
+            ..MotionLimits::UNBOUNDED
+        };
+        let mut tau = Vector6::zeros();
+        tau[2] = -12.5;
+        let mut seen = Vec::new();
+        state_excess(
+            &limits,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &Vector6::zeros(),
+            &tau,
+            |c, a, d| seen.push((c, a, d)),
+        );
+        assert_eq!(seen.len(), 1);
+        assert_eq!(seen[0].0, Check::JointTorque);
+        assert!((seen[0].1 - 2.5).abs() < 1e-12);
+        assert!(seen[0].2.starts_with("joint 3"), "{}", seen[0].2);
+    }
+}
