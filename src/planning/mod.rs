@@ -17,6 +17,7 @@ mod route;
 mod stop_search;
 mod stops;
 mod time_scaling;
+mod topp;
 
 pub use assemble::{PlanError, assemble_plan};
 pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
@@ -42,3 +43,4 @@ pub use stops::{
 pub use time_scaling::{
     LIMIT_USE, ScalingError, min_time_scale, q_hints, scaled, stretch_all, stretch_to_limits,
 };
+pub use topp::{ToppError, time_optimal_all, time_optimal_law};
