@@ -28,6 +28,7 @@ RUN mkdir -p src benches/load \
  && echo 'fn main() {}' > benches/service.rs \
  && echo 'fn main() {}' > benches/cases.rs \
  && echo 'fn main() {}' > benches/layouts.rs \
+ && echo 'fn main() {}' > benches/takt.rs \
  && echo 'fn main() {}' > benches/load/main.rs \
  && cargo build --release --locked \
  && rm -rf src benches \

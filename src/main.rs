@@ -30,6 +30,9 @@ enum Command {
     /// Plan a job file and print its summary (table, or --json); -o writes the full plan.
     #[command(after_help = mmplan::cli::plan::EXIT_CODES_HELP)]
     Plan(mmplan::cli::plan::PlanArgs),
+    /// Plan a job and print its energy–cycle-time curve (--points N), with the plan's and the
+    /// benchmark's points.
+    Pareto(mmplan::cli::pareto::ParetoArgs),
     /// Reproduce the thesis' Chapter 5 tables (5.4, 5.6, 5.7) on the six shipped cases.
     Reproduce(mmplan::cli::reproduce::ReproduceArgs),
     /// Run the planning service (HTTP API, job queue, SQLite storage).
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         }
         Command::Plan(_) => unreachable!("handled above"),
         Command::Reproduce(args) => mmplan::cli::reproduce::run(&args),
+        Command::Pareto(args) => mmplan::cli::pareto::run(&args),
         Command::Token(args) => {
             mmplan::auth::command::run(&args, std::io::stdin().lock(), std::io::stdout().lock())
         }

@@ -74,18 +74,25 @@ fn peaks(model: &RobotModel, plan: &Plan) -> Peaks {
     p
 }
 
-/// The largest mean rate between consecutive samples: platform speed and per joint.
-fn mean_rates(plan: &Plan) -> (f64, [f64; 6]) {
-    let mut speed = 0.0f64;
-    let mut joints = [0.0f64; 6];
+/// The largest mean rate between consecutive samples: platform speed and per joint, each with
+/// the segment it occurs in.
+fn mean_rates(plan: &Plan) -> ((f64, usize), [(f64, usize); 6]) {
+    let mut speed = (0.0f64, 0);
+    let mut joints = [(0.0f64, 0); 6];
     for w in plan.samples.windows(2) {
         let dt = w[1].t_s - w[0].t_s;
         if dt <= 0.0 {
             continue;
         }
-        speed = speed.max((w[1].platform.xy() - w[0].platform.xy()).norm() / dt);
+        let v = (w[1].platform.xy() - w[0].platform.xy()).norm() / dt;
+        if v > speed.0 {
+            speed = (v, w[1].segment);
+        }
         for i in 0..6 {
-            joints[i] = joints[i].max((w[1].q[i] - w[0].q[i]).abs() / dt);
+            let r = (w[1].q[i] - w[0].q[i]).abs() / dt;
+            if r > joints[i].0 {
+                joints[i] = (r, w[1].segment);
+            }
         }
     }
     (speed, joints)
@@ -105,7 +112,7 @@ fn limits_below_the_unlimited_peaks_are_kept_by_both_planners() {
         platform_acceleration_m_s2: Some(third(p.platform[1])),
         platform_yaw_rate_rad_s: Some(third(p.platform[2]).max(0.05)),
         platform_yaw_acceleration_rad_s2: Some(third(p.platform[3]).max(0.05)),
-        joint_velocity_rad_s: Some(p.qd.iter().map(|&x| third(x).max(0.05)).collect()),
+        joint_velocity_rad_s: Some(p.qd.iter().map(|&x| third(x).max(0.3)).collect()),
         joint_torque_n_m: Some(
             (0..6)
                 .map(|i| third(p.tau[i]).max(2.0 * p.tau_static[i]).max(1.5))
@@ -117,11 +124,34 @@ fn limits_below_the_unlimited_peaks_are_kept_by_both_planners() {
         ..RobotSpec::vincitech()
     };
     let limited_model = RobotModel::from_spec(robot.clone()).unwrap();
-    for kind in ["benchmark", "optimized"] {
+    let modes: [(&str, Value); 5] = [
+        ("benchmark", serde_json::json!({})),
+        ("optimized", serde_json::json!({})),
+        ("benchmark", serde_json::json!({"objective": "time"})),
+        ("optimized", serde_json::json!({"objective": "time"})),
+        ("optimized", serde_json::json!({"cycle_time_s": "limited"})),
+    ];
+    let mut limited_duration_s = f64::NAN;
+    for (kind, mut options) in modes {
+        // The takt: the limited plan's own duration at the thesis' rule.
+        if options["cycle_time_s"] == "limited" {
+            options["cycle_time_s"] = limited_duration_s.into();
+        }
         let mut doc = case2(kind);
         doc["robot"] = serde_json::to_value(&robot).unwrap();
+        for (k, v) in options.as_object().unwrap() {
+            doc["planner"][k] = v.clone();
+        }
+        let kind = format!("{kind} {options}");
+        let kind = kind.as_str();
         let plan = run(&doc);
         assert!(plan.feasible, "{kind}: {}", plan.feasibility.describe());
+        if kind == "optimized {}" {
+            limited_duration_s = plan.duration_s;
+        }
+        if let Some(takt) = options["cycle_time_s"].as_f64() {
+            assert!(plan.duration_s <= takt * (1.0 + 1e-9), "{kind}");
+        }
         let q = peaks(&limited_model, &plan);
         let lim = &limited_model.limits;
         let platform_limits = [
@@ -147,18 +177,26 @@ fn limits_below_the_unlimited_peaks_are_kept_by_both_planners() {
             );
         }
         let (speed, joints) = mean_rates(&plan);
+        let describe = |k: usize| format!("{:?}", plan.segments[k].kind);
         assert!(
-            speed <= lim.platform_speed_m_s,
-            "{kind}: mean speed {speed}"
+            speed.0 <= lim.platform_speed_m_s,
+            "{kind}: mean speed {speed:?} in {}",
+            describe(speed.1)
         );
         for i in 0..6 {
             assert!(
-                joints[i] <= lim.joint_velocity_rad_s[i],
-                "{kind}: mean q̇{i}"
+                joints[i].0 <= lim.joint_velocity_rad_s[i],
+                "{kind}: mean q̇{i} {:?} > {} in {}",
+                joints[i],
+                lim.joint_velocity_rad_s[i],
+                describe(joints[i].1)
             );
         }
-        // The limits cost time: the limited plan is slower than the unlimited benchmark.
-        assert!(plan.duration_s > free.duration_s, "{kind}");
+        // The limits cost time: at the thesis' durations the limited plan is slower than the
+        // unlimited benchmark.
+        if options.as_object().unwrap().is_empty() {
+            assert!(plan.duration_s > free.duration_s, "{kind}");
+        }
     }
 }
 

@@ -226,7 +226,8 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:\n  \
     1  internal error (e.g. an output file cannot be written)\n  \
     2  the job document cannot be read or is invalid\n  \
     3  no feasible plan: the planner found none, or its plan fails the feasibility check \
-    (the message names tasks[i] / segments[k], the check and by how much; the summary and \
+    (the message names tasks[i] / segments[k], the check and by how much, or the fastest \
+    cycle time when planner.cycle_time_s is shorter; the summary and \
     -o output are still written for an infeasible plan)";
 
 /// Run `mmplan plan`.
@@ -235,7 +236,10 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
     let result = match plan(&job, PlanControl::default()) {
         Ok(result) => result,
         Err(
-            e @ (PlanError::Task { .. } | PlanError::Blocked { .. } | PlanError::Segment { .. }),
+            e @ (PlanError::Task { .. }
+            | PlanError::Blocked { .. }
+            | PlanError::Segment { .. }
+            | PlanError::CycleTime { .. }),
         ) => {
             return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
         }

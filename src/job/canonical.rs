@@ -57,6 +57,9 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             max_iterations: p.max_iterations,
             speed_shaping: p.speed_shaping,
             stage1_cost: p.stage1_cost,
+            cycle_time_s: p.cycle_time_s,
+            objective: p.objective,
+            pareto_points: p.pareto_points,
         }
     }
 }

@@ -5,7 +5,7 @@
 //! Every struct rejects unknown fields so that a misspelt option is an error, not a silent
 //! default.
 
-use super::domain::{InitialSolution, PlannerKind, Stage1Cost};
+use super::domain::{InitialSolution, Objective, PlannerKind, Stage1Cost};
 use crate::robot::RobotSpec;
 use serde::{Deserialize, Serialize};
 
@@ -132,6 +132,25 @@ pub struct PlannerOptionsDoc {
     pub speed_shaping: bool,
     /// What stage 1 minimises: `path_length` (4.17, default) or `energy`.
     pub stage1_cost: Stage1Cost,
+    /// Takt time [s]: the plan's total duration must not exceed it, in (0, 86400]. With
+    /// it the optimizer chooses every segment's duration together with its shape for the
+    /// least energy; without it (`null`, default) durations follow the thesis' rule
+    /// (4.29)–(4.31).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycle_time_s: Option<f64>,
+    /// What the plan minimises: `energy` (default) or `time` — the shortest cycle time
+    /// the robot's limits and the tipping margin allow on the chosen paths (time-optimal
+    /// path parametrisation), reported with its energy.
+    #[serde(skip_serializing_if = "Objective::is_energy")]
+    pub objective: Objective,
+    /// Points of the energy–cycle-time curve stored with the result, in 0..=50; 0
+    /// (default) stores none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pareto_points: u32,
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
 }
 
 impl Default for PlannerOptionsDoc {
@@ -150,6 +169,9 @@ impl Default for PlannerOptionsDoc {
             max_iterations: 400,
             speed_shaping: true,
             stage1_cost: Stage1Cost::PathLength,
+            cycle_time_s: None,
+            objective: Objective::Energy,
+            pareto_points: 0,
         }
     }
 }

@@ -55,6 +55,23 @@ pub enum InitialSolution {
     Random,
 }
 
+/// What a plan minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// The energy drawn from the battery (4.32)–(4.42), within `cycle_time_s` when given.
+    #[default]
+    Energy,
+    /// The cycle time, on the paths the planner chooses.
+    Time,
+}
+
+impl Objective {
+    pub fn is_energy(&self) -> bool {
+        *self == Objective::Energy
+    }
+}
+
 /// What stage 1 minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -267,6 +284,9 @@ pub struct PlannerOptions {
     pub(super) max_iterations: u32,
     pub(super) speed_shaping: bool,
     pub(super) stage1_cost: Stage1Cost,
+    pub(super) cycle_time_s: Option<f64>,
+    pub(super) objective: Objective,
+    pub(super) pareto_points: u32,
 }
 
 impl PlannerOptions {
@@ -319,6 +339,18 @@ impl PlannerOptions {
     /// Whether stage 2 may reshape speed profiles (the quintic term c).
     pub fn speed_shaping(&self) -> bool {
         self.speed_shaping
+    }
+    /// The takt time the plan's duration must keep [s], if any.
+    pub fn cycle_time_s(&self) -> Option<f64> {
+        self.cycle_time_s
+    }
+    /// What the plan minimises.
+    pub fn objective(&self) -> Objective {
+        self.objective
+    }
+    /// Points of the energy–cycle-time curve to store with the result (0: none).
+    pub fn pareto_points(&self) -> u32 {
+        self.pareto_points
     }
 
     // Options every value of which is valid, so that they can be set without validation.

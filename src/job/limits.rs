@@ -18,3 +18,7 @@ pub const MAX_ITERATIONS: RangeInclusive<u32> = 1..=100_000;
 /// How far a footprint may lie outside the workspace, or a task beyond reach, and still
 /// count as inside or reachable: rounding of the geometry [m].
 pub const GEOMETRY_TOLERANCE_M: f64 = 1e-9;
+/// Largest admissible `planner.cycle_time_s` [s]: a day.
+pub const MAX_CYCLE_TIME_S: f64 = 86_400.0;
+/// Most points of the energy–cycle-time curve a job may ask for.
+pub const MAX_PARETO_POINTS: u32 = 50;

@@ -19,12 +19,12 @@ pub use document::{
     ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
 };
 pub use domain::{
-    BoxObstacle, InitialSolution, Job, PlannerKind, PlannerOptions, Stage1Cost, Task, Workspace,
-    collision_world,
+    BoxObstacle, InitialSolution, Job, Objective, PlannerKind, PlannerOptions, Stage1Cost, Task,
+    Workspace, collision_world,
 };
 pub use limits::{
-    GEOMETRY_TOLERANCE_M, MAX_CLEARANCE_M, MAX_ITERATIONS, MAX_OBSTACLES, MAX_TASKS,
-    MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT,
+    GEOMETRY_TOLERANCE_M, MAX_CLEARANCE_M, MAX_CYCLE_TIME_S, MAX_ITERATIONS, MAX_OBSTACLES,
+    MAX_PARETO_POINTS, MAX_TASKS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT,
 };
 pub use parts::MAX_APPROACH_DISTANCE_M;
 pub use validate::{JobError, JobLimits, default_robot};

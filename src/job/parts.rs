@@ -3,7 +3,10 @@
 
 use super::document::{ObstacleDoc, PlannerOptionsDoc, TaskDoc, WorkspaceDoc};
 use super::domain::{BoxObstacle, PlannerOptions, Task, Workspace};
-use super::limits::{MAX_CLEARANCE_M, MAX_ITERATIONS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT};
+use super::limits::{
+    MAX_CLEARANCE_M, MAX_CYCLE_TIME_S, MAX_ITERATIONS, MAX_PARETO_POINTS, MAX_TIME_BUDGET_S,
+    SAMPLES_PER_SEGMENT,
+};
 use crate::validation::{ValidationErrors, Validator};
 use nalgebra::{Vector2, Vector3};
 
@@ -142,6 +145,23 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
                 d.max_iterations
             ),
         );
+        if let Some(t) = d.cycle_time_s
+            && v.positive("cycle_time_s", t)
+        {
+            v.check(
+                t <= MAX_CYCLE_TIME_S,
+                "cycle_time_s",
+                format!("must be at most {MAX_CYCLE_TIME_S} s"),
+            );
+        }
+        v.check(
+            MAX_PARETO_POINTS >= d.pareto_points,
+            "pareto_points",
+            format!(
+                "must be at most {MAX_PARETO_POINTS} (is {})",
+                d.pareto_points
+            ),
+        );
         v.finish(PlannerOptions {
             kind: d.kind,
             seed: d.seed,
@@ -156,6 +176,9 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             max_iterations: d.max_iterations,
             speed_shaping: d.speed_shaping,
             stage1_cost: d.stage1_cost,
+            cycle_time_s: d.cycle_time_s,
+            objective: d.objective,
+            pareto_points: d.pareto_points,
         })
     }
 }

@@ -35,6 +35,13 @@ pub enum PlanError {
         kind: SegmentKind,
         reason: String,
     },
+    /// `planner.cycle_time_s` is shorter than the fastest plan the robot's limits allow on
+    /// the chosen paths.
+    #[error(
+        "planner.cycle_time_s = {cycle_time_s:.3} s is shorter than the fastest feasible plan \
+         on the chosen paths, {fastest_s:.3} s"
+    )]
+    CycleTime { cycle_time_s: f64, fastest_s: f64 },
     #[error("plan cancelled")]
     Cancelled,
 }
@@ -226,6 +233,7 @@ pub fn assemble_plan(
         segments: summaries,
         feasibility,
         optimization: None,
+        pareto: None,
         samples,
     })
 }

@@ -321,8 +321,28 @@ pub fn benchmark_segments(
     Ok(segments)
 }
 
-/// Plan `job` with the benchmark method and check the result.
+/// Plan `job` with the benchmark method and check the result: the thesis' fixed waypoints
+/// and rule durations (slowed where the robot's limits ask), the baseline optimized plans are
+/// compared with.
 pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
+    let world = job.collision_world();
+    let segments = benchmark_plan_segments(job, &world)?;
+    assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
+}
+
+/// The benchmark plan of a benchmark job: the thesis' plan ([`plan_benchmark`]) with the
+/// durations the job's objective and takt time ask for ([`super::retime`]), and its
+/// energy–cycle-time curve when the job asks for one.
+pub fn plan_benchmark_retimed(job: &Job) -> Result<Plan, PlanError> {
+    let world = job.collision_world();
+    let segments = super::retime(job, benchmark_plan_segments(job, &world)?)?;
+    let mut plan = assemble_plan(job, PlannerKind::Benchmark, &segments, &world)?;
+    plan.pareto = super::pareto_for(job, &segments, &plan, None)?;
+    Ok(plan)
+}
+
+/// The benchmark's segments, each stretched where it breaks a motion limit.
+fn benchmark_plan_segments(job: &Job, world: &CollisionWorld) -> Result<Vec<Segment>, PlanError> {
     let rules = BenchmarkRules {
         safe_distance_m: job
             .planner()
@@ -331,10 +351,9 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
         clearance_m: job.required_clearance_m() + super::TIGHTNESS_M,
         ..BenchmarkRules::default()
     };
-    let world = job.collision_world();
-    let mut segments = benchmark_segments(job, &rules, &world)?;
+    let mut segments = benchmark_segments(job, &rules, world)?;
     super::stretch_all(job, &mut segments)?;
-    assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
+    Ok(segments)
 }
 
 #[cfg(test)]

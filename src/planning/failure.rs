@@ -65,6 +65,9 @@ pub enum FailureKind {
     SegmentUnplannable,
     /// A plan was made but fails the feasibility pass.
     InfeasiblePlan,
+    /// The takt time is shorter than the fastest feasible plan (`amount`: that plan's
+    /// cycle time).
+    CycleTimeTooShort,
 }
 
 /// A failure with the task, the check and the amount where they are known.
@@ -127,6 +130,14 @@ impl PlanError {
                 check: None,
                 amount: None,
                 unit: None,
+            },
+            PlanError::CycleTime { fastest_s, .. } => PlanFailureReport {
+                kind: FailureKind::CycleTimeTooShort,
+                detail,
+                task: None,
+                check: Some("cycle_time".into()),
+                amount: Some(*fastest_s),
+                unit: Some("s".into()),
             },
             PlanError::Cancelled => return None,
         })

@@ -463,7 +463,8 @@ impl<'a> FeasibilityPass<'a> {
 
     /// The motion limits between the samples `first..=last` of segment `k`: certified for the
     /// kinematic limits of platform and arm moves ([`certify_rates`]); torques, and every
-    /// limit on task lines, checked at the middle of each sample interval.
+    /// limit on task lines, checked at the middle of each sample interval (and, for a speed
+    /// profile, at its knots and the middles between them).
     fn certify_limits_between(
         &mut self,
         samples: &[Sample],
@@ -505,6 +506,24 @@ impl<'a> FeasibilityPass<'a> {
             mid.qd = qd.fixed_rows::<6>(3).into_owned();
             mid.t_s = state.t_s + 0.5 * (t_b - t_a);
             self.check_motion_limits(i, &mid, &tau);
+        }
+        // A speed profile also at its knots and the middles between them.
+        let mut q_prev = samples[first].q;
+        for t in segment.time_law.knot_times() {
+            let i = (first + ((t / tf) * n).floor() as usize).min(last);
+            let Ok((q, qd, qdd)) = segment_state(self.model, &mut self.data, segment, t, &q_prev)
+            else {
+                continue;
+            };
+            q_prev = q.fixed_rows::<6>(3).into_owned();
+            let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
+            let mut state = samples[i];
+            state.segment = k;
+            state.platform_velocity = qd.fixed_rows::<3>(0).into_owned();
+            state.platform_acceleration = qdd.fixed_rows::<3>(0).into_owned();
+            state.qd = qd.fixed_rows::<6>(3).into_owned();
+            state.t_s = samples[first].t_s + t;
+            self.check_motion_limits(i, &state, &tau);
         }
     }
 

@@ -16,6 +16,7 @@ mod reach_map;
 mod route;
 mod stop_search;
 mod stops;
+mod takt;
 mod time_scaling;
 mod topp;
 
@@ -39,6 +40,10 @@ pub use stop_search::{NoStop, map_stops};
 pub use stops::{
     LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,
     choose_task_configuration, task_arm_segments,
+};
+pub use takt::{
+    Allocation, DurationLaws, ParetoCurve, ParetoPoint, allocate, apply, duration_laws,
+    fastest_cycle_s, pareto_curve, pareto_for, retime,
 };
 pub use time_scaling::{
     LIMIT_USE, ScalingError, min_time_scale, q_hints, scaled, stretch_all, stretch_to_limits,

@@ -75,18 +75,33 @@ pub struct RateBound {
     pub joint_velocity_rad_s: Vector6<f64>,
 }
 
-/// The rates of `segment` over `[t_a, t_b]` are at most these: `|q̇| ≤ |q'|·ṡ` and
-/// `|q̈| ≤ |q''|·ṡ² + |q'|·|s̈|` (chain rule (4.10)) with the Bernstein bounds of the path's
-/// derivatives and the time law's rate bounds. `None` for task lines, whose joint motion is
+/// The rates of `segment` over `[t_a, t_b]` are at most these: `q̇ = q'·ṡ` and
+/// `q̈ = q''·ṡ² + q'·s̈` (chain rule (4.10)) evaluated in interval arithmetic on the Bernstein
+/// ranges of the path's derivatives and the time law's ranges of ṡ and s̈. `None` for task lines, whose joint motion is
 /// no polynomial.
 pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
     let law = &segment.time_law;
     let (s_a, s_b) = (law.eval(t_a).0, law.eval(t_b).0);
-    let (sd, sdd) = law.rate_bounds(t_a, t_b);
+    let r = law.rate_ranges(t_a, t_b);
+    let sd = r.sd_max;
+    // Interval products: [lo, hi]·[a, b] and sums, per coordinate.
+    let mul = |lo: f64, hi: f64, a: f64, b: f64| {
+        let p = [lo * a, lo * b, hi * a, hi * b];
+        (
+            p.iter().cloned().fold(f64::INFINITY, f64::min),
+            p.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let accel = |(d1_lo, d1_hi): (f64, f64), (d2_lo, d2_hi): (f64, f64)| {
+        let (a_lo, a_hi) = mul(d2_lo, d2_hi, r.sd_min * r.sd_min, r.sd_max * r.sd_max);
+        let (b_lo, b_hi) = mul(d1_lo, d1_hi, r.sdd_min, r.sdd_max);
+        (a_lo + b_lo).abs().max((a_hi + b_hi).abs())
+    };
     match &segment.motion {
         SegmentMotion::Platform { path, .. } => {
-            let (d1, d2) = path.derivative_bounds_on(s_a, s_b);
-            let acc = d2 * (sd * sd) + d1 * sdd;
+            let ((l1, h1), (l2, h2)) = path.derivative_ranges_on(s_a, s_b);
+            let d1 = l1.abs().sup(&h1.abs());
+            let acc = Vector3::from_fn(|i, _| accel((l1[i], h1[i]), (l2[i], h2[i])));
             Some(RateBound {
                 platform_speed_m_s: d1.xy().norm() * sd,
                 platform_acceleration_m_s2: acc.xy().norm(),
@@ -107,6 +122,48 @@ pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
         }
         SegmentMotion::Line { .. } => None,
     }
+}
+
+/// The smallest uniform slow-down `k` (see [`super::scaled`]) after which [`rate_bound`] keeps
+/// every kinematic limit on each of the `n − 1` equal time intervals of the segment: rate
+/// bounds scale by `1/k`, acceleration bounds by `1/k²`. Below 1 where the limits leave room.
+pub fn kinematic_scale(limits: &MotionLimits, segment: &Segment, n: usize) -> f64 {
+    let tf = segment.time_law.duration_s();
+    let mut k = 0.0f64;
+    for i in 0..n.saturating_sub(1) {
+        let (t_a, t_b) = (
+            tf * i as f64 / (n - 1) as f64,
+            tf * (i + 1) as f64 / (n - 1) as f64,
+        );
+        k = k.max(interval_scale(limits, segment, t_a, t_b, 0));
+    }
+    k
+}
+
+/// [`kinematic_scale`] on one interval, halved (as [`certify_rates`] does) where its bound
+/// asks for a slow-down.
+fn interval_scale(limits: &MotionLimits, segment: &Segment, t_a: f64, t_b: f64, depth: u32) -> f64 {
+    let Some(b) = rate_bound(segment, t_a, t_b) else {
+        return 0.0;
+    };
+    let mut k = (b.platform_speed_m_s / limits.platform_speed_m_s)
+        .max(b.yaw_rate_rad_s / limits.platform_yaw_rate_rad_s)
+        .max((b.platform_acceleration_m_s2 / limits.platform_acceleration_m_s2).sqrt())
+        .max((b.yaw_acceleration_rad_s2 / limits.platform_yaw_acceleration_rad_s2).sqrt());
+    for j in 0..N_JOINTS {
+        k = k.max(b.joint_velocity_rad_s[j] / limits.joint_velocity_rad_s[j]);
+    }
+    if k > 1.0 && depth < MAX_RATE_REFINEMENTS {
+        let mid = 0.5 * (t_a + t_b);
+        return interval_scale(limits, segment, t_a, mid, depth + 1).max(interval_scale(
+            limits,
+            segment,
+            mid,
+            t_b,
+            depth + 1,
+        ));
+    }
+    k
 }
 
 /// Halvings of a sample interval before a bound above a limit counts as a violation.

@@ -41,6 +41,9 @@ pub struct Plan {
     /// the benchmark.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimization: Option<super::optimized::OptimizationReport>,
+    /// The energy–cycle-time curve, when the job asks for it (`planner.pareto_points`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<super::ParetoCurve>,
     pub samples: Vec<Sample>,
 }
 
@@ -114,6 +117,7 @@ impl Plan {
             segments,
             feasibility,
             optimization,
+            pareto,
             samples: _,
         } = self;
         Plan {
@@ -129,6 +133,7 @@ impl Plan {
             segments: segments.clone(),
             feasibility: feasibility.clone(),
             optimization: optimization.clone(),
+            pareto: pareto.clone(),
             samples: Vec::new(),
         }
     }

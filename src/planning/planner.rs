@@ -3,7 +3,7 @@
 
 use super::control::{PlanControl, Progress};
 use super::optimized::{ConvergenceHistory, plan_optimized};
-use super::{Plan, PlanError, plan_benchmark};
+use super::{Plan, PlanError};
 use crate::job::{Job, PlannerKind};
 
 /// A planned job.
@@ -58,7 +58,7 @@ pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError
     }
     match job.planner().kind() {
         PlannerKind::Benchmark => Ok(PlanResult {
-            plan: plan_benchmark(job)?,
+            plan: super::benchmark::plan_benchmark_retimed(job)?,
             history: ConvergenceHistory::default(),
             benchmark: None,
         }),
@@ -70,6 +70,7 @@ pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError
 mod tests {
     use super::*;
     use crate::optimize::{CancelReason, CancelToken};
+    use crate::planning::plan_benchmark;
     use crate::planning::{ProgressSink, Stage};
     use std::sync::Mutex;
 

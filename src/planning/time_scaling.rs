@@ -44,7 +44,8 @@ fn largest_rate(static_value: f64, dynamic: f64, lo: f64, hi: f64) -> f64 {
 
 /// The smallest factor `k` (any positive value: below 1 the segment runs faster) by which
 /// the segment's duration can be scaled so that at `2n − 1` instants uniform in time (its
-/// `n` samples and the middles between them) every motion limit of the robot and the tipping
+/// `n` samples and the middles between them), and at the knots of a speed profile and the
+/// middles between them, every motion limit of the robot and the tipping
 /// margin hold, each limit used to [`LIMIT_USE`].
 pub fn min_time_scale(
     job: &Job,
@@ -62,8 +63,10 @@ pub fn min_time_scale(
     // Largest admissible 1/k² and smallest k from the first-order (velocity) limits.
     let mut u_max = f64::INFINITY;
     let mut k_velocity = 0.0f64;
-    for j in 0..m {
-        let t = tf * j as f64 / (m - 1) as f64;
+    // The uniform instants, then (for a speed profile) its knots and the middles between
+    // them, where a profile that hurries through part of the path peaks.
+    let uniform = (0..m).map(|j| tf * j as f64 / (m - 1) as f64);
+    for t in uniform.chain(segment.time_law.knot_times()) {
         let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
         q_prev = q.fixed_rows::<6>(3).into_owned();
         let tau = *rnea(model, data, &q, &qd, &qdd);

@@ -300,9 +300,46 @@ pub fn time_optimal_law(
         let u = hi.max(lo).min((k_hi[i + 1] - xi) / (2.0 * ds));
         x[i + 1] = (xi + 2.0 * ds * u).clamp(0.0, k_hi[i + 1]);
     }
-    SpeedProfile::new(x)
+    let law = SpeedProfile::new(x)
         .map(TimeLaw::profile)
-        .ok_or(ToppError::NoProfile)
+        .ok_or(ToppError::NoProfile)?;
+    certified(job, data, segment, law, q_hint)
+}
+
+/// Rounds of [`certified`].
+const CERTIFY_ROUNDS: usize = 4;
+
+/// The law, slowed uniformly until the checks of the feasibility pass hold on it: the grid
+/// keeps the constraints only at its points, and the plan must keep them between its samples
+/// too. Torques and tipping are checked at the samples and the middles between them
+/// ([`super::min_time_scale`]), the kinematic limits by their certified bounds over each
+/// sample interval ([`super::motion_limits::kinematic_scale`]).
+fn certified(
+    job: &Job,
+    data: &mut RobotData,
+    segment: &Segment,
+    mut law: TimeLaw,
+    q_hint: &Vector6<f64>,
+) -> Result<TimeLaw, ToppError> {
+    let n = job.planner().samples_per_segment();
+    let limits = job.robot().limits;
+    for _ in 0..CERTIFY_ROUNDS {
+        let mut seg = *segment;
+        seg.time_law = law;
+        let k_dynamics =
+            super::min_time_scale(job, data, &seg, n, q_hint).map_err(|e| match e {
+                super::ScalingError::Line(e) => ToppError::Line(e),
+                _ => ToppError::StaticInfeasible,
+            })?;
+        let k = k_dynamics
+            .max(super::motion_limits::kinematic_scale(&limits, &seg, n))
+            .max(0.0);
+        if k <= 1.0 {
+            return Ok(law);
+        }
+        law = law.scaled(k * (1.0 + 1e-6));
+    }
+    Ok(law)
 }
 
 /// Every segment with its time-optimal law, in place (arm configurations before each from

@@ -19,4 +19,4 @@ pub use segment::{
     segment_state, walk_segment,
 };
 pub use task_line::{JointMotion, TaskLine, TaskLineError};
-pub use time_law::{PROFILE_INTERVALS, SpeedProfile, TimeLaw};
+pub use time_law::{PROFILE_INTERVALS, RateRanges, SpeedProfile, TimeLaw};

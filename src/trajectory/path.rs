@@ -98,18 +98,33 @@ impl<const N: usize> QuarticPath<N> {
         bernstein_range(&self.monomials(), s_a, s_b)
     }
 
-    /// Certified bounds of `|dq/ds|` and `|d²q/ds²|` per coordinate over `s ∈ [s_a, s_b]`
-    /// (Bernstein enclosures of the derivative polynomials, as [`Self::range_on`]).
-    pub fn derivative_bounds_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
+    /// Certified ranges `((lo, hi) of dq/ds, (lo, hi) of d²q/ds²)` per coordinate over
+    /// `s ∈ [s_a, s_b]` (Bernstein enclosures of the derivative polynomials, as
+    /// [`Self::range_on`]).
+    #[allow(clippy::type_complexity)]
+    pub fn derivative_ranges_on(
+        &self,
+        s_a: f64,
+        s_b: f64,
+    ) -> (
+        (SVector<f64, N>, SVector<f64, N>),
+        (SVector<f64, N>, SVector<f64, N>),
+    ) {
         let c = self.monomials();
         let zero = SVector::<f64, N>::zeros();
         let d1 = [c[1], c[2] * 2.0, c[3] * 3.0, c[4] * 4.0, c[5] * 5.0, zero];
         let d2 = [c[2] * 2.0, c[3] * 6.0, c[4] * 12.0, c[5] * 20.0, zero, zero];
-        let abs_max = |(lo, hi): (SVector<f64, N>, SVector<f64, N>)| lo.abs().sup(&hi.abs());
         (
-            abs_max(bernstein_range(&d1, s_a, s_b)),
-            abs_max(bernstein_range(&d2, s_a, s_b)),
+            bernstein_range(&d1, s_a, s_b),
+            bernstein_range(&d2, s_a, s_b),
         )
+    }
+
+    /// Certified bounds of `|dq/ds|` and `|d²q/ds²|` per coordinate over `s ∈ [s_a, s_b]`.
+    pub fn derivative_bounds_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
+        let (r1, r2) = self.derivative_ranges_on(s_a, s_b);
+        let abs_max = |(lo, hi): (SVector<f64, N>, SVector<f64, N>)| lo.abs().sup(&hi.abs());
+        (abs_max(r1), abs_max(r2))
     }
 
     /// Position, velocity and acceleration in time for `s(t)` with `ṡ`, `s̈` (chain rule (4.10)).

@@ -7,6 +7,15 @@ pub const PROFILE_INTERVALS: usize = 100;
 /// constant path acceleration `u_i = (x_{i+1} − x_i) / (2 Δs)` on each interval — the form
 /// time-optimal path parametrisation produces (TOPP-RA). Interval `i` lasts
 /// `2 Δs / (√x_i + √x_{i+1})`.
+/// Ranges of the path speed ṡ and acceleration s̈ over a time interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateRanges {
+    pub sd_min: f64,
+    pub sd_max: f64,
+    pub sdd_min: f64,
+    pub sdd_max: f64,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedProfile {
     x: [f64; PROFILE_INTERVALS + 1],
@@ -62,19 +71,30 @@ impl SpeedProfile {
         ((s).min(1.0), (sd0 + u * tau).max(0.0), u)
     }
 
-    fn rate_bounds(&self, t_a: f64, t_b: f64) -> (f64, f64) {
+    fn rate_ranges(&self, t_a: f64, t_b: f64) -> RateRanges {
         let (ia, _, _) = self.interval(t_a);
         let (ib, _, _) = self.interval(t_b);
-        let (_, sd_a, u_a) = self.eval(t_a);
+        let (_, sd_a, _) = self.eval(t_a);
         let (_, sd_b, _) = self.eval(t_b);
-        let mut sd = sd_a.max(sd_b);
-        let mut u = u_a.abs();
+        let mut r = RateRanges {
+            sd_min: sd_a.min(sd_b),
+            sd_max: sd_a.max(sd_b),
+            sdd_min: f64::INFINITY,
+            sdd_max: f64::NEG_INFINITY,
+        };
         let ds = 1.0 / PROFILE_INTERVALS as f64;
+        // ṡ is linear within an interval: its extremes are at t_a, t_b or the knots between.
         for i in ia..=ib.min(PROFILE_INTERVALS - 1) {
-            sd = sd.max(self.x[i + 1].max(0.0).sqrt());
-            u = u.max(((self.x[i + 1] - self.x[i]) / (2.0 * ds)).abs());
+            if i > ia {
+                let knot = self.x[i].max(0.0).sqrt();
+                r.sd_min = r.sd_min.min(knot);
+                r.sd_max = r.sd_max.max(knot);
+            }
+            let u = (self.x[i + 1] - self.x[i]) / (2.0 * ds);
+            r.sdd_min = r.sdd_min.min(u);
+            r.sdd_max = r.sdd_max.max(u);
         }
-        (sd, u)
+        r
     }
 }
 
@@ -158,17 +178,40 @@ impl TimeLaw {
         }
     }
 
-    /// Bounds `(max ṡ, max |s̈|)` over `[t_a, t_b]`: for the quadratic law ṡ is linear in t
-    /// and s̈ constant; a profile's ṡ is piecewise linear and its s̈ piecewise constant.
-    pub fn rate_bounds(&self, t_a: f64, t_b: f64) -> (f64, f64) {
+    /// The ranges of ṡ and s̈ over `[t_a, t_b]`: for the quadratic law ṡ is linear in t and
+    /// s̈ constant; a profile's ṡ is piecewise linear and its s̈ piecewise constant.
+    pub fn rate_ranges(&self, t_a: f64, t_b: f64) -> RateRanges {
         match &self.law {
             Law::Quadratic { .. } => {
                 let (_, sd_a, sdd) = self.eval(t_a);
                 let (_, sd_b, _) = self.eval(t_b);
-                (sd_a.abs().max(sd_b.abs()), sdd.abs())
+                RateRanges {
+                    sd_min: sd_a.min(sd_b),
+                    sd_max: sd_a.max(sd_b),
+                    sdd_min: sdd,
+                    sdd_max: sdd,
+                }
             }
-            Law::Profile(p) => p.rate_bounds(t_a, t_b),
+            Law::Profile(p) => p.rate_ranges(t_a, t_b),
         }
+    }
+
+    /// For a [`SpeedProfile`], the time of each knot and of the middle of each interval;
+    /// nothing for the quadratic law.
+    pub fn knot_times(&self) -> impl Iterator<Item = f64> + '_ {
+        let t: &[f64] = match &self.law {
+            Law::Profile(p) => &p.t,
+            Law::Quadratic { .. } => &[],
+        };
+        t.windows(2)
+            .flat_map(|w| [w[0], 0.5 * (w[0] + w[1])])
+            .chain(t.last().copied())
+    }
+
+    /// Bounds `(max ṡ, max |s̈|)` over `[t_a, t_b]`.
+    pub fn rate_bounds(&self, t_a: f64, t_b: f64) -> (f64, f64) {
+        let r = self.rate_ranges(t_a, t_b);
+        (r.sd_max, r.sdd_min.abs().max(r.sdd_max.abs()))
     }
 
     /// `(s, ṡ, s̈)` at time `t_s` ∈ [0, tf].

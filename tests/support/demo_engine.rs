@@ -188,6 +188,7 @@ pub fn record_of(table: &TrajectoryTable, seed: u64) -> PlanRecord {
             required_clearance_m: 0.0,
         },
         optimization: None,
+        pareto: None,
         samples: table.to_samples(job.robot()),
     };
     let benchmark = Plan {
