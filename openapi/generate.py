@@ -49,7 +49,7 @@ links = obj({k: {"type": "string"} for k in ["self", "events", "cancel", "plan",
                                              "top_view_svg", "energy_svg", "convergence_svg", "vda5050"]})
 failure = {"type": "object", "required": ["type", "detail"], "properties": {
     "type": {"enum": ["no-feasible-stop", "task-unplannable", "segment-unplannable", "infeasible-plan",
-                      "time-budget-exceeded", "abandoned", "internal-error"],
+                      "time-budget-exceeded", "abandoned", "internal-error", "cycle-time-too-short"],
              "description": "What kind of failure: no platform stop serves a task; another reason a task or a "
                             "segment cannot be planned; a plan that fails the feasibility pass; the time budget; "
                             "attempts that did not finish; an error inside the service"},
@@ -131,12 +131,18 @@ paths = {
                     **NOT_MODIFIED, **problems(400, 404, 406, 409)}}},
   "/v1/jobs/{id}/history": {"get": {"summary": "Convergence histories per stage and segment", "operationId": "getHistory", "parameters": [ID, *COND],
       "responses": download("Convergence histories", ref("History"))}},
+  "/v1/jobs/{id}/pareto": {"get": {"summary": "The energy–cycle-time curve stored with the plan", "operationId": "getPareto",
+      "description": "For takt times from the fastest cycle the plan's paths allow upwards, the least energy found, with the plan's own "
+                     "point and the benchmark's. Only for jobs whose document asks for it (planner.pareto_points > 0); others answer 404.",
+      "parameters": [ID, *COND],
+      "responses": download("The curve", ref("ParetoCurve"))}},
   "/v1/jobs/{id}/plots/{name}": {"get": {"summary": "An SVG plot of a succeeded job, rendered when it was planned", "operationId": "getPlot",
       "description": "top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. "
                      "energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). "
-                     "convergence.svg: optimizer jobs only (a benchmark job answers 404). A plot that could not be drawn answers 404 "
+                     "convergence.svg: optimizer jobs only (a benchmark job answers 404). pareto.svg: the energy–cycle-time curve, for jobs "
+                     "that ask for it (planner.pareto_points). A plot that could not be drawn answers 404 "
                      "with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.",
-      "parameters": [ID, {"name": "name", "in": "path", "required": True, "schema": {"enum": ["top-view.svg", "energy.svg", "convergence.svg"]}}, *COND],
+      "parameters": [ID, {"name": "name", "in": "path", "required": True, "schema": {"enum": ["top-view.svg", "energy.svg", "convergence.svg", "pareto.svg"]}}, *COND],
       "responses": {"200": {"description": "The plot", "headers": ETAG, "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
                     **NOT_MODIFIED, **problems(400, 404, 409)}}},
   "/v1/jobs/{id}/vda5050": {"get": {"summary": "The plan as a VDA 5050 2.0.0 order", "operationId": "getVda5050Order",
@@ -191,6 +197,14 @@ doc = {"openapi": "3.1.0",
     "JobDocument": {"type": "object", "description": "The job document of the planner (tasks, robot, planner options, seed); validated by the engine, unknown fields rejected"},
     "Job": job, "JobLinks": links, "JobFailure": failure, "Progress": progress,
     "JobList": obj({"jobs": arr(ref("Job")), "next_cursor": nullable({"type": "string"})}),
+    "ParetoCurve": obj({
+        "points": arr(obj({"cycle_time_s": {**num, "description": "Takt time allowed [s]"},
+                           "duration_s": {**num, "description": "Duration of the plan found for it [s]"},
+                           "energy_j": {**num, "description": "Its energy [J]"}})),
+        "fastest_cycle_s": {**num, "description": "Fastest cycle the robot's limits allow on the plan's paths [s]"},
+        "plan_duration_s": num, "plan_energy_j": num,
+        "benchmark_duration_s": num, "benchmark_energy_j": num},
+        required=["points", "fastest_cycle_s", "plan_duration_s", "plan_energy_j"]),
     "Plan": {"type": "object", "description": "Stops, segments, energies (arm, platform, total, per segment, vs benchmark, saving), seed, solver version, feasibility report"},
     "History": {"type": ["object", "array"], "description": "Convergence histories per stage and segment"},
     "TrajectoryTable": obj({"joint_names": arr({"type": "string"}, 6), "samples": arr(ref("TrajectorySample"))}),

@@ -152,3 +152,47 @@ async fn a_task_that_no_stop_can_serve_fails_with_the_task_the_check_and_the_amo
     assert!(detail.starts_with("tasks[0]: "), "{detail}");
     assert_eq!(end["failure_reason"], format!("infeasible: {detail}"));
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_asking_for_the_energy_cycle_time_curve_serves_it_as_json_and_svg() {
+    let app = spawn_planner_app(|_| {}).await;
+    let mut doc = case(1, None);
+    doc["planner"]["pareto_points"] = 5.into();
+    let id = app.submit_ok(&doc).await;
+    let end = app.wait_for_end(&id, Duration::from_secs(120)).await;
+    assert_eq!(end["state"], "succeeded", "{end}");
+    let curve = app.get_json(&format!("/v1/jobs/{id}/pareto")).await;
+    let points = curve["points"].as_array().unwrap();
+    assert_eq!(points.len(), 5);
+    let energies: Vec<f64> = points
+        .iter()
+        .map(|p| p["energy_j"].as_f64().unwrap())
+        .collect();
+    assert!(energies.windows(2).all(|w| w[1] <= w[0]), "{energies:?}");
+    let plan = app.get_json(&format!("/v1/jobs/{id}/plan")).await;
+    assert_eq!(curve["plan_energy_j"], plan["pareto"]["plan_energy_j"]);
+    let svg = app
+        .get_text(&format!("/v1/jobs/{id}/plots/pareto.svg"))
+        .await;
+    assert!(svg.contains("<svg") && svg.contains("cycle time"), "{svg}");
+    // A job that did not ask has neither.
+    let plain = app.submit_ok(&case(1, None)).await;
+    app.wait_for_end(&plain, Duration::from_secs(120)).await;
+    for path in ["pareto", "plots/pareto.svg"] {
+        let r = app
+            .client
+            .get(app.url(&format!("/v1/jobs/{plain}/{path}")))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 404, "{path}");
+        let body: Value = r.json().await.unwrap();
+        assert!(
+            body["detail"]
+                .as_str()
+                .unwrap()
+                .contains("planner.pareto_points"),
+            "{body}"
+        );
+    }
+}

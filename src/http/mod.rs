@@ -69,6 +69,7 @@ fn routes() -> Routes {
         .add("GET", "/v1/jobs/{id}/plan", results::plan)
         .add("GET", "/v1/jobs/{id}/trajectory", results::trajectory)
         .add("GET", "/v1/jobs/{id}/history", results::history)
+        .add("GET", "/v1/jobs/{id}/pareto", results::pareto)
         .add("GET", "/v1/jobs/{id}/plots/{name}", plots::plot)
         .add("GET", "/v1/jobs/{id}/vda5050", vda5050::order)
         .add("GET", "/v1/metrics/energy", ops::energy)

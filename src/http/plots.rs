@@ -1,5 +1,5 @@
 //! `GET /v1/jobs/{id}/plots/{name}`: the SVG plots of a succeeded job (`top-view.svg`,
-//! `energy.svg`, `convergence.svg`; see [`crate::render::plots`]), rendered from its plan
+//! `energy.svg`, `convergence.svg`, `pareto.svg`; see [`crate::render::plots`]), rendered from its plan
 //! record, with a strong ETag, `If-None-Match` → 304 and gzip, like the other downloads.
 
 use super::AppState;
@@ -9,7 +9,9 @@ use super::resource::parse_id;
 use super::results::require_succeeded;
 use crate::auth::Caller;
 use crate::plots::PlotError;
-use crate::render::plots::{CONVERGENCE_SVG, PLOTS, SVG_MEDIA_TYPE, has_plot, plot as draw};
+use crate::render::plots::{
+    CONVERGENCE_SVG, PARETO_SVG, PLOTS, SVG_MEDIA_TYPE, has_plot, plot as draw,
+};
 use crate::store::JobId;
 use axum::extract::{Path, State};
 use axum::http::HeaderMap;
@@ -36,7 +38,12 @@ pub async fn plot(
     let id = record.id;
     let plan = state.downloads.record(&state.store, id).await?;
     if !has_plot(&plan, plot_name) {
-        return Err(ApiError::NotFound(if plot_name == CONVERGENCE_SVG {
+        return Err(ApiError::NotFound(if plot_name == PARETO_SVG {
+            format!(
+                "job {id} has no energy–cycle-time curve: its document did not ask for one \
+                 (planner.pareto_points)"
+            )
+        } else if plot_name == CONVERGENCE_SVG {
             format!(
                 "job {id} was planned by the benchmark planner: no optimization ran, so it has \
                  no convergence plot"

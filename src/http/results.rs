@@ -1,5 +1,5 @@
-//! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout) and
-//! `/history`, each rendered from the job's plan record, with ETag/304 and gzip (plots and
+//! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout),
+//! `/history` and `/pareto`, each rendered from the job's plan record, with ETag/304 and gzip (plots and
 //! the VDA 5050 order: [`super::plots`], [`super::vda5050`]).
 
 use super::AppState;
@@ -53,6 +53,35 @@ pub async fn plan(
         .rendered(&state.store, id, "plan.json", "application/json", |r| {
             Ok(plan_json(r))
         })
+        .await?;
+    Ok(prepared.respond(&headers))
+}
+
+/// `GET /v1/jobs/{id}/pareto`: the energy–cycle-time curve stored with the plan; 404 when
+/// the job did not ask for one (`planner.pareto_points`).
+pub async fn pareto(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let id = require_succeeded(&state, &caller, &id).await?.id;
+    let prepared = state
+        .downloads
+        .rendered(
+            &state.store,
+            id,
+            "pareto.json",
+            "application/json",
+            move |r| match &r.result.plan.pareto {
+                Some(curve) => serde_json::to_vec(curve)
+                    .map_err(|e| ApiError::Internal(format!("the curve of job {id}: {e}"))),
+                None => Err(ApiError::NotFound(format!(
+                    "job {id} has no energy–cycle-time curve: its document did not ask for one \
+                     (planner.pareto_points)"
+                ))),
+            },
+        )
         .await?;
     Ok(prepared.respond(&headers))
 }

@@ -65,8 +65,18 @@ pub fn min_time_scale(
     let mut k_velocity = 0.0f64;
     // The uniform instants, then (for a speed profile) its knots and the middles between
     // them, where a profile that hurries through part of the path peaks.
-    let uniform = (0..m).map(|j| tf * j as f64 / (m - 1) as f64);
-    for t in uniform.chain(segment.time_law.knot_times()) {
+    // Each pass runs forward in time from the configuration before the segment, so that a
+    // task line keeps its IK branch.
+    let uniform = (0..m).map(|j| (j == 0, tf * j as f64 / (m - 1) as f64));
+    let knots = segment
+        .time_law
+        .knot_times()
+        .enumerate()
+        .map(|(j, t)| (j == 0, t));
+    for (restart, t) in uniform.chain(knots) {
+        if restart {
+            q_prev = *q_hint;
+        }
         let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
         q_prev = q.fixed_rows::<6>(3).into_owned();
         let tau = *rnea(model, data, &q, &qd, &qdd);

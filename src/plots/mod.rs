@@ -6,7 +6,8 @@
 //! - [`energy_over_time`]: cumulative energy of the arm, the platform and both, for one or
 //!   more plans (Figures 5.5–5.6);
 //! - [`convergence`]: the optimizer's convergence per stage and per segment (Figures 5.3,
-//!   5.9).
+//!   5.9);
+//! - [`pareto`]: the energy–cycle-time curve with the plan's and the benchmark's points.
 //!
 //! Every function skips non-finite points, renders "no data" for empty input, and is
 //! deterministic: the same input gives the same bytes. Text is written as SVG `<text>`
@@ -16,12 +17,14 @@
 mod convergence;
 mod energy;
 mod legend;
+mod pareto;
 mod scene;
 mod style;
 mod top_view;
 
 pub use convergence::convergence;
 pub use energy::{EnergyCurve, cumulative_energy, energy_over_time};
+pub use pareto::pareto;
 pub use scene::world_xy_m;
 pub use top_view::top_view;
 

@@ -4,14 +4,16 @@
 //! - [`ENERGY_SVG`]: cumulative energy over time, arm vs platform; an optimizer plan is drawn
 //!   next to the benchmark plan it is compared with (Figures 5.5–5.6), a benchmark plan alone;
 //! - [`CONVERGENCE_SVG`]: optimizer plans only (Figures 5.3, 5.9) — the benchmark planner
-//!   runs no optimization.
+//!   runs no optimization;
+//! - [`PARETO_SVG`]: the energy–cycle-time curve, for jobs that ask for it
+//!   (`planner.pareto_points`).
 //!
 //! A plot that cannot be drawn is an error of that plot alone: the plan and trajectory, which
 //! the robot needs, are served regardless.
 
 use super::record::PlanRecord;
 use crate::job::PlannerKind;
-use crate::plots::{PlotError, convergence, energy_over_time, top_view};
+use crate::plots::{PlotError, convergence, energy_over_time, pareto, top_view};
 
 /// Top view of the workspace, stops and paths.
 pub const TOP_VIEW_SVG: &str = "top-view.svg";
@@ -19,8 +21,10 @@ pub const TOP_VIEW_SVG: &str = "top-view.svg";
 pub const ENERGY_SVG: &str = "energy.svg";
 /// Optimizer convergence per stage and segment.
 pub const CONVERGENCE_SVG: &str = "convergence.svg";
+/// Energy against cycle time (jobs with `planner.pareto_points`).
+pub const PARETO_SVG: &str = "pareto.svg";
 /// Every plot a job may have, in the order the dashboard shows them.
-pub const PLOTS: [&str; 3] = [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG];
+pub const PLOTS: [&str; 4] = [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG, PARETO_SVG];
 /// Media type of the plots.
 pub const SVG_MEDIA_TYPE: &str = "image/svg+xml";
 
@@ -29,6 +33,7 @@ pub fn has_plot(record: &PlanRecord, name: &str) -> bool {
     match name {
         TOP_VIEW_SVG | ENERGY_SVG => true,
         CONVERGENCE_SVG => record.result.plan.planner == PlannerKind::Optimized,
+        PARETO_SVG => record.result.plan.pareto.is_some(),
         _ => false,
     }
 }
@@ -47,6 +52,10 @@ pub fn plot(record: &PlanRecord, name: &str) -> Option<Result<String, PlotError>
             }
             (PlannerKind::Optimized, None) => energy_over_time(&[("optimized", &result.plan)]),
             (PlannerKind::Benchmark, _) => energy_over_time(&[("benchmark", &result.plan)]),
+        },
+        PARETO_SVG => match &result.plan.pareto {
+            Some(curve) => pareto(curve),
+            None => return None,
         },
         _ => convergence(&result.history),
     })

@@ -378,46 +378,43 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     let mut templates = initial_segments(job, &world, &decoded, &routed)?;
     super::stretch_all(job, &mut templates)?;
     let time_objective = job.planner().objective() == crate::job::Objective::Time;
-    // The durations the objective and the takt time ask for, on the stage-1 shapes.
-    templates = super::retime(job, templates)?;
-    let (segments, reports, histories) = if time_objective {
-        // The fastest plan: the time-optimal law on every stage-1 path, nothing to reshape.
-        (templates.clone(), Vec::new(), Vec::new())
-    } else {
-        let hints = super::q_hints(job, &templates)?;
-        let input = Stage2Input {
-            world: &world,
-            templates: &templates,
-            hints: &hints,
-            budget: budget.saturating_sub(started.elapsed()),
-        };
-        let outcomes = run_stage2(job, &input, control)?;
-        let n = outcomes.len();
-        let (mut segments, mut reports, mut histories) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for ((s, r, h), template) in outcomes.into_iter().zip(&templates) {
-            // A time-optimal template (a takt below what its shape allows) stays as it is
-            // where stage 2 found no admissible shape within its duration.
-            let keep_template = template.time_law.is_profile() && !r.feasible;
-            segments.push(if keep_template { *template } else { s });
-            reports.push(r);
-            histories.push(h);
-        }
-        if control.is_cancelled() {
-            return Err(PlanError::Cancelled);
-        }
-        super::stretch_all(job, &mut segments)?;
-        // The durations once more on the optimized shapes: never worse than stage 2's own
-        // (they are the allocation's starting point), and back within the takt time where
-        // stretching to the limits lengthened a segment.
-        if job.planner().cycle_time_s().is_some() {
-            segments = super::retime(job, segments)?;
-        }
-        (segments, reports, histories)
+    // A takt time: durations allocated on the stage-1 shapes, stage 2 shapes within them.
+    if !time_objective {
+        templates = super::retime(job, templates)?;
+    }
+    let hints = super::q_hints(job, &templates)?;
+    let input = Stage2Input {
+        world: &world,
+        templates: &templates,
+        hints: &hints,
+        budget: budget.saturating_sub(started.elapsed()),
     };
+    let outcomes = run_stage2(job, &input, control)?;
+    let n = outcomes.len();
+    let (mut segments, mut reports, mut histories) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for ((s, r, h), template) in outcomes.into_iter().zip(&templates) {
+        // A time-optimal template (a takt below what its shape allows) stays as it is where
+        // stage 2 found no admissible shape within its duration.
+        let keep_template = template.time_law.is_profile() && !r.feasible;
+        segments.push(if keep_template { *template } else { s });
+        reports.push(r);
+        histories.push(h);
+    }
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
+    }
+    super::stretch_all(job, &mut segments)?;
+    // The durations on the optimized shapes: the time-optimal law of every shape for the
+    // fastest plan; for a takt time once more by marginal energy (never worse than stage 2's
+    // own durations, the allocation's starting point, and back within the takt where
+    // stretching to the limits lengthened a segment).
+    if time_objective || job.planner().cycle_time_s().is_some() {
+        segments = super::retime(job, segments)?;
+    }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
     let benchmark = feasible_benchmark(job);
     plan.pareto = super::pareto_for(job, &segments, &plan, benchmark.as_ref().ok())?;
