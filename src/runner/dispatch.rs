@@ -4,7 +4,7 @@
 //! running jobs finish for a drain period, then cancels them for re-queueing.
 
 use crate::optimize::CancelReason;
-use crate::runner::worker::{JobOutcome, Worker};
+use crate::runner::worker::{BACKOFF_MIN, JobOutcome, Worker, next_backoff};
 use crate::store::Lease;
 use std::sync::Arc;
 use std::time::Duration;
@@ -30,19 +30,31 @@ impl Dispatcher {
         for _ in 0..concurrency {
             let (worker, wake, mut stop) = (worker.clone(), wake.clone(), stop.subscribe());
             tasks.spawn(async move {
+                // A claim or write that cannot commit is retried after a wait that doubles
+                // up to BACKOFF_MAX, not at once.
+                let mut backoff = BACKOFF_MIN;
                 while !*stop.borrow() {
                     match worker.process_next_job().await {
                         Ok(JobOutcome::Idle) => {
+                            backoff = BACKOFF_MIN;
                             tokio::select! {
                                 _ = wake.notified() => {}
                                 _ = tokio::time::sleep(IDLE_POLL) => {}
                                 _ = stop.changed() => {}
                             }
                         }
-                        Ok(_) => {}
+                        Ok(_) => backoff = BACKOFF_MIN,
                         Err(e) => {
-                            tracing::error!(error = %e, "worker could not process a job");
-                            tokio::time::sleep(IDLE_POLL).await;
+                            if let Some(kind) = e.unavailable() {
+                                worker.store.health().failed(kind);
+                            }
+                            tracing::error!(error = %e, retry_in_s = backoff.as_secs_f64(),
+                                "worker could not process a job");
+                            tokio::select! {
+                                _ = tokio::time::sleep(backoff) => {}
+                                _ = stop.changed() => {}
+                            }
+                            backoff = next_backoff(backoff);
                         }
                     }
                 }
@@ -62,7 +74,12 @@ impl Dispatcher {
                         Ok((requeued, failed)) => {
                             tracing::warn!(requeued, failed, "recovered jobs with expired leases")
                         }
-                        Err(e) => tracing::error!(error = %e, "lease reaper failed"),
+                        Err(e) => {
+                            if let Some(kind) = e.unavailable() {
+                                worker.store.health().failed(kind);
+                            }
+                            tracing::error!(error = %e, "lease reaper failed")
+                        }
                     }
                 }
             });

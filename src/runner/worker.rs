@@ -45,6 +45,44 @@ pub enum JobOutcome {
 
 /// What the planning thread hands back: the plan record encoded for storage (or why it could
 /// not be encoded), or why planning failed.
+/// How long the outcome of a job is retried while the storage is unavailable: an outcome
+/// computed during a short outage is stored once the storage is back; after a longer one
+/// the lease has expired and the job runs again.
+const OUTCOME_RETRY_FOR: Duration = Duration::from_secs(60);
+/// First and longest wait between two tries of a write that found the storage unavailable.
+pub const BACKOFF_MIN: Duration = Duration::from_millis(250);
+pub const BACKOFF_MAX: Duration = Duration::from_secs(8);
+
+/// The next wait of a capped exponential backoff.
+pub fn next_backoff(wait: Duration) -> Duration {
+    (wait * 2).min(BACKOFF_MAX)
+}
+
+/// `write` until it succeeds, fails for another reason than unavailable storage, or
+/// [`OUTCOME_RETRY_FOR`] has passed, waiting with capped exponential backoff in between.
+async fn while_unavailable<T, F, Fut>(store: &Store, mut write: F) -> Result<T, StoreError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, StoreError>>,
+{
+    let started = Instant::now();
+    let mut wait = BACKOFF_MIN;
+    loop {
+        match write().await {
+            Err(e) if started.elapsed() < OUTCOME_RETRY_FOR => match e.unavailable() {
+                Some(kind) => {
+                    store.health().failed(kind);
+                    tracing::warn!(error = %e, retry_in_s = wait.as_secs_f64(), "outcome not stored");
+                    tokio::time::sleep(wait).await;
+                    wait = next_backoff(wait);
+                }
+                None => return Err(e),
+            },
+            other => return other,
+        }
+    }
+}
+
 /// Type of the failure object of a job that failed for a reason inside the service.
 const INTERNAL: &str = "internal-error";
 
@@ -81,6 +119,7 @@ impl Worker {
         else {
             return Ok(JobOutcome::Idle);
         };
+        self.store.health().recovered();
         let id = claim.id;
         let lease = Lease {
             id,
@@ -162,10 +201,12 @@ impl Worker {
         }
         let (kind, failure) = match result {
             Ok(Ok(Ok(Ok(stored)))) => {
-                match self
-                    .store
-                    .complete(lease, &stored, elapsed_s, progress)
-                    .await
+                let store = &self.store;
+                let stored = &stored;
+                match while_unavailable(store, || {
+                    store.complete(lease, stored, elapsed_s, progress)
+                })
+                .await
                 {
                     Ok(true) => return Ok(JobOutcome::Succeeded(id)),
                     Ok(false) => return Ok(JobOutcome::Lost(id)),
@@ -256,10 +297,11 @@ impl Worker {
         failure: &serde_json::Value,
         progress: Option<&Progress>,
     ) -> Result<JobOutcome, StoreError> {
-        let owned = self
-            .store
-            .finish_unsuccessful(lease, JobState::Failed, text, Some(failure), progress)
-            .await?;
+        let store = &self.store;
+        let owned = while_unavailable(store, || {
+            store.finish_unsuccessful(lease, JobState::Failed, text, Some(failure), progress)
+        })
+        .await?;
         Ok(if owned {
             JobOutcome::Failed(id, text.to_string())
         } else {

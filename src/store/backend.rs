@@ -5,7 +5,7 @@
 //! transaction the backend's way (`BEGIN IMMEDIATE` on SQLite).
 
 use super::group_commit::GroupCommit;
-use super::{BUSY_TIMEOUT, StoreError, StoreResult};
+use super::{ACQUIRE_TIMEOUT, BUSY_TIMEOUT, StoreError, StoreResult};
 
 /// WAL pages after which a commit checkpoints (SQLite's default is 1000, 4 MB). The commit
 /// that crosses the mark copies the WAL into the database file and syncs it while holding the
@@ -20,7 +20,6 @@ use sqlx::sqlite::{
 };
 use std::future::Future;
 use std::str::FromStr;
-use std::time::Duration;
 
 /// The SQL dialect of a backend, for the few statements that differ.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -124,7 +123,7 @@ impl Backend {
             let pool = PgPoolOptions::new()
                 .max_connections(connections.max(1) + 2)
                 .min_connections(1)
-                .acquire_timeout(Duration::from_secs(30))
+                .acquire_timeout(ACQUIRE_TIMEOUT)
                 .connect_with(options)
                 .await?;
             // The migrator holds an advisory lock: replicas starting together migrate once.
@@ -146,13 +145,13 @@ impl Backend {
         let writer = SqlitePoolOptions::new()
             .max_connections(1)
             .min_connections(1)
-            .acquire_timeout(Duration::from_secs(30))
+            .acquire_timeout(ACQUIRE_TIMEOUT)
             .connect_with(options.clone())
             .await?;
         sqlx::migrate!("./migrations/sqlite").run(&writer).await?;
         let readers = SqlitePoolOptions::new()
             .max_connections(connections.max(1))
-            .acquire_timeout(Duration::from_secs(30))
+            .acquire_timeout(ACQUIRE_TIMEOUT)
             .connect_with(options.read_only(true))
             .await?;
         let group = GroupCommit::start(writer.clone());

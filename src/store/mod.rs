@@ -19,6 +19,7 @@ mod backend;
 #[macro_use]
 mod jobs;
 mod group_commit;
+mod health;
 mod id;
 mod legacy;
 mod metrics;
@@ -29,6 +30,7 @@ mod results;
 mod test_db;
 
 pub use backend::Dialect;
+pub use health::{ACQUIRE_TIMEOUT, RETRY_AFTER_S, StorageHealth, Unavailable};
 pub use id::{BadJobId, JobId};
 pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};
 pub use metrics::{EnergyAggregate, EnergyWindow};
@@ -62,6 +64,7 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Clone, Debug)]
 pub struct Store {
     backend: Backend,
+    health: std::sync::Arc<StorageHealth>,
 }
 
 /// How long a connection waits for the write lock before SQLITE_BUSY.
@@ -75,7 +78,9 @@ impl Store {
     pub async fn open(url: &str, connections: u32) -> StoreResult<Self> {
         let store = Self {
             backend: Backend::open(url, connections).await?,
+            health: Default::default(),
         };
+        ::metrics::gauge!("mmplan_storage_available").set(1.0);
         let (converted, failed) = store.convert_old_results().await?;
         if converted + failed > 0 {
             tracing::warn!(

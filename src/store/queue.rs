@@ -69,8 +69,13 @@ impl Store {
                 .bind(owner)
                 .bind(&expires)
                 .bind(&now)
-                .fetch_optional(db)
+                // Every row is read so that the statement runs to its end, where an
+                // autocommit write commits: a commit that fails (a full disk) is an error
+                // here, not a claim that was never stored.
+                .fetch_all(db)
                 .await?
+                .into_iter()
+                .next()
         });
         let Some((id, attempts, document, seed, planner)) = row else {
             return Ok(None);
@@ -116,8 +121,11 @@ impl Store {
             .bind(lease.id.to_string())
             .bind(i64::from(lease.attempt))
             .bind(lease.owner)
-            .fetch_optional(db)
+            // Run to the end, where the autocommit write commits (see `claim_next`).
+            .fetch_all(db)
             .await?
+            .into_iter()
+            .next()
         });
         Ok(match flag {
             Some(cancel_requested) => HeartbeatOutcome::Owned { cancel_requested },
