@@ -6,6 +6,7 @@ use std::fmt;
 
 /// One broken rule of one field.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct FieldError {
     /// Path of the field in the document, e.g. `robot.platform.mass_kg`.
     pub field: String,

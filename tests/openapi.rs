@@ -1,5 +1,7 @@
-//! `openapi/openapi.json` lists exactly the router's routes, and live responses (status,
-//! media type, body) match what it documents.
+//! `openapi/openapi.json` is the document generated from the types (`MMPLAN_WRITE_OPENAPI=1
+//! cargo test --test openapi` rewrites it), lists exactly the router's routes, declares the
+//! validation limits of the job document, and live responses (status, media type, body, each
+//! event of the event stream) match what it documents.
 
 mod common;
 
@@ -12,6 +14,138 @@ fn document() -> Value {
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"))
             .expect("openapi/openapi.json exists");
     serde_json::from_str(&text).expect("the OpenAPI document is JSON")
+}
+
+#[test]
+fn the_checked_in_document_is_the_generated_one() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
+    let generated = mmplan::http::openapi::document_text();
+    if std::env::var_os("MMPLAN_WRITE_OPENAPI").is_some() {
+        std::fs::write(path, &generated).unwrap();
+    }
+    let checked_in = std::fs::read_to_string(path).unwrap();
+    assert!(
+        checked_in == generated,
+        "openapi/openapi.json is not the document generated from the types; \
+         run MMPLAN_WRITE_OPENAPI=1 cargo test --test openapi and commit the file"
+    );
+}
+
+/// Every `$ref` of the document resolves.
+#[test]
+fn every_reference_resolves() {
+    fn walk(v: &Value, doc: &Value, at: &str) {
+        match v {
+            Value::Object(map) => {
+                if let Some(Value::String(r)) = map.get("$ref") {
+                    let pointer = r.strip_prefix('#').expect("local reference");
+                    assert!(doc.pointer(pointer).is_some(), "{at}: dangling {r}");
+                }
+                for (k, sub) in map {
+                    walk(sub, doc, &format!("{at}/{k}"));
+                }
+            }
+            Value::Array(items) => items.iter().for_each(|i| walk(i, doc, at)),
+            _ => {}
+        }
+    }
+    let doc = document();
+    walk(&doc, &doc, "#");
+}
+
+/// The ranges and defaults the document gives the job document are the ones it is
+/// validated with.
+#[test]
+fn the_job_document_declares_its_validation_limits_and_defaults() {
+    use mmplan::job::*;
+    let doc = document();
+    let schema = |name: &str| doc["components"]["schemas"][name].clone();
+    let planner = schema("PlannerOptionsDoc");
+    let p = |field: &str, key: &str| planner["properties"][field][key].clone();
+    let n = |field: &str, key: &str| p(field, key).as_f64().unwrap_or(f64::NAN);
+    assert_eq!(n("time_budget_s", "maximum"), MAX_TIME_BUDGET_S);
+    assert_eq!(n("time_budget_s", "exclusiveMinimum"), 0.0);
+    assert_eq!(
+        n("samples_per_segment", "minimum"),
+        *SAMPLES_PER_SEGMENT.start() as f64
+    );
+    assert_eq!(
+        n("samples_per_segment", "maximum"),
+        *SAMPLES_PER_SEGMENT.end() as f64
+    );
+    assert_eq!(
+        n("max_iterations", "minimum"),
+        *MAX_ITERATIONS.start() as f64
+    );
+    assert_eq!(n("max_iterations", "maximum"), *MAX_ITERATIONS.end() as f64);
+    assert_eq!(n("clearance_m", "maximum"), MAX_CLEARANCE_M);
+    assert_eq!(n("singularity_margin", "maximum"), 1.0);
+    let defaults = serde_json::to_value(PlannerOptionsDoc::default()).unwrap();
+    for (field, value) in defaults.as_object().unwrap() {
+        assert_eq!(&p(field, "default"), value, "planner.{field} default");
+    }
+    assert_eq!(planner["additionalProperties"], json!(false));
+    assert!(
+        planner.get("required").is_none(),
+        "every planner option may be omitted"
+    );
+    let job = schema("JobDocument");
+    assert_eq!(job["additionalProperties"], json!(false));
+    assert_eq!(job["properties"]["tasks"]["maxItems"], json!(MAX_TASKS));
+    assert_eq!(job["properties"]["tasks"]["minItems"], json!(1));
+    assert_eq!(
+        job["properties"]["obstacles"]["maxItems"],
+        json!(MAX_OBSTACLES)
+    );
+    let task = schema("TaskDoc");
+    assert_eq!(
+        task["properties"]["approach_distance_m"]["maximum"].as_f64(),
+        Some(MAX_APPROACH_DISTANCE_M)
+    );
+    assert_eq!(
+        task["properties"]["approach_distance_m"]["default"],
+        json!(DEFAULT_APPROACH_DISTANCE_M)
+    );
+    assert_eq!(
+        schema("WorkspaceDoc")["properties"]["wall_thickness_m"]["default"],
+        json!(DEFAULT_WALL_THICKNESS_M)
+    );
+    for name in [
+        "JobDocument",
+        "WorkspaceDoc",
+        "ObstacleDoc",
+        "StartDoc",
+        "TaskDoc",
+        "RobotSpec",
+        "PlatformSpec",
+        "DhRowSpec",
+        "LinkSpec",
+        "JointLimitSpec",
+    ] {
+        assert_eq!(schema(name)["additionalProperties"], json!(false), "{name}");
+        assert!(
+            schema(name)["properties"]
+                .as_object()
+                .unwrap()
+                .values()
+                .all(|p| p.get("description").is_some()
+                    || p.get("$ref").is_some()
+                    || p.get("oneOf").is_some()),
+            "{name}: every field is described"
+        );
+    }
+}
+
+/// The example job of the document is accepted as it stands.
+#[test]
+fn the_example_job_is_valid() {
+    let doc = document();
+    let example =
+        &doc["paths"]["/v1/jobs"]["post"]["requestBody"]["content"]["application/json"]["example"];
+    let schema = json!({ "$ref": "#/components/schemas/JobDocument" });
+    validate(example, &schema, &doc, "$").unwrap();
+    mmplan::job::Job::from_json_str(&example.to_string(), &mmplan::job::JobLimits::default())
+        .unwrap();
 }
 
 #[test]
@@ -77,6 +211,10 @@ async fn conforms(doc: &Value, method: &str, template: &str, response: reqwest::
         content.is_object(),
         "{method} {template} {status}: {media} not documented"
     );
+    if media == "text/event-stream" {
+        events_conform(doc, &content["itemSchema"], &bytes, method, template);
+        return Value::Null;
+    }
     if !(media.ends_with("json")) {
         return Value::Null;
     }
@@ -85,6 +223,46 @@ async fn conforms(doc: &Value, method: &str, template: &str, response: reqwest::
         panic!("{method} {template} {status}: {e}\n{body}");
     }
     body
+}
+
+/// Each event of an event stream matches the item schema, its `data` the schema of its
+/// content (`contentMediaType`/`contentSchema`).
+fn events_conform(doc: &Value, item: &Value, bytes: &[u8], method: &str, template: &str) {
+    let text = std::str::from_utf8(bytes).unwrap();
+    let mut events = 0;
+    for block in text.split("\n\n").filter(|b| !b.trim().is_empty()) {
+        let mut event = serde_json::Map::new();
+        let mut data = Vec::new();
+        for line in block.lines().filter(|l| !l.starts_with(':')) {
+            let (field, value) = line.split_once(':').unwrap_or((line, ""));
+            let value = value.strip_prefix(' ').unwrap_or(value);
+            match field {
+                "data" => data.push(value),
+                "event" | "id" => {
+                    event.insert(field.into(), json!(value));
+                }
+                _ => {}
+            }
+        }
+        if data.is_empty() {
+            continue;
+        }
+        event.insert("data".into(), json!(data.join("\n")));
+        let event = Value::Object(event);
+        validate(&event, item, doc, "$").unwrap_or_else(|e| panic!("{method} {template}: {e}"));
+        let variants = item["oneOf"].as_array().unwrap();
+        let variant = variants
+            .iter()
+            .find(|v| v["properties"]["event"]["const"] == event["event"])
+            .unwrap();
+        if let Some(content) = variant["properties"]["data"].get("contentSchema") {
+            let parsed: Value = serde_json::from_str(event["data"].as_str().unwrap()).unwrap();
+            validate(&parsed, content, doc, "$.data")
+                .unwrap_or_else(|e| panic!("{method} {template}: {e}\n{parsed}"));
+        }
+        events += 1;
+    }
+    assert!(events > 0, "{method} {template}: no event");
 }
 
 async fn call(app: &TestApp, method: &str, path: &str) -> reqwest::Response {

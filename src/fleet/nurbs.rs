@@ -13,6 +13,7 @@ pub const MAX_DEGREE: usize = 7;
 
 /// One control point in the world frame [m] with its weight (> 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ControlPoint {
     pub x: f64,
     pub y: f64,
@@ -40,6 +41,7 @@ pub enum NurbsError {
 
 /// A validated planar NURBS curve with a clamped knot vector on [0, 1].
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct Nurbs {
     degree: usize,

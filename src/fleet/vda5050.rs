@@ -26,6 +26,7 @@ pub const VDA5050_VERSION: &str = "2.0.0";
 
 /// An order from master control to the vehicle (VDA 5050 §6.7).
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct Order {
     pub header_id: u32,
@@ -42,6 +43,7 @@ pub struct Order {
 
 /// A node of the order graph: where the vehicle stands and what it does there.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct Node {
     pub node_id: String,
@@ -56,6 +58,7 @@ pub struct Node {
 
 /// The pose of a node on the map [m, rad].
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct NodePosition {
     pub x: f64,
@@ -72,6 +75,7 @@ pub struct NodePosition {
 
 /// A directed edge between two consecutive nodes, with its trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct Edge {
     pub edge_id: String,
@@ -102,6 +106,7 @@ pub struct Edge {
 
 /// How an edge's orientation is meant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum OrientationType {
     Global,
@@ -110,6 +115,7 @@ pub enum OrientationType {
 
 /// An action at a node or on an edge.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "camelCase")]
 pub struct Action {
     pub action_type: String,
@@ -122,6 +128,7 @@ pub struct Action {
 
 /// Whether an action lets the vehicle drive or run other actions meanwhile.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum BlockingType {
     /// Parallel to driving and other actions.
@@ -134,6 +141,7 @@ pub enum BlockingType {
 
 /// A key and a value of one of the schema's types (array, boolean, number, string).
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ActionParameter {
     pub key: String,
     pub value: ParameterValue,
@@ -141,6 +149,7 @@ pub struct ActionParameter {
 
 /// The value of an action parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(untagged)]
 pub enum ParameterValue {
     Bool(bool),

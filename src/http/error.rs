@@ -5,7 +5,7 @@
 
 use crate::runner::engine::MalformedBody;
 use crate::store::JobId;
-use crate::store::StoreError;
+use crate::store::{RETRY_AFTER_S, StoreError, Unavailable};
 use crate::validation::{FieldError, ValidationErrors};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -55,15 +55,29 @@ pub enum ApiError {
     QueueFull { depth: u64, retry_after_s: u64 },
     #[error("{0}")]
     Unavailable(String),
+    /// The storage cannot be read or written now (503 with `Retry-After`).
+    #[error("{}; retry later", .0.detail())]
+    StorageUnavailable(Unavailable),
     #[error("internal error: {0}")]
     Internal(String),
 }
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
-        ApiError::Internal(e.to_string())
+        match e.unavailable() {
+            Some(kind) => {
+                tracing::warn!(error = %e, "storage unavailable");
+                ApiError::StorageUnavailable(kind)
+            }
+            None => ApiError::Internal(e.to_string()),
+        }
     }
 }
+
+/// Marks a response caused by unavailable storage, for the middleware that records the
+/// storage's state.
+#[derive(Debug, Clone, Copy)]
+pub struct StorageFault(pub Unavailable);
 
 impl ApiError {
     pub fn status(&self) -> StatusCode {
@@ -81,7 +95,9 @@ impl ApiError {
             Self::Conflict(_) => StatusCode::CONFLICT,
             Self::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             Self::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            Self::QueueFull { .. } | Self::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            Self::QueueFull { .. } | Self::Unavailable(_) | Self::StorageUnavailable(_) => {
+                StatusCode::SERVICE_UNAVAILABLE
+            }
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -96,6 +112,7 @@ impl ApiError {
             Self::PlotNotRendered(_) => "urn:mmplan:problem:plot-not-rendered",
             Self::QueueFull { .. } => "urn:mmplan:problem:queue-full",
             Self::Unavailable(_) => "urn:mmplan:problem:shutting-down",
+            Self::StorageUnavailable(_) => super::openapi::STORAGE_UNAVAILABLE,
             Self::Unauthorized { .. } => "urn:mmplan:problem:unauthorized",
             Self::Forbidden(_) => "urn:mmplan:problem:forbidden",
             Self::RateLimited { .. } => "urn:mmplan:problem:rate-limited",
@@ -118,13 +135,50 @@ pub fn problem_response(
     problem_json(status, &body)
 }
 
+/// Problem details (RFC 9457) of every error answer.
+#[derive(Debug, Clone, serde::Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Problem {
+    /// A URN naming the kind of error (`urn:mmplan:problem:…`), `about:blank` for plain
+    /// statuses.
+    #[serde(rename = "type")]
+    pub problem_type: String,
+    /// The status's reason phrase.
+    pub title: String,
+    /// The HTTP status.
+    #[schema(minimum = 400, maximum = 599)]
+    pub status: u16,
+    /// What went wrong, in one line.
+    pub detail: String,
+    /// The path of the request.
+    #[schema(value_type = String, required = true)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instance: Option<String>,
+    /// Every broken rule of a document or parameter that breaks one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub errors: Option<Vec<FieldError>>,
+    /// Line (from 1) where a malformed body stops being JSON.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub line: Option<u64>,
+    /// Column (from 1; 0 before the line's first character) where a malformed body stops
+    /// being JSON.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<u64>,
+}
+
 fn problem_body(status: StatusCode, problem_type: &str, detail: &str) -> serde_json::Value {
-    json!({
-        "type": problem_type,
-        "title": status.canonical_reason().unwrap_or("Error"),
-        "status": status.as_u16(),
-        "detail": detail,
+    serde_json::to_value(Problem {
+        problem_type: problem_type.to_owned(),
+        title: status.canonical_reason().unwrap_or("Error").to_owned(),
+        status: status.as_u16(),
+        detail: detail.to_owned(),
+        instance: None,
+        errors: None,
+        line: None,
+        column: None,
     })
+    .expect("a problem is JSON")
 }
 
 fn problem_json(status: StatusCode, body: &serde_json::Value) -> Response {
@@ -180,6 +234,12 @@ impl IntoResponse for ApiError {
                 header::WWW_AUTHENTICATE,
                 HeaderValue::from_static(challenge),
             );
+        }
+        if let Self::StorageUnavailable(kind) = self {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_S));
+            response.extensions_mut().insert(StorageFault(kind));
         }
         if let Self::Unavailable(_) = self {
             response

@@ -3,7 +3,7 @@
 use super::AppState;
 use super::error::ApiError;
 use super::pagination::next_link;
-use super::resource::{job_json, parse_id, parse_time, visible_job};
+use super::resource::{JobList, JobResource, job_json, parse_id, parse_time, visible_job};
 use crate::auth::Caller;
 use crate::optimize::CancelReason;
 use crate::runner::engine::{EngineRejection, MalformedBody};
@@ -191,9 +191,12 @@ pub async fn list(
     let next_cursor = more
         .then(|| records.last().map(|r| r.id.to_string()))
         .flatten();
-    let jobs: Vec<_> = records.iter().map(|r| job_json(r, None)).collect();
-    let body = serde_json::json!({ "jobs": jobs, "next_cursor": next_cursor });
-    let mut response = Json(body).into_response();
+    let jobs = records.iter().map(|r| JobResource::of(r, None)).collect();
+    let page = JobList {
+        jobs,
+        next_cursor: next_cursor.clone(),
+    };
+    let mut response = Json(page).into_response();
     if let Some(cursor) = next_cursor {
         let link = next_link(
             "/v1/jobs",

@@ -13,6 +13,7 @@ mod events;
 mod jobs;
 pub mod metrics;
 mod negotiate;
+pub mod openapi;
 mod ops;
 mod pagination;
 mod plots;
@@ -99,6 +100,10 @@ pub fn router(state: AppState) -> Router {
             auth::access_control,
         ))
         .layer(middleware::from_fn(problem_details))
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            record_storage_faults,
+        ))
         .layer(trace_layer())
         .layer(middleware::from_fn(metrics::record_http))
         .with_state(state)
@@ -112,6 +117,20 @@ fn trace_layer() -> tower_http::trace::TraceLayer<
     tower_http::trace::TraceLayer::new_for_http()
         .make_span_with(tower_http::trace::DefaultMakeSpan::new().include_headers(false))
         .on_response(tower_http::trace::DefaultOnResponse::new().include_headers(false))
+}
+
+/// A request that failed because the storage is unavailable marks it so (for `/readyz` and
+/// `/metrics`).
+async fn record_storage_faults(
+    axum::extract::State(state): axum::extract::State<AppState>,
+    request: Request,
+    next: Next,
+) -> Response {
+    let response = next.run(request).await;
+    if let Some(error::StorageFault(kind)) = response.extensions().get() {
+        state.store.health().failed(*kind);
+    }
+    response
 }
 
 async fn not_found(request: Request) -> ApiError {

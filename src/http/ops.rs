@@ -3,29 +3,55 @@
 use super::AppState;
 use super::error::ApiError;
 use super::resource::parse_time;
-use crate::store::EnergyWindow;
+use crate::store::{EnergyAggregate, EnergyWindow, Unavailable};
 use axum::Json;
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
-use serde::Deserialize;
-use serde_json::{Value, json};
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+use utoipa::ToSchema;
 
 /// `GET /livez`: the process answers.
-pub async fn livez() -> Json<Value> {
-    Json(json!({ "status": "ok" }))
+pub async fn livez() -> Json<Health> {
+    Json(Health::Ok)
 }
 
-/// `GET /readyz`: accepting jobs and the database answers; 503 while draining.
-pub async fn readyz(State(state): State<AppState>) -> Result<Json<Value>, ApiError> {
+/// The answer of `/livez` (`ok`) and `/readyz` (`ready`).
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(tag = "status", rename_all = "lowercase")]
+pub enum Health {
+    Ok,
+    Ready,
+}
+
+/// Longest a readiness check waits for the database: under the 3 s of a typical probe.
+const READY_TIMEOUT: Duration = Duration::from_millis(900);
+
+/// `GET /readyz`: accepting jobs and the database answers within [`READY_TIMEOUT`]; while
+/// the storage is marked unavailable, a write must also commit. 503 `shutting-down` while
+/// draining, 503 `storage-unavailable` otherwise.
+pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
     if state.is_draining() {
         return Err(ApiError::Unavailable("the service is shutting down".into()));
     }
-    state
-        .store
-        .queue_depth()
-        .await
-        .map_err(|e| ApiError::Unavailable(format!("the database does not answer: {e}")))?;
-    Ok(Json(json!({ "status": "ready" })))
+    let store = &state.store;
+    let check = async {
+        store.queue_depth().await?;
+        if store.health().failing().is_some() {
+            store.probe_write().await?;
+            store.health().recovered();
+        }
+        Ok::<_, crate::store::StoreError>(())
+    };
+    match tokio::time::timeout(READY_TIMEOUT, check).await {
+        Ok(Ok(())) => Ok(Json(Health::Ready)),
+        Ok(Err(e)) => Err(match ApiError::from(e) {
+            storage @ ApiError::StorageUnavailable(_) => storage,
+            // Any other failure of the database is also a reason not to take traffic.
+            _ => ApiError::StorageUnavailable(Unavailable::Io),
+        }),
+        Err(_) => Err(ApiError::StorageUnavailable(Unavailable::Timeout)),
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -41,7 +67,7 @@ pub struct EnergyQuery {
 pub async fn energy(
     State(state): State<AppState>,
     query: Result<Query<EnergyQuery>, QueryRejection>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<EnergyReport>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let window = EnergyWindow {
         from: q
@@ -58,8 +84,29 @@ pub async fn energy(
         return Err(ApiError::BadRequest("from: must not be after to".into()));
     }
     let aggregate = state.store.energy_aggregate(&window).await?;
-    let mut body =
-        serde_json::to_value(&aggregate).map_err(|e| ApiError::Internal(e.to_string()))?;
-    body["window"] = json!({ "from": window.from, "to": window.to, "planner": window.planner });
-    Ok(Json(body))
+    Ok(Json(EnergyReport {
+        aggregate,
+        window: EnergyWindowEcho {
+            from: window.from,
+            to: window.to,
+            planner: window.planner,
+        },
+    }))
+}
+
+/// The answer of `GET /v1/metrics/energy`: the aggregates and the window they cover.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct EnergyReport {
+    #[serde(flatten)]
+    pub aggregate: EnergyAggregate,
+    pub window: EnergyWindowEcho,
+}
+
+/// The window of an energy report, as given (in the stored time format); `null` is open.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EnergyWindowEcho {
+    pub from: Option<String>,
+    pub to: Option<String>,
+    pub planner: Option<String>,
 }

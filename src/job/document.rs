@@ -19,15 +19,18 @@ pub const DEFAULT_APPROACH_DISTANCE_M: f64 = 0.1;
 /// A complete job: the workspace, its obstacles, where the platform starts, the tasks in
 /// execution order, optionally a robot description, and planner options.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct JobDocument {
     pub workspace: WorkspaceDoc,
     /// Boxes standing on the floor; default none.
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(max_items = 256))]
     pub obstacles: Vec<ObstacleDoc>,
     /// Platform pose at the start.
     pub start: StartDoc,
     /// Tasks in execution order; at least one.
+    #[cfg_attr(feature = "service", schema(min_items = 1, max_items = 64))]
     pub tasks: Vec<TaskDoc>,
     /// Robot description; `null` or absent means the built-in VinciTech robot (Appendix B).
     #[serde(default)]
@@ -39,26 +42,36 @@ pub struct JobDocument {
 
 /// The rectangular floor area the platform must stay in, walled on all four edges (5.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct WorkspaceDoc {
+    /// Lower x bound of the floor area [m], below `x_max_m`.
     pub x_min_m: f64,
+    /// Upper x bound of the floor area [m].
     pub x_max_m: f64,
+    /// Lower y bound of the floor area [m], below `y_max_m`.
     pub y_min_m: f64,
+    /// Upper y bound of the floor area [m].
     pub y_max_m: f64,
-    /// Height of the walls standing just outside each edge [m] (0.5 in the thesis).
+    /// Height of the walls standing just outside each edge [m], > 0 (0.5 in the thesis).
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub wall_height_m: f64,
     /// Thickness of the walls [m]; default [`DEFAULT_WALL_THICKNESS_M`] = 0.1.
     #[serde(default = "default_wall_thickness_m")]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, default = default_wall_thickness_m))]
     pub wall_thickness_m: f64,
 }
 
 /// A box standing on the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleDoc {
     /// Centre of the footprint `[x, y]` in the world [m].
+    #[cfg_attr(feature = "service", schema(min_items = 2, max_items = 2))]
     pub center_m: [f64; 2],
-    /// Size `[x, y, z]` along the box's own axes [m]; z is the height.
+    /// Size `[x, y, z]` along the box's own axes [m], each > 0; z is the height.
+    #[cfg_attr(feature = "service", schema(min_items = 3, max_items = 3))]
     pub size_m: [f64; 3],
     /// Rotation of the box about the vertical axis [rad]; default 0.
     #[serde(default)]
@@ -67,10 +80,14 @@ pub struct ObstacleDoc {
 
 /// The platform pose `[x, y, θ]` at the start (footprint centre, heading of the platform x axis).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct StartDoc {
+    /// x of the footprint centre in the world [m].
     pub x_m: f64,
+    /// y of the footprint centre in the world [m].
     pub y_m: f64,
+    /// Heading of the platform x axis [rad].
     pub theta_rad: f64,
 }
 
@@ -78,50 +95,66 @@ pub struct StartDoc {
 /// approach direction from `approach_distance_m` in front of `position_m` to `position_m`
 /// and back.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TaskDoc {
-    /// Task position r_task `[x, y, z]` in the world [m].
+    /// Task position r_task `[x, y, z]` in the world [m]; z above the floor (> 0).
+    #[cfg_attr(feature = "service", schema(min_items = 3, max_items = 3))]
     pub position_m: [f64; 3],
     /// θ_task [rad]: approach direction `(cos θ, sin θ, 0)` and tool orientation.
     pub heading_rad: f64,
     /// d_task of (4.1) [m], in (0, 1]; default [`DEFAULT_APPROACH_DISTANCE_M`] = 0.1.
     #[serde(default = "default_approach_distance_m")]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 1.0, default = default_approach_distance_m))]
     pub approach_distance_m: f64,
 }
 
 /// Planner options. Every field may be omitted; the defaults are documented per field.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerOptionsDoc {
     /// `benchmark` (the fixed waypoint method of 5.1) or `optimized` (Chapter 4);
     /// default `optimized`.
     pub kind: PlannerKind,
-    /// Seed of every random choice; default 0.
+    /// Seed of every random choice, 0..=2^64−1; default 0.
+    #[cfg_attr(
+        feature = "service",
+        schema(format = "uint64", maximum = 18446744073709551615.0)
+    )]
     pub seed: u64,
     /// Initial solution of the optimizer (Table 5.7): `fixed` or `random`; default `fixed`.
     pub initial: InitialSolution,
     /// Wall-clock budget [s], in (0, 3600]; default 60.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 3600.0))]
     pub time_budget_s: f64,
     /// Peak acceleration of rest-to-rest motions a_max (4.29) [m/s²]; default 3.0 (derived
     /// from Table 5.5 in NOTES).
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub a_max_m_s2: f64,
     /// Samples along each trajectory segment, in 11..=2001; default 101.
+    #[cfg_attr(feature = "service", schema(minimum = 11, maximum = 2001))]
     pub samples_per_segment: usize,
     /// Smallest admissible singular value of the arm Jacobian during task motions, in
     /// [0, 1]; default 0.01.
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, maximum = 1.0))]
     pub singularity_margin: f64,
     /// Smallest admissible wheel normal force (Appendix A) [N], ≥ 0; default 20.
+    #[cfg_attr(feature = "service", schema(minimum = 0.0))]
     pub tipping_margin_n: f64,
     /// Smallest admissible distance [m] between the robot (platform box and arm capsules) and
     /// the walls, the obstacles, the floor and, for the arm, its own platform, held over
     /// continuous time, in [0, 0.5]; default 0.02 — twice the ±10 mm a localised
     /// omnidirectional platform typically repeats a pose to, so that a plan stays clear
     /// when the robot follows it with that error.
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, maximum = 0.5))]
     pub clearance_m: f64,
     /// The benchmark's safe distance from the workspace edge (5.1) [m]; `null` (default)
-    /// lets the planner choose.
+    /// lets the planner choose; > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub benchmark_safe_distance_m: Option<f64>,
     /// Iteration cap n_max of each optimization, in 1..=100000; default 400.
+    #[cfg_attr(feature = "service", schema(minimum = 1, maximum = 100000))]
     pub max_iterations: u32,
     /// Let stage 2 reshape each move's speed profile with the quintic term c (an extension
     /// beyond the thesis' variables); `false` restricts stage 2 to the thesis' p5 and b3.

@@ -37,6 +37,7 @@ pub fn collision_world(workspace: &Workspace, obstacles: &[BoxObstacle]) -> Coll
 
 /// Which planner runs the job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "lowercase")]
 pub enum PlannerKind {
     /// The fixed waypoint method of VinciTech (5.1).
@@ -47,6 +48,7 @@ pub enum PlannerKind {
 
 /// The initial solution of the optimizer (5.4, Table 5.7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "lowercase")]
 pub enum InitialSolution {
     /// Fixed mid-range optimization variables.
@@ -57,6 +59,7 @@ pub enum InitialSolution {
 
 /// What stage 1 minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Stage1Cost {
     /// Centre plus wheel path length (4.17), as in the thesis.

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// One sample of the whole-body motion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TrajectorySample {
     /// Index of the segment (0-based) the sample belongs to.
@@ -31,6 +32,7 @@ pub struct TrajectorySample {
 
 /// The trajectory of a plan: joint names of the arm and samples in time order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryTable {
     /// Names of arm joints 1..6 (used in the ROS layout).

@@ -6,47 +6,63 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 /// A complete robot description. Lengths in metres, masses in kilograms, angles in radians.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
     /// The mobile robot platform (Table B.1, (B.1)).
     pub platform: PlatformSpec,
-    /// DH rows of joints 1..6 (Table 3.1).
+    /// DH rows of joints 1..6 (Table 3.1); exactly 6.
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub dh: Vec<DhRowSpec>,
     /// Massive links (Table B.2, NOTES 9); also the arm's collision capsules.
     pub links: Vec<LinkSpec>,
-    /// Limits on q of joints 1..6 (Table B.3).
+    /// Limits on q of joints 1..6 (Table B.3); exactly 6.
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub joint_limits: Vec<JointLimitSpec>,
-    /// Rest (tucked) configuration q_rest, len 6 (Appendix A, NOTES 3).
+    /// Rest (tucked) configuration q_rest [rad], len 6 (Appendix A, NOTES 3).
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub rest_q_rad: Vec<f64>,
-    /// Magnitude of gravity [m/s²], acting along −z of the world.
+    /// Magnitude of gravity [m/s²], ≥ 0, acting along −z of the world.
+    #[cfg_attr(feature = "service", schema(minimum = 0.0))]
     pub gravity_m_s2: f64,
-    /// Viscous wheel friction k_fric [N·s/m] of (4.34); 0 in the thesis.
+    /// Viscous wheel friction k_fric [N·s/m] of (4.34), ≥ 0; default 0 as in the thesis.
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, default = 0.0))]
     pub wheel_friction_n_s_per_m: f64,
 }
 
 /// The platform box; its mass is homogeneous, its centre of mass at half its height.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct PlatformSpec {
-    /// Footprint length along the platform x axis, L_x,1 [m].
+    /// Footprint length along the platform x axis, L_x,1 [m], > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub length_x_m: f64,
-    /// Footprint width along the platform y axis, L_y,1 [m].
+    /// Footprint width along the platform y axis, L_y,1 [m], > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub width_y_m: f64,
-    /// Box height L_4 [m]; frame 0 sits on its top.
+    /// Box height L_4 [m], > 0; frame 0 sits on its top.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub height_m: f64,
-    /// Mass m_mrp [kg].
+    /// Mass m_mrp [kg], > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub mass_kg: f64,
     /// Position of frame 0 (the arm base) in the platform frame, r_m^mrp of (3.2) [m].
+    #[cfg_attr(feature = "service", schema(min_items = 3, max_items = 3))]
     pub arm_base_m: [f64; 3],
 }
 
 /// One row of the DH table (Table 3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct DhRowSpec {
+    /// Link offset d along the joint axis [m].
     pub d_m: f64,
+    /// Link length a [m].
     pub a_m: f64,
+    /// Link twist α [rad].
     pub alpha_rad: f64,
     /// θ_off of (3.5): q = θ + θ_off.
     pub theta_offset_rad: f64,
@@ -55,27 +71,39 @@ pub struct DhRowSpec {
 /// A massive cylindrical link spanning the origins of two frames, rigidly attached to one
 /// body; centre of mass at its middle, inertia of (B.2) about its own axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
+    /// Name of the link (in reports).
     pub name: String,
     /// Index of the frame the link is attached to (1..6): it turns with that joint.
+    #[cfg_attr(feature = "service", schema(minimum = 1, maximum = 6))]
     pub body: usize,
     /// Frame (0..6) whose origin is one end of the link.
+    #[cfg_attr(feature = "service", schema(maximum = 6))]
     pub from_frame: usize,
     /// Frame (0..6) whose origin is the other end.
+    #[cfg_attr(feature = "service", schema(maximum = 6))]
     pub to_frame: usize,
-    /// L_m,i [m]; must equal the distance between the two frame origins.
+    /// L_m,i [m], > 0; must equal the distance between the two frame origins.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub length_m: f64,
-    /// r_m,i [m].
+    /// r_m,i [m], > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub radius_m: f64,
+    /// Mass [kg], > 0.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub mass_kg: f64,
 }
 
 /// Limits on one joint coordinate q [rad].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct JointLimitSpec {
+    /// Lowest admissible q [rad].
     pub lower_rad: f64,
+    /// Highest admissible q [rad], above `lower_rad`.
     pub upper_rad: f64,
 }
 

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use sqlx::QueryBuilder;
 
 /// Life-cycle state of a job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum JobState {
     Queued,

@@ -13,7 +13,7 @@ pub struct EnergyWindow {
 }
 
 /// Energy over the succeeded jobs that finished in a window.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct EnergyAggregate {
     pub jobs: u64,
     pub total_energy_j: f64,

@@ -1,7 +1,7 @@
 //! A small JSON Schema (2020-12 subset used by `openapi/openapi.json`) checker: `$ref` to
 //! `#/components/schemas/*`, `type` (string or list), `properties`, `required`,
 //! `additionalProperties` (bool or schema), `items`, `enum`, `const`, `oneOf`/`anyOf`/`allOf`,
-//! `minimum`/`maximum`, `minItems`/`maxItems`. Unknown keywords are ignored.
+//! `minimum`/`maximum`, `exclusiveMinimum`/`exclusiveMaximum`, `minItems`/`maxItems`. Unknown keywords are ignored.
 
 use serde_json::Value;
 
@@ -66,6 +66,16 @@ pub fn validate(value: &Value, schema: &Value, root: &Value, path: &str) -> Resu
             && n > max
         {
             return Err(format!("{path}: {n} > maximum {max}"));
+        }
+        if let Some(min) = s.get("exclusiveMinimum").and_then(Value::as_f64)
+            && n <= min
+        {
+            return Err(format!("{path}: {n} <= exclusiveMinimum {min}"));
+        }
+        if let Some(max) = s.get("exclusiveMaximum").and_then(Value::as_f64)
+            && n >= max
+        {
+            return Err(format!("{path}: {n} >= exclusiveMaximum {max}"));
         }
     }
     for key in ["allOf", "anyOf", "oneOf"] {
