@@ -64,12 +64,32 @@ pub async fn record_http(request: Request, next: Next) -> Response {
     response
 }
 
-/// `GET /metrics`: the Prometheus text format.
+/// Longest `/metrics` waits for the figures it reads from the database.
+const DATABASE_FIGURES_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(900);
+
+/// `GET /metrics`: the Prometheus text format. Also while the storage is unavailable: the
+/// figures read from the database then keep their last values, and
+/// `mmplan_storage_available` is 0.
 pub async fn prometheus(State(state): State<AppState>) -> Result<Response, ApiError> {
-    for (job_state, n) in state.store.jobs_by_state().await? {
-        metrics::gauge!("mmplan_jobs", "state" => job_state.as_str()).set(n as f64);
+    let store = &state.store;
+    let figures = async {
+        let by_state = store.jobs_by_state().await?;
+        let depth = store.queue_depth().await?;
+        Ok::<_, crate::store::StoreError>((by_state, depth))
+    };
+    match tokio::time::timeout(DATABASE_FIGURES_TIMEOUT, figures).await {
+        Ok(Ok((by_state, depth))) => {
+            for (job_state, n) in by_state {
+                metrics::gauge!("mmplan_jobs", "state" => job_state.as_str()).set(n as f64);
+            }
+            metrics::gauge!("mmplan_queue_depth").set(depth as f64);
+        }
+        Ok(Err(e)) => match e.unavailable() {
+            Some(kind) => store.health().failed(kind),
+            None => return Err(e.into()),
+        },
+        Err(_) => store.health().failed(crate::store::Unavailable::Timeout),
     }
-    metrics::gauge!("mmplan_queue_depth").set(state.store.queue_depth().await? as f64);
     metrics::gauge!("mmplan_queue_capacity").set(state.config.queue_capacity as f64);
     state.metrics.run_upkeep();
     let mut response = state.metrics.render().into_response();
