@@ -116,6 +116,7 @@ fn the_job_document_declares_its_validation_limits_and_defaults() {
         "ObstacleDoc",
         "StartDoc",
         "TaskDoc",
+        "PlannerOptionsDoc",
         "RobotSpec",
         "PlatformSpec",
         "DhRowSpec",

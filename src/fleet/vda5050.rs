@@ -26,7 +26,7 @@ pub const VDA5050_VERSION: &str = "2.0.0";
 
 /// An order from master control to the vehicle (VDA 5050 §6.7).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = Vda5050Order))]
 #[serde(rename_all = "camelCase")]
 pub struct Order {
     pub header_id: u32,

@@ -455,7 +455,7 @@ fn paths() -> Value {
         "description": "Generated per request: a fresh headerId and timestamp, orderId = the job id, orderUpdateId 0. A node at the start and after every platform move, an edge per platform move with its path as a NURBS within allowedDeviationXY, arm motions as HARD-blocking actions (mmplan.armTrajectory) and the timed platform motion as edge actions (mmplan.platformTrajectory). Not cacheable (Cache-Control: no-store). An unknown parameter or a non-number is 400; a value breaking its rule 422 with errors[].field naming the parameter.",
         "parameters": vda,
         "responses": with(errors(&[400, 404, 409, 422, 500, 503]), "200",
-                          json_answer("The order", reference("Order"))),
+                          json_answer("The order", reference("Vda5050Order"))),
       }},
       "/v1/metrics/energy": { "get": {
         "summary": "Energy aggregates over a time window", "operationId": "energyMetrics",
