@@ -227,17 +227,17 @@ fn fill(dir: &Path) -> PathBuf {
 async fn a_full_disk_under_sqlite_answers_503_and_loses_no_accepted_job() {
     let fs = Tmpfs::mount("8m");
     let url = format!("sqlite://{}", fs.path().join("jobs.db").display());
-    let server = ServerProcess::start(&url, &["--concurrent-jobs", "1"]);
+    let server = ServerProcess::start(&url, &["--concurrent-jobs", "2"]);
     let (base, pid) = (server.base.clone(), server.child.id());
     let client = reqwest::Client::new();
-    // One job that ends during the fault (its outcome waits for the storage), and some
-    // queued behind it (their claims wait too).
+    // Jobs that end during the fault (their outcomes wait for the storage), and some queued
+    // behind them (their claims wait too).
     let mut accepted = Vec::new();
     let (a, id) = submit(&client, &base, 20).await;
     assert_eq!(a.status, 202);
     accepted.extend(id);
     for _ in 0..5 {
-        accepted.extend(submit(&client, &base, 1).await.1);
+        accepted.extend(submit(&client, &base, 5).await.1);
     }
     assert_eq!(accepted.len(), 6);
 
