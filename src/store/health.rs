@@ -177,3 +177,65 @@ impl Store {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
+    use std::str::FromStr;
+
+    /// A real SQLite error from `sql` on a fresh database in `dir` opened with `options`.
+    async fn sqlite_error(options: SqliteConnectOptions, setup: &[&str], sql: &str) -> StoreError {
+        let pool = SqlitePoolOptions::new()
+            .max_connections(1)
+            .connect_with(options)
+            .await
+            .unwrap();
+        for s in setup {
+            sqlx::query(sqlx::AssertSqlSafe(s.to_string()))
+                .execute(&pool)
+                .await
+                .unwrap();
+        }
+        let e = sqlx::query(sqlx::AssertSqlSafe(sql.to_string()))
+            .execute(&pool)
+            .await
+            .unwrap_err();
+        StoreError::Database(e)
+    }
+
+    #[tokio::test]
+    async fn sqlite_full_and_read_only_databases_are_unavailable_storage() {
+        let dir = tempfile::tempdir().unwrap();
+        let url = format!("sqlite://{}", dir.path().join("t.db").display());
+        let rw = SqliteConnectOptions::from_str(&url)
+            .unwrap()
+            .create_if_missing(true);
+        // A database that may not grow past its current pages is full.
+        let full = sqlite_error(
+            rw.clone(),
+            &["CREATE TABLE t (x BLOB)", "PRAGMA max_page_count = 2"],
+            "INSERT INTO t VALUES (zeroblob(100000))",
+        )
+        .await;
+        assert_eq!(full.unavailable(), Some(Unavailable::DiskFull), "{full}");
+        let read_only = sqlite_error(rw.read_only(true), &[], "INSERT INTO t VALUES (1)").await;
+        assert_eq!(
+            read_only.unavailable(),
+            Some(Unavailable::ReadOnly),
+            "{read_only}"
+        );
+        let syntax = sqlite_error(
+            SqliteConnectOptions::from_str(&url).unwrap(),
+            &[],
+            "SELEC 1",
+        )
+        .await;
+        assert_eq!(syntax.unavailable(), None, "{syntax}");
+        assert_eq!(
+            StoreError::Database(sqlx::Error::PoolTimedOut).unavailable(),
+            Some(Unavailable::Timeout)
+        );
+        assert_eq!(StoreError::Invalid("x".into()).unavailable(), None);
+    }
+}
