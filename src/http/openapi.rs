@@ -33,9 +33,7 @@ pub mod schemas {
     #[derive(ToSchema)]
     #[allow(dead_code)]
     pub struct Progress {
-        /// `stop_optimization` (stage 1) or `segment_optimization` (stage 2), or the
-        /// benchmark's stage.
-        stage: String,
+        stage: Stage,
         /// Segment k (1-based) of `segments`; stage 2 only.
         #[schema(minimum = 1)]
         segment: Option<u32>,
@@ -49,6 +47,18 @@ pub mod schemas {
         best_cost: Option<f64>,
         /// Cost-function evaluations of the current run.
         evaluations: u64,
+    }
+
+    /// The step a job is in: `planning` (started; the benchmark planner reports nothing
+    /// else), `stop_optimization` (stage 1 of the optimizer: platform stops and paths) or
+    /// `segment_optimization` (stage 2: per-segment paths and time laws).
+    #[derive(ToSchema)]
+    #[serde(rename_all = "snake_case")]
+    #[allow(dead_code)]
+    pub enum Stage {
+        Planning,
+        StopOptimization,
+        SegmentOptimization,
     }
 
     /// Why a job failed.
