@@ -427,6 +427,37 @@ impl OwnPostgres {
         self.ctl(&["-w", "-m", "fast", "stop"]);
     }
 
+    /// The server's processes: the postmaster (first line of `postmaster.pid`) and its
+    /// children.
+    fn pids(&self) -> Vec<u32> {
+        let pid_file = self.dir.path().join("data/postmaster.pid");
+        let text = std::fs::read_to_string(pid_file).unwrap();
+        let main: u32 = text.lines().next().unwrap().trim().parse().unwrap();
+        let mut pids = vec![main];
+        for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+            let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+                continue;
+            };
+            let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+                continue;
+            };
+            let after_name = &stat[stat.rfind(')').unwrap() + 2..];
+            if after_name.split(' ').nth(1) == Some(main.to_string().as_str()) {
+                pids.push(pid);
+            }
+        }
+        pids
+    }
+
+    /// Send `signal` (STOP, CONT) to every process of the server.
+    fn signal(&self, signal: &str) {
+        for pid in self.pids() {
+            let _ = Command::new("kill")
+                .args([&format!("-{signal}"), &pid.to_string()])
+                .status();
+        }
+    }
+
     fn url(&self) -> String {
         format!("postgres://postgres@127.0.0.1:{}/postgres", self.port)
     }
@@ -522,4 +553,54 @@ async fn postgres_down_for_a_few_seconds_answers_503_and_loses_no_accepted_job()
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn postgres_down_for_longer_than_a_lease_answers_503_and_loses_no_accepted_job() {
     postgres_outage(Duration::from_secs(40)).await;
+}
+
+/// A database that accepts nothing and answers nothing (every PostgreSQL process stopped with
+/// SIGSTOP): `/readyz` and `/metrics` answer within their bound, requests that need the
+/// database 503 within the pool's acquire timeout, and readiness returns after SIGCONT.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_postgres_that_stops_answering_fails_readiness_within_a_second() {
+    let pg = OwnPostgres::init();
+    let server = ServerProcess::start(&pg.url(), &["--concurrent-jobs", "1"]);
+    let base = server.base.clone();
+    let client = reqwest::Client::builder()
+        .timeout(Duration::from_secs(10))
+        .build()
+        .unwrap();
+    let (_, id) = submit(&client, &base, 1).await;
+    let id = id.unwrap();
+    let pid = server.child.id();
+    pg.signal("STOP");
+    let (stopped, cpu_before) = (Instant::now(), cpu_s(pid));
+    let fault = "PostgreSQL paused (SIGSTOP)";
+    let ready = answers_of(&client, &base, "/readyz", 3).await;
+    assert_unavailable(&format!("{fault}: GET /readyz"), &ready, READY_BOUND);
+    report(fault, "GET /readyz", &ready);
+    let started = Instant::now();
+    let metrics = client.get(format!("{base}/metrics")).send().await.unwrap();
+    assert_eq!(metrics.status(), 200);
+    assert!(started.elapsed() <= READY_BOUND + Duration::from_millis(200));
+    // The pool checks a connection before handing it out, within its acquire timeout.
+    let mut gets = Vec::new();
+    for _ in 0..3 {
+        gets.push(answer(client.get(format!("{base}/v1/jobs/{id}"))).await);
+    }
+    assert_unavailable(
+        &format!("{fault}: GET /v1/jobs/{{id}}"),
+        &gets,
+        ANSWER_BOUND,
+    );
+    report(fault, "GET /v1/jobs/{id}", &gets);
+    let (cpu, wall) = (cpu_s(pid) - cpu_before, stopped.elapsed().as_secs_f64());
+    println!(
+        "MEASURED {fault}: service CPU {cpu:.2} s over {wall:.1} s of the pause ({:.0} % of one core)",
+        100.0 * cpu / wall
+    );
+    assert!(cpu < 0.25 * wall, "{cpu} s of CPU in {wall} s");
+    pg.signal("CONT");
+    let recovered = wait_ready(&client, &base, Duration::from_secs(15)).await;
+    println!(
+        "MEASURED {fault}: /readyz ready {:.2} s after SIGCONT",
+        recovered.as_secs_f64()
+    );
 }
