@@ -22,6 +22,7 @@ pub const DEFAULT_APPROACH_DISTANCE_M: f64 = 0.1;
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct JobDocument {
+    /// The walled floor area the platform stays in.
     pub workspace: WorkspaceDoc,
     /// Boxes standing on the floor; default none.
     #[serde(default)]
