@@ -17,6 +17,9 @@ use crate::job::{
     InitialSolution, JobDocument, ObstacleDoc, PlannerKind, PlannerOptionsDoc, Stage1Cost,
     StartDoc, TaskDoc, WorkspaceDoc,
 };
+use crate::render::trajectory_format::{
+    Header, JointTrajectory, JointTrajectoryPoint, RosDuration, RosTrajectory,
+};
 use crate::render::{TrajectorySample, TrajectoryTable};
 use crate::robot::{DhRowSpec, JointLimitSpec, LinkSpec, PlatformSpec, RobotSpec};
 use crate::store::{EnergyAggregate, JobState};
@@ -129,6 +132,11 @@ pub mod schemas {
     schemas::FailureKind,
     TrajectoryTable,
     TrajectorySample,
+    RosTrajectory,
+    JointTrajectory,
+    JointTrajectoryPoint,
+    Header,
+    RosDuration,
     Order,
     Node,
     NodePosition,
@@ -321,7 +329,7 @@ fn paths() -> Value {
             "application/json": { "schema": reference("TrajectoryTable") },
             "text/csv": { "schema": { "type": "string" },
                           "description": "Header row, SI units in the column names" },
-            "application/vnd.ros.joint-trajectory+json": { "schema": ros_trajectory() },
+            "application/vnd.ros.joint-trajectory+json": { "schema": reference("RosTrajectory") },
         }}),
     );
     trajectory.insert("304".into(), not_modified());
@@ -491,35 +499,6 @@ fn paths() -> Value {
         "responses": { "200": { "description": "One self-contained HTML page (inline CSS and JS, Content-Security-Policy); its own requests send the bearer token typed into it",
             "content": { "text/html": { "schema": { "type": "string" } } } } } } },
     })
-}
-
-/// The ROS layout of a trajectory (two `trajectory_msgs/JointTrajectory` messages).
-fn ros_trajectory() -> Value {
-    let numbers = json!({ "type": "array", "items": { "type": "number" } });
-    let duration = json!({
-        "type": "object", "additionalProperties": false, "required": ["sec", "nanosec"],
-        "properties": { "sec": { "type": "integer" },
-                        "nanosec": { "type": "integer", "minimum": 0, "maximum": 999_999_999 } },
-    });
-    let point = json!({
-        "type": "object", "additionalProperties": false,
-        "required": ["positions", "velocities", "accelerations", "effort", "time_from_start"],
-        "properties": { "positions": numbers, "velocities": numbers, "accelerations": numbers,
-                        "effort": numbers, "time_from_start": duration },
-    });
-    let message = json!({
-        "type": "object", "additionalProperties": false,
-        "required": ["header", "joint_names", "points"],
-        "properties": {
-            "header": { "type": "object", "additionalProperties": false,
-                        "required": ["stamp", "frame_id"],
-                        "properties": { "stamp": duration, "frame_id": { "type": "string" } } },
-            "joint_names": { "type": "array", "items": { "type": "string" } },
-            "points": { "type": "array", "items": point },
-        },
-    });
-    json!({ "type": "object", "additionalProperties": false, "required": ["arm", "platform"],
-            "properties": { "arm": message, "platform": message } })
 }
 
 const AUTH_TEXT: &str = "Access control: bearer tokens (`Authorization: Bearer <token>`), each \

@@ -2,7 +2,8 @@
 //! SI units) and the ROS `trajectory_msgs/JointTrajectory` field layout.
 
 use super::trajectory::{TrajectorySample, TrajectoryTable};
-use serde_json::{Value, json};
+use serde::Serialize;
+use serde_json::Value;
 use std::fmt::Write;
 
 /// A download format of the trajectory endpoint.
@@ -104,38 +105,103 @@ pub fn render(table: &TrajectoryTable, format: TrajectoryFormat) -> Vec<u8> {
     }
 }
 
+/// ROS 2 `builtin_interfaces/Duration`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct RosDuration {
+    /// Whole seconds.
+    pub sec: i64,
+    /// Nanoseconds beyond `sec`.
+    #[cfg_attr(feature = "service", schema(maximum = 999_999_999))]
+    pub nanosec: u32,
+}
+
+/// `std_msgs/Header`: the time stamp (0: the plan's start) and the frame of the positions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = RosHeader))]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub stamp: RosDuration,
+    /// `world` (the job's world frame).
+    pub frame_id: String,
+}
+
+/// `trajectory_msgs/JointTrajectoryPoint`: one sample, SI units (m or rad, per second, per
+/// second squared).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct JointTrajectoryPoint {
+    pub positions: Vec<f64>,
+    pub velocities: Vec<f64>,
+    pub accelerations: Vec<f64>,
+    /// Always empty.
+    pub effort: Vec<f64>,
+    /// Time of the sample since the plan's start.
+    pub time_from_start: RosDuration,
+}
+
+/// `trajectory_msgs/JointTrajectory`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct JointTrajectory {
+    pub header: Header,
+    /// Names of the joints, in the order of each point's values.
+    pub joint_names: Vec<String>,
+    pub points: Vec<JointTrajectoryPoint>,
+}
+
+/// The ROS layout of a trajectory: the arm joints `joint_1..joint_6`, and the platform
+/// coordinates `platform_x`, `platform_y`, `platform_theta` in the world frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct RosTrajectory {
+    pub arm: JointTrajectory,
+    pub platform: JointTrajectory,
+}
+
 /// ROS 2 `builtin_interfaces/Duration` of `t_s` seconds.
-fn ros_duration(t_s: f64) -> Value {
+fn ros_duration(t_s: f64) -> RosDuration {
     let sec = t_s.floor();
     let nanosec = ((t_s - sec) * 1e9).round().min(999_999_999.0);
-    json!({ "sec": sec as i64, "nanosec": nanosec as u32 })
+    RosDuration {
+        sec: sec as i64,
+        nanosec: nanosec as u32,
+    }
 }
 
 fn joint_trajectory<'a>(
     names: Vec<String>,
     samples: &'a [TrajectorySample],
     pick: impl Fn(&'a TrajectorySample) -> (&'a [f64], &'a [f64], &'a [f64]),
-) -> Value {
-    let points: Vec<Value> = samples
+) -> JointTrajectory {
+    let points = samples
         .iter()
         .map(|s| {
             let (p, v, a) = pick(s);
-            json!({
-                "positions": p, "velocities": v, "accelerations": a, "effort": [],
-                "time_from_start": ros_duration(s.time_s),
-            })
+            JointTrajectoryPoint {
+                positions: p.to_vec(),
+                velocities: v.to_vec(),
+                accelerations: a.to_vec(),
+                effort: Vec::new(),
+                time_from_start: ros_duration(s.time_s),
+            }
         })
         .collect();
-    json!({
-        "header": { "stamp": { "sec": 0, "nanosec": 0 }, "frame_id": "world" },
-        "joint_names": names,
-        "points": points,
-    })
+    JointTrajectory {
+        header: Header {
+            stamp: RosDuration { sec: 0, nanosec: 0 },
+            frame_id: "world".into(),
+        },
+        joint_names: names,
+        points,
+    }
 }
 
-/// `{"arm": JointTrajectory, "platform": JointTrajectory}`: the arm joints, and the platform
-/// coordinates `platform_x`, `platform_y`, `platform_theta` in the world frame, each in the
-/// `trajectory_msgs/JointTrajectory` field layout.
+/// `{"arm": JointTrajectory, "platform": JointTrajectory}` (see [`RosTrajectory`]) as JSON.
 pub fn ros_layout(table: &TrajectoryTable) -> Value {
     let arm = joint_trajectory(table.joint_names.to_vec(), &table.samples, |s| {
         (&s.q_rad, &s.qd_rad_s, &s.qdd_rad_s2)
@@ -148,7 +214,7 @@ pub fn ros_layout(table: &TrajectoryTable) -> Value {
             &s.platform_acceleration_world,
         )
     });
-    json!({ "arm": arm, "platform": platform })
+    serde_json::to_value(RosTrajectory { arm, platform }).expect("a ROS layout is JSON")
 }
 
 #[cfg(test)]
@@ -177,7 +243,10 @@ mod tests {
     fn ros_time_from_start_splits_seconds_and_nanoseconds() {
         assert_eq!(
             ros_duration(1.25),
-            json!({"sec": 1, "nanosec": 250_000_000})
+            RosDuration {
+                sec: 1,
+                nanosec: 250_000_000
+            }
         );
         let ros = ros_layout(&table());
         assert_eq!(ros["arm"]["joint_names"][5], "joint_6");
