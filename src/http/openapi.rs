@@ -1,7 +1,8 @@
 //! The OpenAPI 3.1 document of the API (`openapi/openapi.json`). The schemas of the request
 //! and response bodies are derived from the types that (de)serialize them (utoipa): the job
 //! document and the robot description with their ranges and defaults, the job resource, the
-//! trajectory table, the VDA 5050 order, the energy metrics and problem details. The
+//! trajectory table and its ROS layout, the VDA 5050 order, the energy metrics and problem
+//! details. The
 //! operations, their parameters and answers are listed here, beside the route table they
 //! must match. `tests/openapi.rs` fails when the checked-in file differs from [`document`].
 
