@@ -2,9 +2,10 @@
 //! and response bodies are derived from the types that (de)serialize them (utoipa): the job
 //! document and the robot description with their ranges and defaults, the job resource, the
 //! trajectory table and its ROS layout, the VDA 5050 order, the energy metrics and problem
-//! details. The
-//! operations, their parameters and answers are listed here, beside the route table they
-//! must match. `tests/openapi.rs` fails when the checked-in file differs from [`document`].
+//! details. The operations, their parameters and answers are listed here, beside the route
+//! table they must match. `tests/openapi.rs` fails when the checked-in file differs from
+//! [`document`]. The plan and the convergence history are typed in the planning core, which
+//! carries no schema derive: they are documented as objects with a description.
 
 use super::error::Problem;
 use super::ops::{EnergyReport, EnergyWindowEcho, Health};
