@@ -235,6 +235,7 @@ pub fn apply(laws: &[DurationLaws], allocation: &Allocation) -> Vec<Segment> {
 
 /// One point of the energy–cycle-time curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ParetoPoint {
     /// Takt time allowed [s].
     pub cycle_time_s: f64,
@@ -278,6 +279,7 @@ pub fn pareto_curve(
 
 /// The energy–cycle-time curve of a plan, stored with its result.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ParetoCurve {
     /// Takt times from the fastest cycle on the plan's paths upwards, each with the least
     /// energy found for it.

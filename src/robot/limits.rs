@@ -9,19 +9,30 @@ use serde::{Deserialize, Serialize};
 
 /// The limits as the robot document states them; `null` or absent is unbounded.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct MotionLimitsSpec {
-    /// Largest speed of the platform centre over the floor, |(ẋ, ẏ)| [m/s], > 0.
+    /// Largest speed of the platform centre over the floor, |(ẋ, ẏ)| [m/s], > 0; `null`
+    /// (default): unbounded.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub platform_speed_m_s: Option<f64>,
-    /// Largest acceleration of the platform centre over the floor, |(ẍ, ÿ)| [m/s²], > 0.
+    /// Largest acceleration of the platform centre over the floor, |(ẍ, ÿ)| [m/s²], > 0;
+    /// `null` (default): unbounded.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub platform_acceleration_m_s2: Option<f64>,
-    /// Largest yaw rate of the platform |θ̇| [rad/s], > 0.
+    /// Largest yaw rate of the platform |θ̇| [rad/s], > 0; `null` (default): unbounded.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub platform_yaw_rate_rad_s: Option<f64>,
-    /// Largest yaw acceleration of the platform |θ̈| [rad/s²], > 0.
+    /// Largest yaw acceleration of the platform |θ̈| [rad/s²], > 0; `null` (default):
+    /// unbounded.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub platform_yaw_acceleration_rad_s2: Option<f64>,
-    /// Largest |q̇_i| of joints 1..6 [rad/s], six values > 0.
+    /// Largest |q̇_i| of joints 1..6 [rad/s], six values > 0; `null` (default): unbounded.
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub joint_velocity_rad_s: Option<Vec<f64>>,
-    /// Largest |τ_i| of joints 1..6 from the Newton–Euler model (4.33) [N·m], six values > 0.
+    /// Largest |τ_i| of joints 1..6 from the Newton–Euler model (4.33) [N·m], six values > 0;
+    /// `null` (default): unbounded.
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub joint_torque_n_m: Option<Vec<f64>>,
 }
 
