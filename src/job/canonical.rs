@@ -56,7 +56,7 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             benchmark_safe_distance_m: p.benchmark_safe_distance_m,
             max_iterations: p.max_iterations,
             speed_shaping: p.speed_shaping,
-            stage1_cost: p.stage1_cost,
+            stage1_cost: Some(p.stage1_cost),
             cycle_time_s: p.cycle_time_s,
             objective: p.objective,
             pareto_points: p.pareto_points,

@@ -164,8 +164,12 @@ pub struct PlannerOptionsDoc {
     /// beyond the thesis' variables); `false` restricts stage 2 to the thesis' p5 and b3.
     /// Default true.
     pub speed_shaping: bool,
-    /// What stage 1 minimises: `path_length` (4.17, default) or `energy`.
-    pub stage1_cost: Stage1Cost,
+    /// What stage 1 minimises: `path_length` (4.17) or `energy` (estimated with the thesis'
+    /// initial time laws). Default: `path_length`, as in the thesis, without a
+    /// `cycle_time_s`; `energy` with one, where the durations leave the arm's geometry (the
+    /// stops) as what decides the energy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stage1_cost: Option<Stage1Cost>,
     /// Takt time [s]: the plan's total duration must not exceed it, in (0, 86400]. With
     /// it the optimizer chooses every segment's duration together with its shape for the
     /// least energy; without it (`null`, default) durations follow the thesis' rule
@@ -207,7 +211,7 @@ impl Default for PlannerOptionsDoc {
             benchmark_safe_distance_m: None,
             max_iterations: 400,
             speed_shaping: true,
-            stage1_cost: Stage1Cost::PathLength,
+            stage1_cost: None,
             cycle_time_s: None,
             objective: Objective::Energy,
             pareto_points: 0,

@@ -2,7 +2,7 @@
 //! task and planner options. Field paths are relative to the part; the caller prefixes them.
 
 use super::document::{ObstacleDoc, PlannerOptionsDoc, TaskDoc, WorkspaceDoc};
-use super::domain::{BoxObstacle, PlannerOptions, Task, Workspace};
+use super::domain::{BoxObstacle, PlannerOptions, Stage1Cost, Task, Workspace};
 use super::limits::{
     MAX_CLEARANCE_M, MAX_CYCLE_TIME_S, MAX_ITERATIONS, MAX_PARETO_POINTS, MAX_TIME_BUDGET_S,
     SAMPLES_PER_SEGMENT,
@@ -175,7 +175,11 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             benchmark_safe_distance_m: d.benchmark_safe_distance_m,
             max_iterations: d.max_iterations,
             speed_shaping: d.speed_shaping,
-            stage1_cost: d.stage1_cost,
+            stage1_cost: d.stage1_cost.unwrap_or(if d.cycle_time_s.is_some() {
+                Stage1Cost::Energy
+            } else {
+                Stage1Cost::PathLength
+            }),
             cycle_time_s: d.cycle_time_s,
             objective: d.objective,
             pareto_points: d.pareto_points,

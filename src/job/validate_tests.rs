@@ -460,3 +460,52 @@ fn jobs_and_collision_worlds_can_be_shared_between_threads() {
     shareable::<Job>();
     shareable::<crate::collision::CollisionWorld>();
 }
+
+#[test]
+fn stage_1_minimises_energy_by_default_only_under_a_takt_time() {
+    let plain = Job::from_document(case3(), &JobLimits::default()).unwrap();
+    assert_eq!(plain.planner().stage1_cost(), Stage1Cost::PathLength);
+    assert_eq!(plain.planner().cycle_time_s(), None);
+    let mut doc = case3();
+    doc.planner.cycle_time_s = Some(30.0);
+    let takt = Job::from_document(doc.clone(), &JobLimits::default()).unwrap();
+    assert_eq!(takt.planner().stage1_cost(), Stage1Cost::Energy);
+    assert_eq!(takt.planner().cycle_time_s(), Some(30.0));
+    // Stated explicitly, the cost is kept; the canonical document states the resolved one.
+    doc.planner.stage1_cost = Some(Stage1Cost::PathLength);
+    let kept = Job::from_document(doc, &JobLimits::default()).unwrap();
+    assert_eq!(kept.planner().stage1_cost(), Stage1Cost::PathLength);
+    assert_eq!(
+        takt.document().planner.stage1_cost,
+        Some(Stage1Cost::Energy)
+    );
+}
+
+#[test]
+fn a_takt_time_or_curve_outside_its_range_names_the_field() {
+    for (edit, field) in [
+        (
+            Box::new(|d: &mut JobDocument| d.planner.cycle_time_s = Some(0.0))
+                as Box<dyn FnOnce(&mut JobDocument)>,
+            "planner.cycle_time_s",
+        ),
+        (
+            Box::new(|d: &mut JobDocument| d.planner.cycle_time_s = Some(f64::NAN)),
+            "planner.cycle_time_s",
+        ),
+        (
+            Box::new(|d: &mut JobDocument| d.planner.cycle_time_s = Some(1e6)),
+            "planner.cycle_time_s",
+        ),
+        (
+            Box::new(|d: &mut JobDocument| d.planner.pareto_points = 51),
+            "planner.pareto_points",
+        ),
+    ] {
+        let errors = errors_after(edit);
+        assert!(
+            errors.iter().any(|e| e.starts_with(field)),
+            "{field}: {errors:?}"
+        );
+    }
+}
