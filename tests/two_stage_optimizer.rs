@@ -44,21 +44,32 @@ fn an_obstacle_case_is_planned_feasibly_and_saves_energy_against_the_benchmark()
 
 #[test]
 fn the_same_job_and_seed_give_a_bit_identical_plan_with_one_or_two_threads() {
-    let job = load(6, 30, InitialChoice::Random);
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let mut plan = pool
-            .install(|| plan_optimized(&job, PlanControl::default()).unwrap())
-            .plan;
-        plan.optimization = plan.optimization.map(|o| o.without_times());
-        serde_json::to_string(&plan).unwrap()
+    // At the thesis' durations, and under a takt time with its energy–cycle-time curve.
+    let takt = {
+        let path = format!("{}/examples/thesis-case6.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["planner"]["max_iterations"] = 15.into();
+        doc["planner"]["cycle_time_s"] = 26.22.into();
+        doc["planner"]["pareto_points"] = 3.into();
+        Job::from_json_str(&doc.to_string(), &mmplan::job::JobLimits::default()).unwrap()
     };
-    let one = run(1);
-    let two = run(2);
-    assert!(one == two, "plans differ between 1 and 2 threads");
+    for job in [load(6, 30, InitialChoice::Random), takt] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut plan = pool
+                .install(|| plan_optimized(&job, PlanControl::default()).unwrap())
+                .plan;
+            plan.optimization = plan.optimization.map(|o| o.without_times());
+            serde_json::to_string(&plan).unwrap()
+        };
+        let one = run(1);
+        let two = run(2);
+        assert!(one == two, "plans differ between 1 and 2 threads");
+    }
 }
 
 #[test]

@@ -68,12 +68,17 @@ mod tests {
     use crate::planning::PlanControl;
 
     fn case1(kind: PlannerKind, max_iterations: u32) -> PlanRecord {
+        case1_with_curve(kind, max_iterations, 0)
+    }
+
+    fn case1_with_curve(kind: PlannerKind, max_iterations: u32, pareto_points: u32) -> PlanRecord {
         let text = include_str!("../../examples/thesis-case1.json");
         let mut document = Job::from_json_str(text, &JobLimits::default())
             .unwrap()
             .document();
         document.planner.kind = kind;
         document.planner.max_iterations = max_iterations;
+        document.planner.pareto_points = pareto_points;
         let job = Job::from_document(document, &JobLimits::default()).unwrap();
         let result = crate::planning::plan(&job, PlanControl::default()).unwrap();
         PlanRecord { job, result }
@@ -90,6 +95,7 @@ mod tests {
             is_svg(&plot(&record, name).unwrap().unwrap());
         }
         assert!(plot(&record, CONVERGENCE_SVG).is_none());
+        assert!(plot(&record, PARETO_SVG).is_none());
         assert!(plot(&record, "other.svg").is_none());
     }
 
@@ -97,11 +103,24 @@ mod tests {
     fn an_optimizer_plan_has_all_three_plots_and_draws_its_benchmark_beside_it() {
         let record = case1(PlannerKind::Optimized, 5);
         assert!(record.result.benchmark.is_some());
-        for name in PLOTS {
+        for name in [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG] {
             is_svg(&plot(&record, name).unwrap().unwrap());
         }
+        assert!(plot(&record, PARETO_SVG).is_none());
         let energy = plot(&record, ENERGY_SVG).unwrap().unwrap();
         assert!(energy.contains("benchmark") && energy.contains("optimized"));
+    }
+
+    #[test]
+    fn a_plan_with_its_curve_has_the_pareto_plot_with_the_benchmarks_point() {
+        let record = case1_with_curve(PlannerKind::Optimized, 5, 4);
+        assert!(PLOTS.iter().all(|name| has_plot(&record, name)));
+        let svg = plot(&record, PARETO_SVG).unwrap().unwrap();
+        is_svg(&svg);
+        assert!(
+            svg.contains("cycle time") && svg.contains("benchmark"),
+            "{svg}"
+        );
     }
 
     #[test]
