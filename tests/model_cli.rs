@@ -101,7 +101,15 @@ fn the_binary_offers_the_product_commands_and_no_benchmarks() {
         .collect();
     assert_eq!(
         commands,
-        ["model", "plan", "reproduce", "serve", "token", "help"],
+        [
+            "model",
+            "plan",
+            "pareto",
+            "reproduce",
+            "serve",
+            "token",
+            "help"
+        ],
         "{out}"
     );
 }

@@ -57,7 +57,7 @@ fn an_infeasible_job_exits_3_naming_the_task_the_check_and_the_amount() {
     assert_eq!(code, Some(3), "{err}");
     assert!(err.contains("no feasible plan"), "{err}");
     assert!(err.contains("tasks[0]"), "{err}");
-    assert!(err.contains("tipping deficit"), "{err}");
+    assert!(err.contains("tipping margin"), "{err}");
     assert!(!Path::new(&output).exists(), "no plan is written");
 }
 
@@ -83,4 +83,31 @@ fn the_exit_codes_are_documented_in_the_help() {
     ] {
         assert!(help.contains(line), "{help}");
     }
+}
+
+#[test]
+fn mmplan_pareto_prints_the_curve_and_refuses_a_bad_point_count_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("job.json");
+    std::fs::write(&path, case1().to_string()).unwrap();
+    let run = |points: &str| {
+        Command::new(env!("CARGO_BIN_EXE_mmplan"))
+            .args(["pareto", path.to_str().unwrap(), "--points", points])
+            .output()
+            .unwrap()
+    };
+    let out = run("3");
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("  takt [s]"), "{text}");
+    assert_eq!(text.lines().count(), 1 + 3 + 2, "{text}");
+    assert!(
+        text.contains("fastest cycle:") && text.contains("plan:"),
+        "{text}"
+    );
+    let bad = run("1");
+    assert_ne!(bad.status.code(), Some(0));
+    let err = String::from_utf8(bad.stderr).unwrap();
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--points"), "{err}");
 }
