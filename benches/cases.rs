@@ -1,13 +1,21 @@
-//! The optimizer on the six thesis cases with 1 and 2 worker threads — wall time, evaluations
-//! per second per stage, final energy: `cargo bench --bench cases -- [OPTIONS]` (`-- --help`
-//! lists them). Run it on a quiet machine; cargo builds it with the bench profile (release
-//! settings) and runs it in the package root, where `examples/` holds the cases.
+//! The optimizer on the six thesis cases and a ten-task job along one wall, with 1 and 2
+//! worker threads — wall time, evaluations per second per stage, final energy, speed-up, and
+//! the cost of one stage-2 evaluation per sample against forward kinematics plus
+//! Newton–Euler: `cargo bench --bench cases -- [OPTIONS]` (`-- --help` lists them). Run it on
+//! a quiet machine; cargo builds it with the bench profile (release settings) and runs it in
+//! the package root, where `examples/` holds the jobs.
 
 use clap::Parser;
 use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
-use mmplan::job::PlannerKind;
-use mmplan::planning::PlanControl;
+use mmplan::dynamics::rnea;
+use mmplan::job::{Job, PlannerKind};
+use mmplan::kinematics::forward_kinematics;
+use mmplan::planning::optimized::check_segment;
+use mmplan::planning::{BenchmarkRules, PlanControl, benchmark_segments};
+use mmplan::trajectory::{Segment, segment_state};
+use nalgebra::{Vector3, Vector6};
 use std::fmt::Write as _;
+use std::hint::black_box;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -16,21 +24,83 @@ use std::time::Instant;
 #[derive(Debug, Clone, Parser)]
 #[command(
     name = "cases",
-    about = "Benchmark the optimizer on the six cases with 1 and 2 threads"
+    about = "Benchmark the optimizer on the six thesis cases and a ten-task job with 1 and 2 threads"
 )]
 struct BenchArgs {
-    /// Folder holding thesis-case1.json … thesis-case6.json.
+    /// Folder holding thesis-case1.json … thesis-case6.json and ten-tasks-one-wall.json.
     #[arg(long, default_value = "examples")]
     cases: PathBuf,
     /// Thread counts to compare.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     threads: Vec<usize>,
-    /// Cases to run (default: all six, each with the optimized planner).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
-    case: Vec<u32>,
+    /// Jobs to run: thesis case numbers 1–6 and `ten` (the ten-task job), each with the
+    /// optimized planner.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,ten")]
+    case: Vec<String>,
     /// Passed by `cargo bench`; ignored.
     #[arg(long, hide = true)]
     bench: bool,
+}
+
+/// The job file of a case name.
+fn job_file(args: &BenchArgs, case: &str) -> Result<PathBuf, String> {
+    match case {
+        "ten" => Ok(args.cases.join("ten-tasks-one-wall.json")),
+        "1" | "2" | "3" | "4" | "5" | "6" => Ok(args.cases.join(format!("thesis-case{case}.json"))),
+        other => Err(format!("--case: `{other}` is not one of 1–6 or ten")),
+    }
+}
+
+/// Seconds per call of `f`, the best of five rounds of `reps` calls.
+fn seconds_per_call(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..5)
+        .map(|_| {
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t0.elapsed().as_secs_f64() / reps as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Per sample: a stage-2 evaluation of the job's benchmark segments (every check, as the
+/// optimizer runs it) and forward kinematics plus Newton–Euler at the same samples [µs].
+fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
+    let model = job.robot().as_ref();
+    let world = job.collision_world();
+    let segments: Vec<Segment> =
+        benchmark_segments(job, &BenchmarkRules::default(), &world).map_err(|e| e.to_string())?;
+    let n = job.planner().samples_per_segment();
+    let mut data = model.create_data();
+    let hint = model.q_rest;
+    let eval = seconds_per_call(20, || {
+        for seg in &segments {
+            black_box(check_segment(job, &world, &mut data, seg, n, &hint));
+        }
+    });
+    let mut states = Vec::new();
+    for seg in &segments {
+        let tf = seg.time_law.duration_s();
+        let mut q_prev: Vector6<f64> = hint;
+        for k in 0..n {
+            let t = tf * k as f64 / (n - 1) as f64;
+            let state =
+                segment_state(model, &mut data, seg, t, &q_prev).map_err(|e| e.to_string())?;
+            q_prev = state.0.fixed_rows::<6>(3).into_owned();
+            states.push(state);
+        }
+    }
+    let model_cost = seconds_per_call(20, || {
+        for (q, qd, qdd) in &states {
+            let platform = Vector3::new(q[0], q[1], q[2]);
+            let arm = q.fixed_rows::<6>(3).into_owned();
+            forward_kinematics(model, &mut data, &platform, &arm);
+            black_box(rnea(model, &mut data, q, qd, qdd)[0]);
+        }
+    });
+    let samples = states.len() as f64;
+    Ok((1e6 * eval / samples, 1e6 * model_cost / samples))
 }
 
 /// Run the benchmark and render its table.
@@ -38,12 +108,13 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| case | threads | wall [s] | stage 1 evals/s | stage 2 evals/s | energy [J] | saving |"
+        "| job | threads | wall [s] | stage 1 evals/s | stage 2 evals/s | energy [J] | saving | feasible |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-    let mut walls: Vec<(u32, usize, f64)> = Vec::new();
-    for &case in &args.case {
-        let path = args.cases.join(format!("thesis-case{case}.json"));
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let mut walls: Vec<(String, usize, f64)> = Vec::new();
+    let mut costs = Vec::new();
+    for case in &args.case {
+        let path = job_file(args, case)?;
         let text =
             std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let overrides = Overrides {
@@ -52,6 +123,7 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
             initial: Some(InitialChoice::Fixed),
         };
         let job = parse_job_with(&text, &overrides)?;
+        costs.push((case.clone(), per_sample_cost(&job)?));
         for &threads in &args.threads {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -72,20 +144,34 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
                 r.stage2_evaluations() as f64 / (r.wall_time_s - r.stage1_wall_time_s).max(1e-9);
             let _ = writeln!(
                 s,
-                "| {case} | {threads} | {wall:.2} | {s1:.0} | {s2:.0} | {:.2} | {} |",
+                "| {case} | {threads} | {wall:.2} | {s1:.0} | {s2:.0} | {:.2} | {} | {} |",
                 out.plan.energy.total_j(),
                 r.saving
-                    .map_or("—".into(), |x| format!("{:.1} %", 100.0 * x))
+                    .map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
+                out.plan.feasible,
             );
-            walls.push((case, threads, wall));
+            walls.push((case.clone(), threads, wall));
         }
     }
     let _ = writeln!(s);
-    for &case in &args.case {
-        let w = |n: usize| walls.iter().find(|x| x.0 == case && x.1 == n).map(|x| x.2);
+    for case in &args.case {
+        let w = |n: usize| walls.iter().find(|x| &x.0 == case && x.1 == n).map(|x| x.2);
         if let (Some(a), Some(b)) = (w(1), w(2)) {
-            let _ = writeln!(s, "case {case}: speed-up 1 → 2 threads {:.2}×", a / b);
+            let _ = writeln!(s, "{case}: speed-up 1 → 2 threads {:.2}×", a / b);
         }
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "| job | stage-2 evaluation per sample [µs] | FK + Newton–Euler per sample [µs] | ratio |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for (case, (eval, model)) in &costs {
+        let _ = writeln!(
+            s,
+            "| {case} | {eval:.3} | {model:.3} | {:.2} |",
+            eval / model
+        );
     }
     Ok(s)
 }

@@ -1,7 +1,7 @@
 //! Benchmarks of the robot model: `cargo bench --bench model`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mmplan::dynamics::{Coords, EnergyAccumulator, INTERIOR_NODES, PowerTerms, power_terms, rnea};
+use mmplan::dynamics::{Coords, EnergyAccumulator, PowerTerms, power_terms, rnea};
 use mmplan::kinematics::{compute_jacobian, forward_kinematics_base, inverse_kinematics};
 use mmplan::robot::RobotModel;
 use nalgebra::Vector6;
@@ -41,8 +41,7 @@ fn benches(c: &mut Criterion) {
         })
     });
 
-    // Energy of a 501-sample segment: a joint-space cubic of all nine coordinates, with the
-    // power also at the two interior quadrature nodes of every interval.
+    // Energy of a 501-sample segment: a joint-space cubic of all nine coordinates.
     let (q0, q1, tf) = (q, q + Coords::repeat(0.5), 2.0);
     let d = q1 - q0;
     let mut power_at = move |s: f64| -> PowerTerms {
@@ -57,11 +56,9 @@ fn benches(c: &mut Criterion) {
             let mut acc = EnergyAccumulator::new();
             for k in 0..501 {
                 let s = k as f64 / 500.0;
-                let h = 1.0 / 500.0;
-                let interior = INTERIOR_NODES.map(|u| power_at(s - h + u * h));
-                acc.push(s * tf, &interior, &power_at(s));
+                acc.push(s * tf, &power_at(s));
             }
-            black_box(acc.energy.total_j())
+            black_box(acc.finish().total_j())
         })
     });
 }

@@ -7,6 +7,7 @@
 //! parry3d-f64 (separating axes for boxes and segments, GJK distances); no query allocates.
 
 mod clearance;
+mod closed_form;
 mod hit;
 mod primitives;
 mod world;

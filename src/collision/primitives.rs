@@ -7,6 +7,9 @@ use parry3d_f64::query::details::distance_support_map_support_map;
 use parry3d_f64::query::sat;
 use parry3d_f64::shape::{Cuboid, Segment};
 
+use super::closed_form::{
+    CLOSED_FORM_TOLERANCE_M, segment_box_distance_m, upright_box_box_distance_m,
+};
 use crate::math::Pose;
 
 /// Depth [m] to which a capsule (segment `a`–`b`, radius `radius_m`) penetrates the box with
@@ -25,6 +28,9 @@ pub(crate) fn capsule_box_depth_m(
     radius_m: f64,
     half_m: &Vector3<f64>,
 ) -> f64 {
+    if segment_box_distance_m(a, b, half_m) >= radius_m {
+        return 0.0;
+    }
     let cuboid = Cuboid::new(*half_m);
     let segment = Segment::new(*a, *b);
     let id = Isometry3::identity();
@@ -95,40 +101,52 @@ pub(crate) const GJK_TOLERANCE_M: f64 = 1e-6;
 
 /// Signed distance [m] from a capsule (segment `a`–`b`, radius `radius_m`) to the box with
 /// half extents `half_m` centred at the origin of the frame `a` and `b` are given in:
-/// negative inside (minus [`capsule_box_depth_m`]), a lower bound on the gap when separated.
-/// Gaps of `cap_m` or more may be reported as any lower bound of at least `cap_m` (the
-/// separating-axis bound), which spares the GJK query for pairs far apart.
+/// negative inside (minus [`capsule_box_depth_m`]), a lower bound on the gap when separated:
+/// the segment's exact distance from the box in closed form less the capsule's radius and
+/// the rounding allowance. `cap_m` is accepted for symmetry with the box–box query; the
+/// closed form costs less than any bound that would use it.
 pub(crate) fn capsule_box_distance_m(
     a: &Point3<f64>,
     b: &Point3<f64>,
     radius_m: f64,
     half_m: &Vector3<f64>,
-    cap_m: f64,
+    _cap_m: f64,
 ) -> f64 {
+    let gap_m = segment_box_distance_m(a, b, half_m);
+    if gap_m > 0.0 {
+        return gap_m - CLOSED_FORM_TOLERANCE_M - radius_m;
+    }
+    // The segment meets the box: the separating-axis depth is exact.
     let cuboid = Cuboid::new(*half_m);
     let segment = Segment::new(*a, *b);
     let id = Isometry3::identity();
     let faces = sat::cuboid_support_map_find_local_separating_normal_oneway(&cuboid, &segment, &id);
     let edges = sat::cuboid_segment_find_local_separating_edge_twoway(&cuboid, &segment, &id);
-    let separation_m = faces.0.max(edges.0);
-    if separation_m < 0.0 || separation_m - radius_m >= cap_m {
-        // Inside: the separating-axis depth is exact; far: the separation along one axis is a
-        // lower bound on the distance.
-        return separation_m - radius_m;
-    }
-    let distance_m = distance_support_map_support_map(&id, &cuboid, &segment);
-    distance_m.max(separation_m) - GJK_TOLERANCE_M - radius_m
+    faces.0.max(edges.0).min(0.0) - radius_m
 }
 
 /// Signed distance [m] between two boxes (see [`box_box_depth_m`] for the arguments):
-/// negative when they overlap (minus the penetration depth), else a lower bound on the gap;
-/// gaps of `cap_m` or more may be reported as the separating-axis bound.
+/// negative when they overlap (minus the penetration depth), else a lower bound on the gap.
+/// Two upright boxes (box 2 turned about z alone, as every box of the world and the platform
+/// are) that are apart get their distance in closed form; other poses use the separating-axis
+/// bound, reported as it is for gaps of `cap_m` or more, else GJK.
 pub(crate) fn box_box_distance_m(
     box1_from_box2: &Pose,
     half1_m: &Vector3<f64>,
     half2_m: &Vector3<f64>,
     cap_m: f64,
 ) -> f64 {
+    if let Some((cos, sin)) = upright_turn(box1_from_box2)
+        && let Some(d) = upright_box_box_distance_m(
+            &box1_from_box2.translation.vector,
+            cos,
+            sin,
+            half1_m,
+            half2_m,
+        )
+    {
+        return d - CLOSED_FORM_TOLERANCE_M;
+    }
     let pos12 = isometry(box1_from_box2);
     let pos21 = pos12.inverse();
     let (c1, c2) = (Cuboid::new(*half1_m), Cuboid::new(*half2_m));
@@ -141,6 +159,14 @@ pub(crate) fn box_box_distance_m(
     }
     let distance_m = distance_support_map_support_map(&pos12, &c1, &c2);
     distance_m.max(separation_m) - GJK_TOLERANCE_M
+}
+
+/// The cosine and sine of a rotation about z alone (an upright box seen from another), or
+/// `None` for any other rotation.
+fn upright_turn(pose: &Pose) -> Option<(f64, f64)> {
+    let r = pose.rotation.matrix();
+    let tilt = r[(0, 2)].abs() + r[(1, 2)].abs() + r[(2, 0)].abs() + r[(2, 1)].abs();
+    (tilt == 0.0 && r[(2, 2)] == 1.0).then(|| (r[(0, 0)], r[(1, 0)]))
 }
 
 /// Signed height [m] of a capsule above the floor z = 0 (world coordinates): its lowest

@@ -59,44 +59,53 @@ impl std::ops::AddAssign for Energy {
     }
 }
 
-/// Fractions of an interval between two samples at which the power is evaluated in addition
-/// to its ends: the interior nodes of the four-point Gauss–Lobatto rule, `(1 ∓ 1/√5)/2`.
-pub const INTERIOR_NODES: [f64; 2] = [0.276_393_202_250_021, 0.723_606_797_749_979];
-
-/// Integrates `|p(t)|` of every power term over successive intervals (4.32), (4.38), (4.42).
+/// Integrates `|p(t)|` of every power term over successive samples (4.32), (4.38), (4.42).
 ///
-/// On each interval the term is interpolated by the cubic through its values at the two ends
-/// and the two [`INTERIOR_NODES`]; the cubic's sign changes inside the interval are located and
-/// `|cubic|` is integrated exactly piece by piece. Where a term keeps its sign this is the
-/// four-point Gauss–Lobatto rule (exact up to degree 5); where it changes sign the kink of
-/// |p| costs no accuracy. The rule is exact for any power term that is a cubic in time
-/// between samples, e.g. `m a·v` of the rest-to-rest cubic platform move. Deterministic and
-/// allocation-free.
+/// On each interval between two samples the term is interpolated by the cubic through its
+/// values at the four nearest samples — the interval's two ends and one sample on each side,
+/// or the first or last four samples for the first and last interval — and `|cubic|` is
+/// integrated exactly, its sign changes inside the interval located piece by piece, so the
+/// kink of |p| costs no accuracy. The rule is exact for any power term that is a cubic in time
+/// over the whole segment, e.g. `m a·v` of the rest-to-rest cubic platform move, and its error
+/// is of fourth order in the sample spacing for a smooth one; it needs the power at the
+/// samples only (one Newton–Euler pass per sample). With fewer than four samples the
+/// polynomial through all of them is used. Deterministic and allocation-free; call
+/// [`EnergyAccumulator::finish`] after the last sample.
 #[derive(Debug, Clone, Default)]
 pub struct EnergyAccumulator {
-    last: Option<(f64, PowerTerms)>,
-    pub energy: Energy,
+    /// The last (up to) four samples, oldest first.
+    window: [(f64, PowerTerms); 4],
+    /// Samples pushed so far.
+    count: usize,
+    energy: Energy,
 }
 
-/// Monomial coefficients `[c0, c1, c2, c3]` on x ∈ [0, 1] of the cubic through
-/// `f = [f(0), f(x1), f(x2), f(1)]` at the nodes `[0, x1, x2, 1]` (Newton divided differences).
+/// Monomial coefficients `[c0, c1, c2, c3]` of the polynomial of degree `nodes.len() − 1`
+/// (at most 3) through the values `f` at the abscissae `nodes` (Newton divided differences).
 #[inline]
-fn cubic_through_nodes(f: [f64; 4]) -> [f64; 4] {
-    let x = [0.0, INTERIOR_NODES[0], INTERIOR_NODES[1], 1.0];
-    let mut d = f;
-    for j in 1..4 {
-        for i in (j..4).rev() {
-            d[i] = (d[i] - d[i - 1]) / (x[i] - x[i - j]);
+fn polynomial_through(nodes: &[f64], f: &[f64]) -> [f64; 4] {
+    let n = nodes.len();
+    let mut d = [0.0; 4];
+    d[..n].copy_from_slice(&f[..n]);
+    for j in 1..n {
+        for i in (j..n).rev() {
+            d[i] = (d[i] - d[i - 1]) / (nodes[i] - nodes[i - j]);
         }
     }
-    // p(x) = d0 + d1 x + d2 x(x − x1) + d3 x(x − x1)(x − x2)
-    let (x1, x2) = (x[1], x[2]);
-    [
-        d[0],
-        d[1] - d[2] * x1 + d[3] * x1 * x2,
-        d[2] - d[3] * (x1 + x2),
-        d[3],
-    ]
+    // Horner on the Newton form: p = d0 + (x − x0)(d1 + (x − x1)(d2 + (x − x2) d3)).
+    let mut c = [0.0; 4];
+    c[0] = d[n - 1];
+    for k in (0..n - 1).rev() {
+        // c ← c · (x − x_k) + d_k
+        let mut next = [0.0; 4];
+        for m in 0..3 {
+            next[m + 1] += c[m];
+            next[m] -= c[m] * nodes[k];
+        }
+        next[0] += d[k];
+        c = next;
+    }
+    c
 }
 
 #[inline]
@@ -128,10 +137,9 @@ fn bisect(c: &[f64; 4], mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// `∫₀¹ |p(x)| dx` for the cubic `p` through `f` at the nodes `[0, x1, x2, 1]`.
+/// `∫₀¹ |p(x)| dx` for the cubic `p` with monomial coefficients `c`.
 #[inline]
-fn abs_cubic_integral(f: [f64; 4]) -> f64 {
-    let c = cubic_through_nodes(f);
+fn abs_cubic_integral(c: [f64; 4]) -> f64 {
     // Monotone pieces between the critical points of p (roots of 3c3 x² + 2c2 x + c1).
     let mut breaks = [0.0, 1.0, 1.0, 1.0];
     let mut n_breaks = 1;
@@ -179,20 +187,64 @@ impl EnergyAccumulator {
         Self::default()
     }
 
-    /// Add the sample at time `t_s` [s] (times must increase), with the power terms at the
-    /// [`INTERIOR_NODES`] of the interval from the previous sample (ignored for the first).
+    /// Add the sample at time `t_s` [s] (times must increase) with its power terms.
     #[inline]
-    pub fn push(&mut self, t_s: f64, interior: &[PowerTerms; 2], terms: &PowerTerms) {
-        if let Some((t0, p0)) = self.last {
-            let dt = t_s - t0;
-            let term = |i: usize| {
-                abs_cubic_integral([p0[i], interior[0][i], interior[1][i], terms[i]]) * dt
-            };
-            self.energy.platform_j += term(0) + term(1);
-            for i in 2..8 {
-                self.energy.arm_j += term(i);
-            }
+    pub fn push(&mut self, t_s: f64, terms: &PowerTerms) {
+        if self.count < 4 {
+            self.window[self.count] = (t_s, *terms);
+        } else {
+            self.window.rotate_left(1);
+            self.window[3] = (t_s, *terms);
         }
-        self.last = Some((t_s, *terms));
+        self.count += 1;
+        match self.count {
+            // The first interval from the first four samples, the second centred on them.
+            4 => {
+                self.integrate(self.window, 0);
+                self.integrate(self.window, 1);
+            }
+            // The interval before the newest sample's predecessor, centred.
+            c if c > 4 => self.integrate(self.window, 1),
+            _ => {}
+        }
+    }
+
+    /// The energy of all samples pushed: adds the intervals that were waiting for later
+    /// samples (the last one, or all of them with fewer than four samples).
+    pub fn finish(mut self) -> Energy {
+        match self.count {
+            0 | 1 => {}
+            2 | 3 => {
+                for interval in 0..self.count - 1 {
+                    self.integrate(self.window, interval);
+                }
+            }
+            _ => self.integrate(self.window, 2),
+        }
+        self.energy
+    }
+
+    /// Add `∫|p|` over the interval from `window[interval]` to `window[interval + 1]`, `p` the
+    /// polynomial through the first `min(count, 4)` samples of `window`.
+    #[inline]
+    fn integrate(&mut self, window: [(f64, PowerTerms); 4], interval: usize) {
+        let n = self.count.min(4);
+        let (t0, t1) = (window[interval].0, window[interval + 1].0);
+        let dt = t1 - t0;
+        let mut nodes = [0.0; 4];
+        for (x, (t, _)) in nodes.iter_mut().zip(&window[..n]) {
+            *x = (t - t0) / dt;
+        }
+        let term = |i: usize| {
+            let mut f = [0.0; 4];
+            for (v, (_, p)) in f.iter_mut().zip(&window[..n]) {
+                *v = p[i];
+            }
+            abs_cubic_integral(polynomial_through(&nodes[..n], &f[..n])) * dt
+        };
+        self.energy.platform_j += term(0) + term(1);
+        for i in 2..8 {
+            self.energy.arm_j += term(i);
+        }
     }
 }

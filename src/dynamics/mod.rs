@@ -6,9 +6,7 @@ mod energy;
 mod rnea;
 mod tipping;
 
-pub use energy::{
-    Energy, EnergyAccumulator, INTERIOR_NODES, PowerTerms, arm_power, platform_power, power_terms,
-};
+pub use energy::{Energy, EnergyAccumulator, PowerTerms, arm_power, platform_power, power_terms};
 pub use rnea::{Coords, rnea};
 pub use tipping::{EdgeForces, edge_normal_forces, tipping_deficit};
 

@@ -151,31 +151,30 @@ fn cubic_translation_terms(
     power_terms(&tau, &qd)
 }
 
-/// The accumulator over `n` uniform samples of `terms(t)` on [0, tf], with its interior nodes.
+/// The accumulator over `n` uniform samples of `terms(t)` on [0, tf].
 fn integrate(n: usize, tf: f64, mut terms: impl FnMut(f64) -> PowerTerms) -> Energy {
     let mut acc = EnergyAccumulator::new();
     let dt = tf / (n - 1) as f64;
     for k in 0..n {
         let t = dt * k as f64;
-        let interior = INTERIOR_NODES.map(|x| terms(t - dt + x * dt));
-        acc.push(t, &interior, &terms(t));
+        acc.push(t, &terms(t));
     }
-    acc.energy
+    acc.finish()
 }
 
 #[test]
 fn a_2_m_rest_to_rest_platform_translation_draws_81_joules() {
     // d = 2 m, a_max = 3 m/s², duration √(6d/a) = 2 s (4.29); arm at rest:
     // E = m v_peak² = 0.375 · m_total · a · d = 81 J (NOTES, derived figures). The power
-    // m a·v is a cubic in t, so the integral is exact at any sample count, even or odd
-    // (an even count puts the sign change of the power inside an interval).
+    // m a·v is a cubic in t, so the integral is exact at any count of four or more samples,
+    // even or odd (an even count puts the sign change of the power inside an interval).
     let model = RobotModel::vincitech();
     let mut data = model.create_data();
     let (d, a_max): (f64, f64) = (2.0, 3.0);
     let tf = (6.0 * d / a_max).sqrt();
     let expected = 0.375 * 36.0 * a_max * d;
     assert_relative_eq!(expected, 81.0, epsilon = 1e-12);
-    for n in [2, 3, 4, 100, 101] {
+    for n in [4, 5, 11, 100, 101] {
         let e = integrate(n, tf, |t| {
             cubic_translation_terms(&model, &mut data, d, tf, t)
         });
@@ -193,7 +192,7 @@ proptest::proptest! {
     fn the_cubic_translation_energy_is_the_closed_form_for_any_distance_and_duration(
         d in 0.01f64..10.0,
         tf in 0.2f64..20.0,
-        n in 2usize..160,
+        n in 4usize..160,
     ) {
         // v_peak = 1.5 d / tf; without regeneration E = m v_peak² (4.35).
         let model = RobotModel::vincitech();
@@ -210,8 +209,8 @@ proptest::proptest! {
     fn the_absolute_integral_of_a_cubic_is_exact_wherever_its_roots_lie(
         r1 in -0.5f64..1.5, r2 in -0.5f64..1.5, r3 in -0.5f64..1.5, scale in -50.0f64..50.0,
     ) {
-        // p(t) = scale (t − r1)(t − r2)(t − r3) on [0, 1], one interval: ∫|p| in closed form
-        // from the antiderivative between the sorted roots.
+        // p(t) = scale (t − r1)(t − r2)(t − r3) on [0, 1], four samples (so the cubic through
+        // them is p): ∫|p| in closed form from the antiderivative between the sorted roots.
         let p = |t: f64| scale * (t - r1) * (t - r2) * (t - r3);
         let c = [
             -scale * r1 * r2 * r3,
@@ -226,7 +225,7 @@ proptest::proptest! {
         cuts.extend(roots.iter().copied().filter(|r| *r > 0.0 && *r < 1.0));
         cuts.push(1.0);
         let expected: f64 = cuts.windows(2).map(|w| (big_p(w[1]) - big_p(w[0])).abs()).sum();
-        let e = integrate(2, 1.0, |t| {
+        let e = integrate(4, 1.0, |t| {
             let mut terms = [0.0; 8];
             terms[4] = p(t);
             terms
@@ -306,4 +305,59 @@ fn the_absolute_power_integral_handles_sign_changes_exactly_for_linear_power() {
         terms
     });
     assert_relative_eq!(e.arm_j, 1.0, epsilon = 1e-15);
+}
+
+#[test]
+fn a_smooth_power_with_sign_changes_converges_at_fourth_order_in_the_sample_spacing() {
+    // p(t) = sin 3t − 0.2 on [0, 2] changes sign four times; ∫|p| in closed form between its
+    // roots t = (asin 0.2 + 2πk)/3 and (π − asin 0.2 + 2πk)/3.
+    let p = |t: f64| (3.0 * t).sin() - 0.2;
+    let big_p = |t: f64| -(3.0 * t).cos() / 3.0 - 0.2 * t;
+    let a = 0.2f64.asin();
+    let mut cuts = vec![0.0];
+    for k in 0..2 {
+        let base = 2.0 * std::f64::consts::PI * k as f64;
+        cuts.extend([(a + base) / 3.0, (std::f64::consts::PI - a + base) / 3.0]);
+    }
+    cuts.retain(|t| *t <= 2.0);
+    cuts.push(2.0);
+    let expected: f64 = cuts
+        .windows(2)
+        .map(|w| (big_p(w[1]) - big_p(w[0])).abs())
+        .sum();
+    let error = |n: usize| {
+        let e = integrate(n, 2.0, |t| {
+            let mut terms = [0.0; 8];
+            terms[3] = p(t);
+            terms
+        });
+        (e.arm_j - expected).abs() / expected
+    };
+    let (coarse, fine) = (error(51), error(101));
+    assert!(fine < 1e-6, "101 samples: relative error {fine:e}");
+    // Halving the spacing divides the error by about 2⁴ (at least 10 allowing for the ends).
+    assert!(
+        coarse / fine > 10.0,
+        "51 → 101 samples: {coarse:e} → {fine:e}"
+    );
+}
+
+#[test]
+fn the_poses_from_the_newton_euler_joint_transforms_are_those_of_forward_kinematics() {
+    let model = RobotModel::vincitech();
+    let (mut fk, mut ne) = (model.create_data(), model.create_data());
+    let platform = Vector3::new(1.2, -0.4, 0.7);
+    let q = Vector6::new(0.3, -1.1, 2.0, -0.5, 0.8, 1.9);
+    forward_kinematics(&model, &mut fk, &platform, &q);
+    rnea(
+        &model,
+        &mut ne,
+        &coords([1.2, -0.4, 0.7], q),
+        &Coords::zeros(),
+        &Coords::zeros(),
+    );
+    crate::kinematics::forward_kinematics_from_joints(&model, &mut ne, &platform);
+    assert_eq!(fk.world_from_frame, ne.world_from_frame);
+    assert_eq!(fk.base_from_frame, ne.base_from_frame);
+    assert_eq!(fk.world_from_platform, ne.world_from_platform);
 }

@@ -29,7 +29,25 @@ pub fn forward_kinematics(
     platform: &Vector3<f64>,
     q: &Vector6<f64>,
 ) {
-    forward_kinematics_base(model, data, q);
+    for i in 0..N_JOINTS {
+        data.parent_from_child[i] = model.dh[i].parent_from_child(q[i]);
+    }
+    forward_kinematics_from_joints(model, data, platform);
+}
+
+/// [`forward_kinematics`] from the joint transforms already in `data.parent_from_child` —
+/// those the Newton–Euler pass has just computed for the same joint coordinates — without
+/// evaluating them again: the products (3.8) and the world poses (3.6)–(3.9).
+/// platform: `[x m, y m, θ rad]`.
+pub fn forward_kinematics_from_joints(
+    model: &RobotModel,
+    data: &mut RobotData,
+    platform: &Vector3<f64>,
+) {
+    data.base_from_frame[0] = Pose::identity();
+    for i in 0..N_JOINTS {
+        data.base_from_frame[i + 1] = data.base_from_frame[i] * data.parent_from_child[i];
+    }
     data.world_from_platform = world_from_platform(platform);
     let world_from_base =
         data.world_from_platform * Translation3::from(model.platform.arm_base_in_platform);

@@ -6,7 +6,9 @@ mod fk;
 mod ik;
 mod jacobian;
 
-pub use fk::{forward_kinematics, forward_kinematics_base, world_from_base};
+pub use fk::{
+    forward_kinematics, forward_kinematics_base, forward_kinematics_from_joints, world_from_base,
+};
 pub use ik::{
     IkBranch, IkError, IkSolution, IkSolutions, inverse_kinematics, inverse_kinematics_world,
 };

@@ -1,9 +1,9 @@
 //! Least energy within a takt time: every segment's duration as a decision.
 //!
 //! A segment's path and time-law shape are kept; its duration `T` chooses the law: the
-//! shape scaled uniformly where it keeps the robot's limits and the tipping margin
-//! ([`super::min_time_scale`]), else the time-optimal law ([`super::time_optimal_law`])
-//! slowed uniformly to `T` — a uniform slow-down of an admissible law stays admissible,
+//! time-optimal law ([`super::time_optimal_law`]) slowed uniformly to `T`, or, where it keeps
+//! the robot's limits and the tipping margin ([`super::min_time_scale`]), the shape scaled
+//! uniformly to `T` if it draws less energy — a uniform slow-down of an admissible law stays admissible,
 //! because velocities scale by `1/k`, accelerations by `1/k²` and forces from their static
 //! value by `1/k²` (see [`super::time_scaling`]). The fastest admissible `T` is that of the
 //! time-optimal law.
@@ -79,22 +79,30 @@ impl DurationLaws {
         self.fastest.time_law.duration_s().min(self.shaped_min_s)
     }
 
-    /// The segment run in `duration_s` (at least [`Self::fastest_s`]).
-    pub fn at(&self, duration_s: f64) -> Segment {
+    /// The segment run in `duration_s` (at least [`Self::fastest_s`]) and its energy [J]:
+    /// of the laws admissible at that duration — the time-optimal law slowed down, and the
+    /// shape scaled once the duration allows it — the one drawing less energy, so that a
+    /// longer duration never costs more than the slowed law of a shorter one.
+    fn at(&self, job: &Job, data: &mut RobotData, duration_s: f64) -> (Segment, f64) {
+        let model = job.robot().as_ref();
+        let n = job.planner().samples_per_segment();
         let t = duration_s.max(self.fastest_s());
-        let base = if t >= self.shaped_min_s {
-            &self.shaped
-        } else {
-            &self.fastest
+        let mut energy = |base: &Segment| {
+            let segment = scaled(base, t / base.time_law.duration_s());
+            let e = segment_energy(model, data, &segment, n, &self.hint)
+                .map_or(f64::INFINITY, |e| e.total_j());
+            (segment, e)
         };
-        scaled(base, t / base.time_law.duration_s())
+        let slowed = energy(&self.fastest);
+        if t < self.shaped_min_s {
+            return slowed;
+        }
+        let shaped = energy(&self.shaped);
+        if shaped.1 <= slowed.1 { shaped } else { slowed }
     }
 
     fn energy_j(&self, job: &Job, data: &mut RobotData, duration_s: f64) -> f64 {
-        let model = job.robot().as_ref();
-        let n = job.planner().samples_per_segment();
-        segment_energy(model, data, &self.at(duration_s), n, &self.hint)
-            .map_or(f64::INFINITY, |e| e.total_j())
+        self.at(job, data, duration_s).1
     }
 }
 
@@ -226,10 +234,11 @@ pub fn allocate(
 }
 
 /// The segments run in the allocation's durations.
-pub fn apply(laws: &[DurationLaws], allocation: &Allocation) -> Vec<Segment> {
+pub fn apply(job: &Job, laws: &[DurationLaws], allocation: &Allocation) -> Vec<Segment> {
+    let mut data = job.robot().create_data();
     laws.iter()
         .zip(&allocation.durations_s)
-        .map(|(l, &t)| l.at(t))
+        .map(|(l, &t)| l.at(job, &mut data, t).0)
         .collect()
 }
 
@@ -321,7 +330,7 @@ pub fn retime(job: &Job, segments: Vec<Segment>) -> Result<Vec<Segment>, PlanErr
             let laws = duration_laws(job, &segments)?;
             let start: Vec<f64> = segments.iter().map(|s| s.time_law.duration_s()).collect();
             let allocation = allocate(job, &laws, &start, b)?;
-            Ok(apply(&laws, &allocation))
+            Ok(apply(job, &laws, &allocation))
         }
         (crate::job::Objective::Energy, None) => Ok(segments),
     }

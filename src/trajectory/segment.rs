@@ -3,8 +3,7 @@
 
 use super::{QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
 use crate::dynamics::{
-    Coords, Energy, EnergyAccumulator, INTERIOR_NODES, PowerTerms, arm_power, platform_power,
-    power_terms, rnea,
+    Coords, Energy, EnergyAccumulator, PowerTerms, arm_power, platform_power, power_terms, rnea,
 };
 use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
@@ -129,9 +128,8 @@ pub struct SampleState<'a> {
 }
 
 /// Walk `n ≥ 2` instants uniformly in time over the segment and integrate its energy
-/// (4.32)–(4.42) with [`EnergyAccumulator`]: between consecutive samples the power is also
-/// evaluated at the accumulator's [`INTERIOR_NODES`] from the segment's closed-form motion.
-/// `visit` is called at each sample right after its inverse dynamics, so `data` holds that
+/// (4.32)–(4.42) with [`EnergyAccumulator`] from the power at the samples (one Newton–Euler
+/// pass each). `visit` is called at each sample right after its inverse dynamics, so `data` holds that
 /// sample's forces. This is the one energy integral of the planners: the reported plan energy
 /// and the optimizer's cost both come from it.
 pub fn walk_segment(
@@ -146,21 +144,12 @@ pub fn walk_segment(
     let dt = tf / (n - 1) as f64;
     let mut acc = EnergyAccumulator::new();
     let mut q_prev = *q_hint;
-    let mut interior = [[0.0; 8]; 2];
     for k in 0..n {
         let t = dt * k as f64;
-        if k > 0 {
-            let t_prev = dt * (k - 1) as f64;
-            for (node, x) in interior.iter_mut().zip(INTERIOR_NODES) {
-                let (q, qd, qdd) = segment_state(model, data, segment, t_prev + x * dt, &q_prev)?;
-                let tau = *rnea(model, data, &q, &qd, &qdd);
-                *node = power_terms(&tau, &qd);
-            }
-        }
         let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
         let tau = *rnea(model, data, &q, &qd, &qdd);
         let terms = power_terms(&tau, &qd);
-        acc.push(t, &interior, &terms);
+        acc.push(t, &terms);
         visit(
             data,
             &SampleState {
@@ -174,7 +163,7 @@ pub fn walk_segment(
         );
         q_prev = arm_q(&q);
     }
-    Ok(acc.energy)
+    Ok(acc.finish())
 }
 
 /// Sample `n ≥ 2` instants uniformly in time, appending to `out`; returns the segment's

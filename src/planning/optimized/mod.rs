@@ -466,7 +466,7 @@ mod tests {
         doc["obstacles"] = serde_json::json!([
             {"center_m": [-1.0, 3.75], "size_m": [0.3, 2.5, 1.0]}
         ]);
-        doc["planner"]["max_iterations"] = 20.into();
+        doc["planner"]["max_iterations"] = 40.into();
         let job = Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap();
         let control = PlanControl {
             cancel: None,

@@ -9,7 +9,7 @@
 use crate::collision::CollisionWorld;
 use crate::dynamics::{edge_normal_forces, tipping_deficit};
 use crate::job::Job;
-use crate::kinematics::forward_kinematics;
+use crate::kinematics::forward_kinematics_from_joints;
 use crate::optimize::{Evaluation, Problem, VariableSpec};
 use crate::planning::state_excess;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
@@ -203,8 +203,9 @@ pub fn check_segment(
             }
         }
         if collisions {
+            // The sample's Newton–Euler pass has just evaluated its joint transforms.
             let platform = Vector3::new(q[0], q[1], q[2]);
-            forward_kinematics(model, data, &platform, &qa);
+            forward_kinematics_from_joints(model, data, &platform);
             // A platform move carries the arm at rest: only its distance from the world
             // changes (the distance from its own platform is that of the stop).
             let (mut clearance, own) = world.arm_clearances(model, data, cap_m);
