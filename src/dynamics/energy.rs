@@ -32,8 +32,11 @@ pub fn platform_power(terms: &PowerTerms) -> f64 {
 
 /// Energy drawn from the battery, split by subsystem [J].
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Energy {
+    /// Energy drawn by the arm [J].
     pub arm_j: f64,
+    /// Energy drawn by the platform [J].
     pub platform_j: f64,
 }
 

@@ -6,9 +6,12 @@ use serde::{Deserialize, Serialize};
 
 /// The state after one iteration (iteration 0 is the initial solution).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct HistoryEntry {
+    /// Iteration number, 0 for the initial solution.
     pub iteration: u64,
-    /// Cost of the best-so-far (meaningful when not `penalized`).
+    /// Cost of the best-so-far (meaningful when not `penalized`), in the unit of the stage's
+    /// cost.
     pub best_cost: f64,
     /// Penalty of the best-so-far (0 when feasible).
     pub best_penalty: f64,

@@ -3,9 +3,11 @@
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
-/// Why the executor stopped. Check [`crate::optimize::OptimizationResult::is_feasible`] for
-/// whether the returned best is a feasible solution; only `Converged` implies it.
+/// Why the executor stopped: `{"Converged": {"unchanged_iterations": n}}`, `"IterationCap"`,
+/// `"TimeBudget"` or `"Cancelled"`. Only `Converged` implies that the returned best is a
+/// feasible solution (`OptimizationResult::is_feasible` tells for the others).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub enum TerminationReason {
     /// The best solution is feasible and was unchanged for `unchanged_iterations` (= n_stop)
     /// consecutive iterations — the thesis' stopping criterion (4.3.3).

@@ -15,8 +15,18 @@ use crate::trajectory::{
 };
 use serde::{Deserialize, Serialize};
 
-/// The checks of the feasibility pass.
+/// The checks of the feasibility pass, each with the unit of its amount: `joint_limits`
+/// (excess of q beyond its limits, rad), `singularity` (shortfall of σ_min(J) below the margin
+/// on a task line, unitless), `tipping` (shortfall of the least-loaded wheel edge below the
+/// tipping margin, N), `platform_collision` (penetration of the platform into walls or
+/// obstacles, m), `arm_collision` (penetration of an arm link into walls, obstacles, the floor
+/// or the platform, m), `clearance` (shortfall of the certified robot–world distance below
+/// `planner.clearance_m`, m), `task_line` (distance of the tool from its straight task line,
+/// or its orientation error, m or rad), `platform_speed` (m/s), `platform_acceleration`
+/// (m/s²), `platform_yaw_rate` (rad/s), `platform_yaw_acceleration` (rad/s²),
+/// `joint_velocity` (rad/s) and `joint_torque` (N·m): excess over the robot's limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = FeasibilityCheck))]
 #[serde(rename_all = "snake_case")]
 pub enum Check {
     /// Excess of q beyond its limits [rad].
@@ -68,15 +78,21 @@ impl Check {
 
 /// The worst violation of one check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Violation {
     pub check: Check,
     /// How far it is violated, in the check's unit.
     pub amount: f64,
+    /// The check's unit: m, rad, N, m/s, m/s², rad/s, rad/s², N·m, or empty for σ_min.
     pub unit: String,
+    /// Index of the task (0-based) in the job document.
     pub task: usize,
+    /// Index of the segment (0-based) in the plan's `segments`.
     pub segment: usize,
     pub kind: SegmentKind,
+    /// Index of the sample (0-based) in the trajectory.
     pub sample: usize,
+    /// Time of that sample from the start of the plan [s].
     pub t_s: f64,
     /// What was hit or which joint, when known.
     pub detail: String,
@@ -86,25 +102,32 @@ pub struct Violation {
 
 /// Result of the feasibility pass.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct FeasibilityReport {
+    /// Whether no check failed at any state.
     pub feasible: bool,
     /// States checked: the stored samples and the starting side of every segment boundary.
     pub samples_checked: usize,
     /// Worst violation per failing check.
     pub violations: Vec<Violation>,
-    /// Smallest σ_min(J) on the task lines, smallest edge normal force [N], largest tool line
-    /// deviation [m] — the margins a feasible plan keeps.
+    /// Margin kept against the singularity: the smallest σ_min(J) on the task lines [-]
+    /// (0 without task lines).
     pub min_sigma_on_task_lines: f64,
+    /// Margin kept against tipping: the smallest normal force of a wheel edge [N] (0 without
+    /// samples).
     pub min_edge_force_n: f64,
+    /// The largest deviation of the tool from its straight task line [m].
     pub max_task_line_deviation_m: f64,
     /// Certified lower bound of the robot–world distance over the whole plan, between the
-    /// samples too [m] (at most [`CLEARANCE_REPORT_CAP_M`]); `None` in plans stored before
+    /// samples too [m] (at most `CLEARANCE_REPORT_CAP_M` = 0.5 m); absent in plans stored before
     /// the certificate existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub min_clearance_m: Option<f64>,
     /// The clearance the plan was required to keep (`planner.clearance_m`, or less where the
     /// robot starts closer to the world: `Job::required_clearance_m`) [m].
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(required = true))]
     pub required_clearance_m: f64,
 }
 

@@ -31,7 +31,7 @@ pub use failure::{BlockingCheck, FailureKind, PlanFailureReport};
 pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
 pub use motion_limits::{RateBound, certify_rates, rate_bound, state_excess};
 pub use optimized::{OptimizedPlan, plan_optimized};
-pub use plan::{Plan, PlanSummary, SegmentEnergy, Stop};
+pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
 pub use pose_check::{PoseCheck, straight_move_is_clear};
 pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};

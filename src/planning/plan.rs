@@ -11,12 +11,29 @@ use serde::{Deserialize, Serialize};
 
 /// Where the platform stands for a task and the arm's start configuration there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Stop {
+    /// Index of the task (0-based) in the job document.
     pub task: usize,
-    /// Platform pose `[x m, y m, θ rad]`.
+    /// Platform pose `[x m, y m, θ rad]` in the world.
+    #[cfg_attr(
+        feature = "service",
+        schema(value_type = [f64; 3], min_items = 3, max_items = 3)
+    )]
     pub platform: Vector3<f64>,
-    /// Arm configuration at the task start [rad].
+    /// Arm configuration q1..q6 at the task start [rad].
+    #[cfg_attr(
+        feature = "service",
+        schema(value_type = [f64; 6], min_items = 6, max_items = 6)
+    )]
     pub q_start: Vector6<f64>,
+    /// IK branch `[K1, K2, K3]` of the arm on the task line, each +1 or −1: K1 = +1 when the
+    /// wrist centre is on the +x1 side of joint 1 (no base flip), K2 = sign θ3 (elbow),
+    /// K3 = sign θ5 (wrist flip).
+    #[cfg_attr(
+        feature = "service",
+        schema(value_type = [i8; 3], min_items = 3, max_items = 3)
+    )]
     pub branch: IkBranch,
 }
 
@@ -49,45 +66,66 @@ pub struct Plan {
 
 /// One segment's line of the summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct SegmentEnergy {
+    /// Index of the task (0-based) the segment serves.
     pub task: usize,
     pub kind: SegmentKind,
+    /// Duration of the segment [s].
     pub duration_s: f64,
+    /// Energy drawn during the segment, arm plus platform [J].
     pub energy_j: f64,
     /// Physical lower bound at the same duration [J] (see `SegmentSummary::lower_bound_j`).
     pub lower_bound_j: f64,
+    /// Energy drawn by the arm [J].
     pub arm_j: f64,
+    /// Energy drawn by the platform [J].
     pub platform_j: f64,
 }
 
 /// The summary `mmplan plan --json` prints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PlanSummary {
     pub planner: PlannerKind,
+    /// Whether every sample passed every check of the feasibility pass.
     pub feasible: bool,
     pub energy_j: EnergyTotals,
+    /// Sum of the four wheel path lengths [m].
     pub wheel_path_m: f64,
+    /// Path length of the platform centre [m].
     pub centre_path_m: f64,
+    /// Duration of the whole plan [s].
     pub duration_s: f64,
+    /// Per segment, in the order of the plan's `segments`.
     pub segments: Vec<SegmentEnergy>,
+    /// The failing checks in one line (infeasible plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = String))]
     pub infeasibility: Option<String>,
     /// Energy of the benchmark plan of the same job [J] (optimized plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub benchmark_energy_j: Option<f64>,
     /// Saving against the benchmark, a fraction of its energy (optimized plans only).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub saving: Option<f64>,
     /// Why an optimized plan has no saving: the job has no feasible benchmark plan.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = String))]
     pub benchmark_unavailable: Option<String>,
 }
 
 /// Energy totals [J].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct EnergyTotals {
+    /// Arm plus platform [J].
     pub total: f64,
+    /// Energy drawn by the arm [J].
     pub arm: f64,
+    /// Energy drawn by the platform [J].
     pub platform: f64,
 }
 
@@ -170,5 +208,30 @@ impl Plan {
                 .as_ref()
                 .and_then(|o| o.benchmark_unavailable.clone()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The API document declares a stop's vectors as flat arrays of 3 and 6 numbers.
+    #[test]
+    fn a_stop_serialises_its_vectors_as_flat_arrays() {
+        let stop = Stop {
+            task: 2,
+            platform: Vector3::new(1.0, 2.0, 0.5),
+            q_start: Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
+            branch: [1, -1, 1],
+        };
+        assert_eq!(
+            serde_json::to_value(&stop).unwrap(),
+            serde_json::json!({
+                "task": 2,
+                "platform": [1.0, 2.0, 0.5],
+                "q_start": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+                "branch": [1, -1, 1],
+            })
+        );
     }
 }

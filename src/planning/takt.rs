@@ -286,13 +286,17 @@ pub struct ParetoCurve {
     pub points: Vec<ParetoPoint>,
     /// The fastest cycle time the robot's limits allow on the plan's paths [s].
     pub fastest_cycle_s: f64,
-    /// The plan itself: its duration [s] and energy [J].
+    /// The plan itself: its duration [s].
     pub plan_duration_s: f64,
+    /// The plan's energy [J].
     pub plan_energy_j: f64,
-    /// The benchmark plan of the same job, when there is one.
+    /// The duration of the benchmark plan of the same job [s], when there is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub benchmark_duration_s: Option<f64>,
+    /// The energy of the benchmark plan [J], when there is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub benchmark_energy_j: Option<f64>,
 }
 

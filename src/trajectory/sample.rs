@@ -29,21 +29,27 @@ pub struct Sample {
 
 /// A segment of the plan: which task, which of the five kinds, when, and its energy.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct SegmentSummary {
     /// Index of the task (0-based) the segment serves.
     pub task: usize,
     pub kind: super::SegmentKind,
+    /// Time from the start of the plan at which the segment starts [s].
     pub start_s: f64,
+    /// Duration of the segment [s].
     pub duration_s: f64,
+    /// Energy drawn during the segment [J].
     pub energy: Energy,
     /// Physical lower bound on the energy of any motion between the same end states in the
     /// same time [J]: `m_total d²/T²` for a platform move, the potential-energy gain for an
     /// arm move — how much any optimizer could still gain.
     pub lower_bound_j: f64,
     /// Certified lower bound of the robot–world distance over the segment, between its
-    /// samples too [m]; `None` in plans stored before the certificate existed.
+    /// samples too [m]; absent in plans stored before the certificate existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub min_clearance_m: Option<f64>,
     /// Indices `[first, last]` of its samples in the trajectory.
+    #[cfg_attr(feature = "service", schema(min_items = 2, max_items = 2))]
     pub samples: [usize; 2],
 }

@@ -12,8 +12,12 @@ use crate::robot::{RobotData, RobotModel};
 use nalgebra::{Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-/// The five kinds of segment per task (4.4.1).
+/// The five kinds of segment per task (4.4.1): `platform_move` (the platform drives to the
+/// task's stop), `arm_to_task` (the arm moves to the task start), `task_in` and `task_out`
+/// (the tool on the straight task line, inwards and back out), `arm_to_rest` (the arm back
+/// to its rest pose).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentKind {
     PlatformMove,

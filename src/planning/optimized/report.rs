@@ -9,48 +9,67 @@ use serde::{Deserialize, Serialize};
 
 /// One stage's run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct StageReport {
     pub termination: TerminationReason,
+    /// Iterations run (the initial evaluation, iteration 0, does not count).
     pub iterations: u64,
+    /// Cost-function evaluations.
     pub evaluations: u64,
     /// Values of the best candidate's variables.
     pub variables: Vec<f64>,
-    /// Its cost (stage 1: centre plus wheel path length (4.17) [m]).
+    /// Its cost: centre plus wheel path length (4.17) [m], or the estimated energy [J] with
+    /// `planner.stage1_cost = energy`.
     pub cost: f64,
 }
 
 /// One segment's stage-2 run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct SegmentOptimization {
+    /// Index of the segment (0-based) in the plan's `segments`.
     pub segment: usize,
+    /// Index of the task (0-based) the segment serves.
     pub task: usize,
     pub kind: SegmentKind,
     pub termination: TerminationReason,
+    /// Iterations run (the initial evaluation, iteration 0, does not count).
     pub iterations: u64,
+    /// Cost-function evaluations.
     pub evaluations: u64,
     /// p5 coefficients then the b3 fraction of the best candidate.
     pub variables: Vec<f64>,
     /// Energy of the first feasible solution of the run [J] (the thesis' "initial" of
-    /// Table 5.6); `None` if none was feasible.
+    /// Table 5.6); `null` if none was feasible.
+    #[cfg_attr(feature = "service", schema(required = true))]
     pub initial_energy_j: Option<f64>,
+    /// Energy of the best solution of the run [J].
     pub optimized_energy_j: f64,
+    /// Whether the best solution of the run is feasible.
     pub feasible: bool,
 }
 
 /// The optimizer's record in a plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct OptimizationReport {
     pub initial: InitialSolution,
+    /// Stage 1: the platform stops and paths.
     pub stage1: StageReport,
+    /// Stage 2, per segment in the order of the plan's `segments`.
     pub segments: Vec<SegmentOptimization>,
-    /// Total energy of the benchmark plan of the same job [J].
+    /// Total energy of the benchmark plan of the same job [J]; `null` without a feasible
+    /// benchmark plan.
+    #[cfg_attr(feature = "service", schema(required = true))]
     pub benchmark_energy_j: Option<f64>,
-    /// `(benchmark − optimized) / benchmark`; `None` exactly when there is no feasible
-    /// benchmark plan, and then [`Self::benchmark_unavailable`] says why.
+    /// `(benchmark − optimized) / benchmark`; `null` exactly when there is no feasible
+    /// benchmark plan, and then `benchmark_unavailable` says why.
+    #[cfg_attr(feature = "service", schema(required = true))]
     pub saving: Option<f64>,
     /// Why the job has no feasible benchmark plan to measure the saving against (the task
     /// the benchmark planner could not plan, or the checks its plan fails).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = String))]
     pub benchmark_unavailable: Option<String>,
     /// Wall time of the optimization [s] (informational; not part of the deterministic plan).
     pub wall_time_s: f64,
@@ -74,16 +93,26 @@ impl OptimizationReport {
 
 /// Convergence history of one segment in stage 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct SegmentHistory {
+    /// Index of the segment (0-based) in the plan's `segments`.
     pub segment: usize,
+    /// Index of the task (0-based) the segment serves.
     pub task: usize,
     pub kind: SegmentKind,
+    /// One entry per iteration, from iteration 0 (the initial solution); costs are energies
+    /// [J].
     pub entries: Vec<HistoryEntry>,
 }
 
-/// Convergence histories of both stages (empty by default).
+/// Convergence histories of both stages (both empty for the benchmark planner).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = History))]
 pub struct ConvergenceHistory {
+    /// Stage 1, one entry per iteration from iteration 0 (the initial solution); costs are
+    /// centre plus wheel path lengths (4.17) [m], or estimated energies [J] with
+    /// `planner.stage1_cost = energy`.
     pub stage1: Vec<HistoryEntry>,
+    /// Stage 2, per segment.
     pub segments: Vec<SegmentHistory>,
 }
