@@ -13,7 +13,7 @@ pub mod trajectory;
 pub mod trajectory_format;
 
 pub use record::{EncodedRecord, PlanRecord, RecordError, gunzip, gzip};
-pub use resources::{EnergySummary, energy_summary, history_json, plan_json};
+pub use resources::{EnergySummary, PlanBody, energy_summary, history_json, plan_json};
 pub use trajectory::{TrajectorySample, TrajectoryTable};
 pub use trajectory_format::{ROS_MEDIA_TYPE, TrajectoryFormat};
 

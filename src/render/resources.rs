@@ -1,9 +1,12 @@
 //! The JSON resources of a finished plan (`/plan`, `/history`) and its energy figures.
 
 use super::record::PlanRecord;
-use crate::planning::PlanResult;
+use crate::dynamics::Energy;
+use crate::job::PlannerKind;
+use crate::planning::optimized::OptimizationReport;
+use crate::planning::{FeasibilityReport, ParetoCurve, Plan, PlanResult, PlanSummary, Stop};
+use crate::trajectory::SegmentSummary;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 /// Energy totals of one plan [J]; `saving` is the fraction (benchmark − total)/benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -28,24 +31,117 @@ pub fn energy_summary(result: &PlanResult) -> EnergySummary {
     }
 }
 
-/// Body of `GET /v1/jobs/{id}/plan`: the plan without its samples (the trajectory serves
-/// them), with its summary.
-pub fn plan_json(record: &PlanRecord) -> Vec<u8> {
-    let plan = &record.result.plan;
-    let mut v = serde_json::to_value(plan.without_samples()).expect("a plan serialises");
-    if let Some(o) = v.as_object_mut() {
-        o.remove("samples");
-        o.insert(
-            "summary".into(),
-            serde_json::to_value(plan.summary()).expect("a summary serialises"),
-        );
+/// The plan of a succeeded job, the body of `GET /v1/jobs/{id}/plan`: the plan without its
+/// samples (the trajectory serves them), with its summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = Plan))]
+pub struct PlanBody<'a> {
+    pub planner: PlannerKind,
+    /// Seed of every random choice of the planner, 0..=2^64−1.
+    #[cfg_attr(
+        feature = "service",
+        schema(format = "uint64", maximum = 18446744073709551615.0)
+    )]
+    pub seed: u64,
+    /// Version of mmplan that made the plan.
+    pub solver_version: &'a str,
+    /// Whether every sample passed every check of the feasibility pass.
+    pub feasible: bool,
+    /// Energy drawn by the whole plan [J].
+    pub energy: Energy,
+    /// Sum of the four wheel path lengths ("MRP path length" of Table 5.4) [m].
+    pub wheel_path_m: f64,
+    /// Path length of the platform centre [m].
+    pub centre_path_m: f64,
+    /// Duration of the whole plan [s].
+    pub duration_s: f64,
+    /// One stop per task, in task order.
+    pub stops: &'a [Stop],
+    /// The segments in execution order (4.4.1).
+    pub segments: &'a [SegmentSummary],
+    pub feasibility: &'a FeasibilityReport,
+    /// The optimizer's record (variables, energies before and after, saving); absent for
+    /// the benchmark planner.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = OptimizationReport))]
+    pub optimization: Option<&'a OptimizationReport>,
+    /// The energy–cycle-time curve, when the job asks for it (`planner.pareto_points`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = ParetoCurve))]
+    pub pareto: Option<&'a ParetoCurve>,
+    /// Energies per segment and in total, and the saving against the benchmark.
+    pub summary: PlanSummary,
+}
+
+impl<'a> PlanBody<'a> {
+    /// Every field of `plan` but its samples, and its summary.
+    pub fn new(plan: &'a Plan) -> Self {
+        // Named one by one, so that a field added to the plan has to be placed here too.
+        let Plan {
+            planner,
+            seed,
+            solver_version,
+            feasible,
+            energy,
+            wheel_path_m,
+            centre_path_m,
+            duration_s,
+            stops,
+            segments,
+            feasibility,
+            optimization,
+            pareto,
+            samples: _,
+        } = plan;
+        PlanBody {
+            planner: *planner,
+            seed: *seed,
+            solver_version,
+            feasible: *feasible,
+            energy: *energy,
+            wheel_path_m: *wheel_path_m,
+            centre_path_m: *centre_path_m,
+            duration_s: *duration_s,
+            stops,
+            segments,
+            feasibility,
+            optimization: optimization.as_ref(),
+            pareto: pareto.as_ref(),
+            summary: plan.summary(),
+        }
     }
-    v.to_string().into_bytes()
+}
+
+/// Body of `GET /v1/jobs/{id}/plan`: [`PlanBody`].
+pub fn plan_json(record: &PlanRecord) -> Vec<u8> {
+    serde_json::to_vec(&PlanBody::new(&record.result.plan)).expect("a plan serialises")
 }
 
 /// Body of `GET /v1/jobs/{id}/history`: the convergence histories (`stage1` and
-/// `segments`, both empty for the benchmark planner).
+/// `segments`, both empty for the benchmark planner), the API document's `History`.
 pub fn history_json(record: &PlanRecord) -> Vec<u8> {
-    let v: Value = serde_json::to_value(&record.result.history).expect("a history serialises");
-    v.to_string().into_bytes()
+    serde_json::to_vec(&record.result.history).expect("a history serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::record::case1_benchmark_record;
+    use serde_json::Value;
+
+    /// The plan body is the stored plan with every field but its samples, and its summary.
+    #[test]
+    fn the_plan_body_is_the_plan_without_its_samples_with_its_summary() {
+        let record = case1_benchmark_record();
+        let plan = &record.result.plan;
+        let mut expected = serde_json::to_value(plan).unwrap();
+        let fields = expected.as_object_mut().unwrap();
+        assert!(fields.remove("samples").is_some());
+        fields.insert(
+            "summary".into(),
+            serde_json::to_value(plan.summary()).unwrap(),
+        );
+        let body: Value = serde_json::from_slice(&plan_json(&record)).unwrap();
+        assert_eq!(body, expected);
+    }
 }
