@@ -2,14 +2,14 @@
 //! and response bodies are derived from the types that (de)serialize them (utoipa): the job
 //! document and the robot description with their ranges and defaults, the job resource, the
 //! trajectory table and its ROS layout, the VDA 5050 order, the energy metrics and problem
-//! details. The operations, their parameters and answers are listed here, beside the route
-//! table they must match. `tests/openapi.rs` fails when the checked-in file differs from
-//! [`document`]. The plan and the convergence history are typed in the planning core, which
-//! carries no schema derive: they are documented as objects with a description.
+//! details, the plan (without its samples, with its summary) and the convergence histories.
+//! The operations, their parameters and answers are listed here, beside the route table they
+//! must match. `tests/openapi.rs` fails when the checked-in file differs from [`document`].
 
 use super::error::Problem;
 use super::ops::{EnergyReport, EnergyWindowEcho, Health};
 use super::resource::{JobLinks, JobList, JobResource};
+use crate::dynamics::Energy;
 use crate::fleet::vda5050::{
     Action, ActionParameter, BlockingType, Edge, Node, NodePosition, Order, OrientationType,
     ParameterValue,
@@ -19,15 +19,23 @@ use crate::job::{
     InitialSolution, JobDocument, Objective, ObstacleDoc, PlannerKind, PlannerOptionsDoc,
     Stage1Cost, StartDoc, TaskDoc, WorkspaceDoc,
 };
-use crate::planning::{ParetoCurve, ParetoPoint};
+use crate::optimize::{HistoryEntry, TerminationReason};
+use crate::planning::optimized::{
+    ConvergenceHistory, OptimizationReport, SegmentHistory, SegmentOptimization, StageReport,
+};
+use crate::planning::{
+    Check, EnergyTotals, FeasibilityReport, ParetoCurve, ParetoPoint, PlanSummary, SegmentEnergy,
+    Stop, Violation,
+};
 use crate::render::trajectory_format::{
     Header, JointTrajectory, JointTrajectoryPoint, RosDuration, RosTrajectory,
 };
-use crate::render::{TrajectorySample, TrajectoryTable};
+use crate::render::{PlanBody, TrajectorySample, TrajectoryTable};
 use crate::robot::{
     DhRowSpec, JointLimitSpec, LinkSpec, MotionLimitsSpec, PlatformSpec, RobotSpec,
 };
 use crate::store::{EnergyAggregate, JobState};
+use crate::trajectory::{SegmentKind, SegmentSummary};
 use crate::validation::FieldError;
 use serde_json::{Map, Value, json};
 use utoipa::OpenApi;
@@ -131,6 +139,24 @@ pub mod schemas {
     Objective,
     RobotSpec,
     MotionLimitsSpec,
+    PlanBody,
+    Stop,
+    Energy,
+    SegmentSummary,
+    SegmentKind,
+    FeasibilityReport,
+    Violation,
+    Check,
+    OptimizationReport,
+    StageReport,
+    SegmentOptimization,
+    TerminationReason,
+    PlanSummary,
+    EnergyTotals,
+    SegmentEnergy,
+    ConvergenceHistory,
+    SegmentHistory,
+    HistoryEntry,
     ParetoCurve,
     ParetoPoint,
     PlatformSpec,
@@ -531,20 +557,62 @@ Each caller is rate limited (429 with Retry-After).";
 /// Operations on paths that need no token.
 const PUBLIC: [&str; 4] = ["/livez", "/readyz", "/metrics", "/"];
 
+/// Close every object schema reachable from the component schemas `roots`
+/// (`additionalProperties: false`). Their bodies carry exactly the fields of their types, but
+/// the types accept unknown fields when they are read back (plans stored by other versions),
+/// so their derived schemas are open.
+fn close_objects(schemas: &mut Map<String, Value>, roots: &[&str]) {
+    fn refs(v: &Value, out: &mut Vec<String>) {
+        match v {
+            Value::Object(map) => {
+                if let Some(Value::String(r)) = map.get("$ref")
+                    && let Some(name) = r.strip_prefix("#/components/schemas/")
+                {
+                    out.push(name.to_owned());
+                }
+                map.values().for_each(|sub| refs(sub, out));
+            }
+            Value::Array(items) => items.iter().for_each(|sub| refs(sub, out)),
+            _ => {}
+        }
+    }
+    fn close(v: &mut Value) {
+        match v {
+            Value::Object(map) => {
+                assert!(
+                    !map.contains_key("allOf"),
+                    "the parts of an allOf cannot each be closed"
+                );
+                if map.contains_key("properties") && !map.contains_key("additionalProperties") {
+                    map.insert("additionalProperties".into(), Value::Bool(false));
+                }
+                map.values_mut().for_each(close);
+            }
+            Value::Array(items) => items.iter_mut().for_each(close),
+            _ => {}
+        }
+    }
+    let mut pending: Vec<String> = roots.iter().map(|r| (*r).to_owned()).collect();
+    let mut seen = std::collections::BTreeSet::new();
+    while let Some(name) = pending.pop() {
+        if !seen.insert(name.clone()) {
+            continue;
+        }
+        let schema = schemas
+            .get_mut(&name)
+            .unwrap_or_else(|| panic!("schema {name}"));
+        close(schema);
+        refs(schema, &mut pending);
+    }
+}
+
 /// The whole document.
 pub fn document() -> Value {
     let mut doc = serde_json::to_value(Components::openapi()).expect("the document is JSON");
     let schemas = doc["components"]["schemas"]
         .as_object_mut()
         .expect("components.schemas");
-    schemas.insert(
-        "Plan".into(),
-        json!({ "type": "object", "description": "Stops, segments, energies (arm, platform, total, per segment, vs benchmark, saving), seed, solver version, feasibility report" }),
-    );
-    schemas.insert(
-        "History".into(),
-        json!({ "type": ["object", "array"], "description": "Convergence histories per stage and segment" }),
-    );
+    close_objects(schemas, &["Plan", "History"]);
     // A number with a zero fraction is also an integer in JSON Schema: the value of an action
     // parameter matches any of its forms, not exactly one.
     let value = schemas
