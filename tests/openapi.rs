@@ -1,7 +1,8 @@
 //! `openapi/openapi.json` is the document generated from the types (`MMPLAN_WRITE_OPENAPI=1
 //! cargo test --test openapi` rewrites it), lists exactly the router's routes, declares the
 //! validation limits of the job document, and live responses (status, media type, body, each
-//! event of the event stream) match what it documents.
+//! event of the event stream) match what it documents. The plan and history bodies of real
+//! plans are checked against their schemas by a complete JSON Schema 2020-12 validator.
 
 mod common;
 
@@ -444,4 +445,223 @@ async fn refusals_of_access_control_validate_against_the_document() {
     let limited = app.get_as(&ALICE, &format!("/v1/jobs/{id}")).await;
     assert_eq!(limited.status(), 429);
     conforms(&doc, "get", "/v1/jobs/{id}", limited).await;
+}
+
+/// A validator of the component schema `name` of the document (JSON Schema 2020-12), its
+/// `$ref`s resolved inside the document's components.
+fn component_validator(doc: &Value, name: &str) -> jsonschema::Validator {
+    let schema = json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$ref": format!("#/components/schemas/{name}"),
+        "components": doc["components"],
+    });
+    jsonschema::draft202012::new(&schema).unwrap_or_else(|e| panic!("schema {name}: {e}"))
+}
+
+fn errors_of(validator: &jsonschema::Validator, body: &Value) -> Vec<String> {
+    validator
+        .iter_errors(body)
+        .map(|e| format!("{}: {e}", e.instance_path()))
+        .collect()
+}
+
+/// The `/plan` and `/history` bodies of a planned job.
+fn bodies(job: mmplan::job::Job) -> (mmplan::render::PlanRecord, Value, Value) {
+    let result = mmplan::planning::plan(&job, mmplan::planning::PlanControl::default()).unwrap();
+    let record = mmplan::render::PlanRecord { job, result };
+    let plan = serde_json::from_slice(&mmplan::render::plan_json(&record)).unwrap();
+    let history = serde_json::from_slice(&mmplan::render::history_json(&record)).unwrap();
+    (record, plan, history)
+}
+
+/// Thesis case 1, its first `tasks` tasks, with these planner options.
+fn case_1(tasks: usize, planner: Value) -> mmplan::job::Job {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/thesis-case1.json");
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    doc["tasks"].as_array_mut().unwrap().truncate(tasks);
+    doc["planner"] = planner;
+    mmplan::job::Job::from_json_str(&doc.to_string(), &mmplan::job::JobLimits::default()).unwrap()
+}
+
+/// The bodies of `GET /v1/jobs/{id}/plan` and `/history` of real plans are valid against the
+/// document's `Plan` and `History`: the benchmark plan of thesis case 1, an optimized plan of
+/// its first task with a small budget (so that its optimization report, histories and
+/// energy–cycle-time curve are filled in) and the optimized plan's record with every
+/// optional and nullable field at its other form (absent, `null`, an infeasible plan with
+/// violations). Bodies with a field of the wrong type, a required field missing or a field
+/// the types do not have are not.
+#[test]
+fn plan_and_history_bodies_of_real_plans_match_their_schemas() {
+    let doc = document();
+    let plan_schema = component_validator(&doc, "Plan");
+    let history_schema = component_validator(&doc, "History");
+    let valid = |plan: &Value, history: &Value, what: &str| {
+        let errors = errors_of(&plan_schema, plan);
+        assert!(errors.is_empty(), "{what} plan: {errors:#?}\n{plan}");
+        let errors = errors_of(&history_schema, history);
+        assert!(errors.is_empty(), "{what} history: {errors:#?}\n{history}");
+    };
+
+    let (_, benchmark, benchmark_history) =
+        bodies(case_1(3, json!({ "kind": "benchmark", "seed": 0 })));
+    assert!(benchmark.get("optimization").is_none() && benchmark.get("pareto").is_none());
+    assert_eq!(benchmark_history, json!({ "stage1": [], "segments": [] }));
+    valid(&benchmark, &benchmark_history, "benchmark");
+
+    let (mut record, optimized, history) = bodies(case_1(
+        1,
+        json!({
+            "kind": "optimized", "seed": 3, "max_iterations": 5, "pareto_points": 3,
+        }),
+    ));
+    assert!(
+        optimized["optimization"]["segments"]
+            .as_array()
+            .unwrap()
+            .len()
+            > 1
+    );
+    assert!(
+        optimized["optimization"]["saving"].is_number(),
+        "{optimized}"
+    );
+    assert!(optimized["pareto"]["points"].as_array().unwrap().len() >= 2);
+    assert!(!history["stage1"].as_array().unwrap().is_empty());
+    assert!(
+        !history["segments"][0]["entries"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    valid(&optimized, &history, "optimized");
+
+    // The other forms: an infeasible plan with its violations (the service stores none, the
+    // types allow it), no clearance certificate (plans stored before it existed), no feasible
+    // benchmark, a segment run without a feasible solution, a curve without a benchmark.
+    let plan = &mut record.result.plan;
+    plan.feasible = false;
+    plan.feasibility.feasible = false;
+    plan.feasibility.min_clearance_m = None;
+    plan.feasibility.violations = [
+        mmplan::planning::Check::JointTorque,
+        mmplan::planning::Check::Clearance,
+    ]
+    .into_iter()
+    .map(|check| mmplan::planning::Violation {
+        check,
+        amount: 0.25,
+        unit: check.unit().into(),
+        task: 0,
+        segment: 1,
+        kind: plan.segments[1].kind,
+        sample: 7,
+        t_s: 1.5,
+        detail: String::new(),
+        samples_violating: 3,
+    })
+    .collect();
+    plan.segments[0].min_clearance_m = None;
+    let report = plan.optimization.as_mut().unwrap();
+    report.benchmark_energy_j = None;
+    report.saving = None;
+    report.benchmark_unavailable = Some("tasks[0]: no feasible benchmark stop".into());
+    report.segments[0].initial_energy_j = None;
+    let pareto = plan.pareto.as_mut().unwrap();
+    pareto.benchmark_duration_s = None;
+    pareto.benchmark_energy_j = None;
+    let other: Value = serde_json::from_slice(&mmplan::render::plan_json(&record)).unwrap();
+    assert_eq!(other["optimization"]["saving"], Value::Null);
+    assert!(other["summary"]["infeasibility"].is_string(), "{other}");
+    valid(&other, &history, "other forms");
+
+    // Each of these breaks the body's type (`None`: the field removed): the schemas refuse it.
+    let refused =
+        |validator: &jsonschema::Validator, body: &Value, pointer: &str, to: Option<Value>| {
+            let mut body = body.clone();
+            let (parent, key) = pointer.rsplit_once('/').unwrap();
+            let parent = body
+                .pointer_mut(parent)
+                .unwrap_or_else(|| panic!("{pointer}"));
+            let parent = parent.as_object_mut().unwrap();
+            match to {
+                Some(v) => {
+                    parent.insert(key.to_owned(), v);
+                }
+                None => assert!(parent.remove(key).is_some(), "{pointer}"),
+            }
+            assert!(
+                !validator.is_valid(&body),
+                "the schema accepts the body with {pointer} changed"
+            );
+        };
+    for (pointer, to) in [
+        ("/summary", None),
+        ("/seed", Some(json!("3"))),
+        ("/samples", Some(json!([]))),
+        ("/energy/arm_j", Some(Value::Null)),
+        ("/stops/0/platform", Some(json!([0.0, 1.0]))),
+        ("/stops/0/q_start", Some(json!(vec![0.0; 7]))),
+        ("/stops/0/branch", Some(json!([1, -1]))),
+        ("/segments/0/samples", Some(json!([0, 1, 2]))),
+        ("/segments/0/kind", Some(json!("PlatformMove"))),
+        ("/feasibility/required_clearance_m", None),
+        ("/feasibility/min_clearance_m", Some(Value::Null)),
+        ("/optimization/saving", None),
+        ("/optimization/stage1/termination", Some(json!("Done"))),
+        ("/optimization/segments/0/initial_energy_j", None),
+        ("/pareto/benchmark_energy_j", Some(Value::Null)),
+        ("/summary/energy_j/total", None),
+        ("/summary/saving", Some(Value::Null)),
+        ("/summary/segments/0/kind", Some(json!(3))),
+    ] {
+        refused(&plan_schema, &optimized, pointer, to);
+    }
+    refused(
+        &plan_schema,
+        &other,
+        "/feasibility/violations/0/check",
+        Some(json!("JointTorque")),
+    );
+    for (pointer, to) in [
+        ("/stage1", None),
+        ("/stage1/0/best_cost", Some(Value::Null)),
+        ("/stage1/0/penalized", Some(json!(0))),
+        ("/segments/0/entries", Some(json!({}))),
+        ("/segments/0/extra", Some(json!(1))),
+    ] {
+        refused(&history_schema, &history, pointer, to);
+    }
+}
+
+/// Every property of the plan's and the history's schemas is described (from the doc
+/// comments of their types), or is a reference to a described schema.
+#[test]
+fn every_field_of_the_plan_and_the_history_is_described() {
+    let doc = document();
+    let schemas = doc["components"]["schemas"].as_object().unwrap();
+    let mut pending = vec!["Plan".to_owned(), "History".to_owned()];
+    let mut seen = std::collections::BTreeSet::new();
+    while let Some(name) = pending.pop() {
+        if !seen.insert(name.clone()) {
+            continue;
+        }
+        let schema = &schemas[&name];
+        assert!(
+            schema.get("description").is_some(),
+            "{name} is not described"
+        );
+        let text = schema.to_string();
+        for part in text.split("#/components/schemas/").skip(1) {
+            pending.push(part.split('"').next().unwrap().to_owned());
+        }
+        if let Some(props) = schema["properties"].as_object() {
+            for (field, p) in props {
+                assert!(
+                    p.get("description").is_some() || p.get("$ref").is_some(),
+                    "{name}.{field} is not described"
+                );
+            }
+        }
+    }
+    assert!(seen.len() > 15, "{seen:?}");
 }
