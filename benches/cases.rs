@@ -11,7 +11,7 @@ use mmplan::dynamics::rnea;
 use mmplan::job::{Job, PlannerKind};
 use mmplan::kinematics::forward_kinematics;
 use mmplan::planning::optimized::check_segment;
-use mmplan::planning::{BenchmarkRules, PlanControl, benchmark_segments};
+use mmplan::planning::{BenchmarkRules, PlanControl, benchmark_segments, q_hints};
 use mmplan::trajectory::{Segment, segment_state};
 use nalgebra::{Vector3, Vector6};
 use std::fmt::Write as _;
@@ -72,17 +72,17 @@ fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
     let segments: Vec<Segment> =
         benchmark_segments(job, &BenchmarkRules::default(), &world).map_err(|e| e.to_string())?;
     let n = job.planner().samples_per_segment();
+    let hints = q_hints(job, &segments).map_err(|e| e.to_string())?;
     let mut data = model.create_data();
-    let hint = model.q_rest;
     let eval = seconds_per_call(20, || {
-        for seg in &segments {
-            black_box(check_segment(job, &world, &mut data, seg, n, &hint));
+        for (seg, hint) in segments.iter().zip(&hints) {
+            black_box(check_segment(job, &world, &mut data, seg, n, hint));
         }
     });
     let mut states = Vec::new();
-    for seg in &segments {
+    for (seg, hint) in segments.iter().zip(&hints) {
         let tf = seg.time_law.duration_s();
-        let mut q_prev: Vector6<f64> = hint;
+        let mut q_prev: Vector6<f64> = *hint;
         for k in 0..n {
             let t = tf * k as f64 / (n - 1) as f64;
             let state =

@@ -447,22 +447,39 @@ async fn refusals_of_access_control_validate_against_the_document() {
     conforms(&doc, "get", "/v1/jobs/{id}", limited).await;
 }
 
-/// A validator of the component schema `name` of the document (JSON Schema 2020-12), its
-/// `$ref`s resolved inside the document's components.
-fn component_validator(doc: &Value, name: &str) -> jsonschema::Validator {
-    let schema = json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$ref": format!("#/components/schemas/{name}"),
-        "components": doc["components"],
-    });
-    jsonschema::draft202012::new(&schema).unwrap_or_else(|e| panic!("schema {name}: {e}"))
+/// A validator of the component schema `name` of the document: the test suite's JSON Schema
+/// checker with `$ref`s resolved inside the document's components.
+struct ComponentValidator<'a> {
+    doc: &'a Value,
+    schema: Value,
 }
 
-fn errors_of(validator: &jsonschema::Validator, body: &Value) -> Vec<String> {
-    validator
-        .iter_errors(body)
-        .map(|e| format!("{}: {e}", e.instance_path()))
-        .collect()
+impl ComponentValidator<'_> {
+    fn errors(&self, body: &Value) -> Vec<String> {
+        validate(body, &self.schema, self.doc, "$")
+            .err()
+            .into_iter()
+            .collect()
+    }
+
+    fn is_valid(&self, body: &Value) -> bool {
+        self.errors(body).is_empty()
+    }
+}
+
+fn component_validator<'a>(doc: &'a Value, name: &str) -> ComponentValidator<'a> {
+    assert!(
+        doc["components"]["schemas"].get(name).is_some(),
+        "no schema {name}"
+    );
+    ComponentValidator {
+        doc,
+        schema: json!({ "$ref": format!("#/components/schemas/{name}") }),
+    }
+}
+
+fn errors_of(validator: &ComponentValidator<'_>, body: &Value) -> Vec<String> {
+    validator.errors(body)
 }
 
 /// The `/plan` and `/history` bodies of a planned job.
@@ -576,7 +593,7 @@ fn plan_and_history_bodies_of_real_plans_match_their_schemas() {
 
     // Each of these breaks the body's type (`None`: the field removed): the schemas refuse it.
     let refused =
-        |validator: &jsonschema::Validator, body: &Value, pointer: &str, to: Option<Value>| {
+        |validator: &ComponentValidator<'_>, body: &Value, pointer: &str, to: Option<Value>| {
             let mut body = body.clone();
             let (parent, key) = pointer.rsplit_once('/').unwrap();
             let parent = body

@@ -13,12 +13,6 @@ pub const DEFAULT_VARIATION_FRACTION: f64 = 0.05;
 /// [`SolverConfig::variables_per_variation`]): the textbook per-variable rate 1/n.
 pub const DEFAULT_VARIABLES_PER_VARIATION: f64 = 1.0;
 
-/// Stage 1's convergence tolerance (see [`SolverConfig::convergence_tolerance`]): 0.1 % of
-/// the path length, a few centimetres on a room-sized job — far below what moves a stop out
-/// of a stage-2 segment's reach, while the last iterations of a run to the cap shorten the
-/// path by less.
-pub const STAGE1_CONVERGENCE_TOLERANCE: f64 = 1e-3;
-
 /// Where the search starts.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum InitialSolution {
@@ -46,11 +40,6 @@ pub struct SolverConfig {
     pub variables_per_variation: Option<f64>,
     /// Distribution of a variation's offset within `[−step, step]`.
     pub step_distribution: StepDistribution,
-    /// Convergence tolerance: a new feasible best whose cost is lower than the old one's by
-    /// less than this fraction of it is kept but does not restart the count of unchanged
-    /// iterations (the thesis' criterion, 0, counts any improvement).
-    #[serde(default)]
-    pub convergence_tolerance: f64,
 }
 
 impl SolverConfig {
@@ -60,7 +49,6 @@ impl SolverConfig {
             variation_fraction: DEFAULT_VARIATION_FRACTION,
             variables_per_variation: Some(DEFAULT_VARIABLES_PER_VARIATION),
             step_distribution: StepDistribution::default(),
-            convergence_tolerance: 0.0,
         }
     }
 
@@ -72,13 +60,8 @@ impl SolverConfig {
         }
     }
 
-    /// Stage 1 converges once 40 iterations shorten the path by less than
-    /// [`STAGE1_CONVERGENCE_TOLERANCE`] of its length each.
     pub fn stage1() -> Self {
-        Self {
-            convergence_tolerance: STAGE1_CONVERGENCE_TOLERANCE,
-            ..Self::new(GenerationPlan::stage1())
-        }
+        Self::new(GenerationPlan::stage1())
     }
 
     pub fn stage2() -> Self {

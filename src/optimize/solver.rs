@@ -108,7 +108,7 @@ impl<P: Problem> GeneticSolver<P> {
             evaluations: 1,
         };
         state.best.rank(1, 0);
-        Self::finish_generation(problem, &mut state, &self.config, true);
+        Self::finish_generation(problem, &mut state, self.config.plan.keep, true);
         self.state = Some(state);
         Ok(self.report(1, true))
     }
@@ -150,20 +150,12 @@ impl<P: Problem> GeneticSolver<P> {
             .filter(|&&e| e)
             .count();
         state.evaluations += evaluations as u64;
-        let improved = Self::finish_generation(problem, state, &self.config, false);
+        let improved = Self::finish_generation(problem, state, self.config.plan.keep, false);
         Ok(self.report(evaluations as u64, improved))
     }
 
     /// Narrow the bounds, rank `prev` and update the best-so-far; returns whether it improved.
-    /// An improvement of a feasible best by less than the convergence tolerance counts as
-    /// unchanged.
-    fn finish_generation(
-        problem: &P,
-        state: &mut State,
-        config: &SolverConfig,
-        first: bool,
-    ) -> bool {
-        let keep = config.plan.keep;
+    fn finish_generation(problem: &P, state: &mut State, keep: usize, first: bool) -> bool {
         let pop = &state.prev;
         for k in 0..pop.len {
             if pop.evaluated[k] {
@@ -175,19 +167,11 @@ impl<P: Problem> GeneticSolver<P> {
         let top = state.prev.order[0];
         let improved = first || state.prev.evals[top].is_better_than(&state.best.evals[0]);
         if improved {
-            let (old, new) = (&state.best.evals[0], &state.prev.evals[top]);
-            let significant = first
-                || old.penalty > 0.0
-                || old.cost - new.cost > config.convergence_tolerance * old.cost.abs();
             let dim = state.dim;
             state.best.indices[..dim].copy_from_slice(state.prev.indices_of(top));
             state.best.x[..dim].copy_from_slice(state.prev.x_of(top));
             state.best.evals[0].clone_from(&state.prev.evals[top]);
-            state.unchanged = if significant {
-                0
-            } else {
-                state.unchanged.saturating_add(1)
-            };
+            state.unchanged = 0;
         } else {
             state.unchanged = state.unchanged.saturating_add(1);
         }
