@@ -3,7 +3,7 @@
 //! public health and metrics endpoints. Rate limits, logs and start-up checks are in
 //! `api_auth_ops.rs`.
 
-mod common;
+use crate::common;
 
 use common::auth::{ADMIN, ALICE, ALL_TOKENS, BOB, READER, TestToken, spawn_app_with_tokens};
 use common::job;

@@ -1,7 +1,7 @@
 //! Tokens never appear in the logs: every log line of the service, at TRACE level, is captured
 //! while tokens are used, refused and malformed, and searched for the token strings.
 
-mod common;
+use crate::common;
 
 use common::auth::{ADMIN, ALICE, ALL_TOKENS, BOB, READER, TestToken, spawn_app_with_tokens};
 use common::job;

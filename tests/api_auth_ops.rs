@@ -2,7 +2,7 @@
 //! tokens never stored in the database (nor in logs: `api_auth_logs.rs`), the refusal to serve a non-loopback address
 //! without tokens, and `mmplan token hash`.
 
-mod common;
+use crate::common;
 
 use common::auth::{ADMIN, ALICE, ALL_TOKENS, BOB, READER, spawn_app_with_tokens};
 use common::{job, spawn_app_with};

@@ -1,6 +1,6 @@
 //! A table of bad requests: each gets the right 4xx problem+json and stores nothing.
 
-mod common;
+use crate::common;
 
 use common::{spawn_manual_app, spawn_planner_app};
 use mmplan::runner::worker::JobOutcome;

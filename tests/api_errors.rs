@@ -1,7 +1,7 @@
 //! Failing jobs (panic, NaN, infeasible, over budget) fail alone; a full queue answers 503;
 //! downloads refuse what they cannot serve; shutdown drains.
 
-mod common;
+use crate::common;
 
 use common::{job, spawn_app_with, spawn_manual_app};
 use mmplan::runner::worker::JobOutcome;

@@ -1,7 +1,7 @@
 //! End-to-end over loopback HTTP with the TestEngine: submit, poll, downloads (JSON, CSV,
 //! ROS; ETag/304; gzip), idempotency, cancel, pagination, events, metrics.
 
-mod common;
+use crate::common;
 
 use common::{job, spawn_app, spawn_manual_app};
 use flate2::read::GzDecoder;

@@ -1,7 +1,7 @@
 //! The service with the real planning engine: thesis jobs submitted over HTTP, polled to the
 //! end, downloaded as JSON and CSV and compared with the CLI's plan of the same job and seed.
 
-mod common;
+use crate::common;
 
 use common::spawn_planner_app;
 use mmplan::cli::plan::{parse_job_with_overrides, plan_job_with_history};

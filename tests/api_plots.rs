@@ -3,8 +3,8 @@
 //! ETag/304, 404/409 like `/plan`, the owner check, and the
 //! order's required fields, graph size and query parameters.
 
-mod common;
-mod vda5050_schema;
+use crate::common;
+use crate::vda5050_schema;
 
 use common::auth::{ALICE, BOB, READER, TestToken, inline_tokens};
 use common::{TestApp, spawn_app_with_engine, spawn_planner_app};

@@ -3,7 +3,7 @@
 //! well within 25 s; drains, more of them than `--max-attempts`, do not use up a job's
 //! attempts. Also the demo engine itself.
 
-mod common;
+use crate::common;
 
 use common::demo_engine::DemoEngine;
 use common::process::{ServerProcess, get_json, job_state as state_of};

@@ -4,7 +4,7 @@
 //!
 //! Needs `/usr/bin/chromium` (Debian's `chromium` package); without it the test fails.
 
-mod common;
+use crate::common;
 
 use common::auth::{READER, spawn_app_with_tokens};
 use common::{TestApp, spawn_planner_app};

@@ -30,8 +30,7 @@ mod postgres;
 mod serving;
 #[path = "deploy_manifests/support.rs"]
 mod support;
-#[path = "support/test_db.rs"]
-mod test_db;
+use crate::common::test_db;
 
 use compose::*;
 use dockerfile::*;

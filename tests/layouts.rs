@@ -7,9 +7,9 @@
 //! [`REGRESSION_SEEDS`] and prints every failure with its seed, task and reason.
 
 #[path = "support/layouts.rs"]
-mod layouts;
+mod generator;
 
-use layouts::{
+use generator::{
     APPROACH_M, CLEARANCE_M, ConnectivityGrid, Layout, MAX_HEADING_DEVIATION_RAD, MAX_OBSTACLES,
     MAX_TASKS, ObstacleKind, PLANNER_HAS_CLEARANCE_OPTION, ROOM_X_M, ROOM_Y_M, ReferenceSearch,
     TASK_ABOVE_WALL_M, TASK_Z_M, WALL_HEIGHT_M, Wall, layout,

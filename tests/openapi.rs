@@ -1,10 +1,10 @@
 //! `openapi/openapi.json` is the document generated from the types (`MMPLAN_WRITE_OPENAPI=1
-//! cargo test --test openapi` rewrites it), lists exactly the router's routes, declares the
+//! cargo test --test suite openapi::` rewrites it), lists exactly the router's routes, declares the
 //! validation limits of the job document, and live responses (status, media type, body, each
 //! event of the event stream) match what it documents. The plan and history bodies of real
 //! plans are checked against their schemas by a complete JSON Schema 2020-12 validator.
 
-mod common;
+use crate::common;
 
 use common::schema::validate;
 use common::{TestApp, job, spawn_manual_app};
@@ -28,7 +28,7 @@ fn the_checked_in_document_is_the_generated_one() {
     assert!(
         checked_in == generated,
         "openapi/openapi.json is not the document generated from the types; \
-         run MMPLAN_WRITE_OPENAPI=1 cargo test --test openapi and commit the file"
+         run MMPLAN_WRITE_OPENAPI=1 cargo test --test suite openapi:: and commit the file"
     );
 }
 

@@ -2,7 +2,7 @@
 //! case 3 (20 iterations). Each SVG is parsed as XML and checked for its elements, labels,
 //! legend and geometry.
 
-mod plan_fixtures;
+use crate::plan_fixtures;
 
 use mmplan::job::Job;
 use mmplan::planning::{OptimizedPlan, Plan, PlanControl, plan_benchmark, plan_optimized};

@@ -4,7 +4,7 @@
 //! (`FOR UPDATE SKIP LOCKED`); a replica killed mid-job has that job rescued when its lease
 //! expires, and a replica that lost its lease (paused past it) cannot write a result.
 
-mod common;
+use crate::common;
 
 use common::process::{ServerProcess, get_json, job_state};
 use common::test_db::TestDatabase;

@@ -9,7 +9,7 @@
 //! binaries under /usr/lib/postgresql/15/bin and the `postgres` OS user (to run as root).
 //! Each test prints what clients got and the CPU the service used (`--nocapture`).
 
-mod common;
+use crate::common;
 
 use common::process::ServerProcess;
 use serde_json::{Value, json};

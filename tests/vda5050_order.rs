@@ -2,10 +2,10 @@
 //! within the stated tolerance, the document has every required field of the published
 //! schema at every level with the right types, and the graph is linked and numbered right.
 
-mod vda5050_geometry;
-mod vda5050_schema;
+use crate::vda5050_geometry;
+use crate::vda5050_schema;
 
-mod plan_fixtures;
+use crate::plan_fixtures;
 
 use chrono::TimeZone;
 use mmplan::fleet::{ExportError, ExportOptions, OrderIds, order_from_plan, order_from_plan_with};
