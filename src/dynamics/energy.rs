@@ -83,32 +83,35 @@ pub struct EnergyAccumulator {
     energy: Energy,
 }
 
-/// Monomial coefficients `[c0, c1, c2, c3]` of the polynomial of degree `nodes.len() − 1`
-/// (at most 3) through the values `f` at the abscissae `nodes` (Newton divided differences).
+/// The Lagrange basis of the abscissae `nodes` (at most four) in monomial form: row j holds
+/// the coefficients `[c0, c1, c2, c3]` of `L_j(x) = Π_{m≠j} (x − x_m) / (x_j − x_m)`, so the
+/// polynomial of degree `nodes.len() − 1` through values `f` at `nodes` is `Σ_j f_j L_j`.
 #[inline]
-fn polynomial_through(nodes: &[f64], f: &[f64]) -> [f64; 4] {
+fn lagrange_basis(nodes: &[f64]) -> [[f64; 4]; 4] {
     let n = nodes.len();
-    let mut d = [0.0; 4];
-    d[..n].copy_from_slice(&f[..n]);
-    for j in 1..n {
-        for i in (j..n).rev() {
-            d[i] = (d[i] - d[i - 1]) / (nodes[i] - nodes[i - j]);
+    let mut basis = [[0.0; 4]; 4];
+    for (j, row) in basis.iter_mut().enumerate().take(n) {
+        // Π_{m≠j} (x − x_m), built up one factor at a time.
+        let mut c = [0.0; 4];
+        c[0] = 1.0;
+        let mut degree = 0;
+        let mut denominator = 1.0;
+        for (m, &x_m) in nodes.iter().enumerate() {
+            if m == j {
+                continue;
+            }
+            for k in (0..=degree).rev() {
+                c[k + 1] += c[k];
+                c[k] *= -x_m;
+            }
+            degree += 1;
+            denominator *= nodes[j] - x_m;
+        }
+        for (r, v) in row.iter_mut().zip(c) {
+            *r = v / denominator;
         }
     }
-    // Horner on the Newton form: p = d0 + (x − x0)(d1 + (x − x1)(d2 + (x − x2) d3)).
-    let mut c = [0.0; 4];
-    c[0] = d[n - 1];
-    for k in (0..n - 1).rev() {
-        // c ← c · (x − x_k) + d_k
-        let mut next = [0.0; 4];
-        for m in 0..3 {
-            next[m + 1] += c[m];
-            next[m] -= c[m] * nodes[k];
-        }
-        next[0] += d[k];
-        c = next;
-    }
-    c
+    basis
 }
 
 #[inline]
@@ -121,23 +124,43 @@ fn cubic_antiderivative(c: &[f64; 4], x: f64) -> f64 {
     (((0.25 * c[3] * x + c[2] / 3.0) * x + 0.5 * c[1]) * x + c[0]) * x
 }
 
-/// The root of `c` in `[a, b]`, where `c` is monotone and changes sign (bisection to the
-/// resolution of f64).
+/// The root of `c` in `[a, b]`, where `c` is monotone and changes sign: Newton's method from
+/// the secant point, kept inside the shrinking bracket (a bisection step where Newton would
+/// leave it), to the resolution of f64. An error δ in the root changes `∫|p|` by O(p′ δ²).
 #[inline]
-fn bisect(c: &[f64; 4], mut a: f64, mut b: f64) -> f64 {
-    let negative_at_a = cubic_value(c, a) < 0.0;
-    for _ in 0..64 {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
-            break;
-        }
-        if (cubic_value(c, m) < 0.0) == negative_at_a {
-            a = m;
-        } else {
-            b = m;
-        }
+fn root_between(c: &[f64; 4], mut a: f64, mut b: f64) -> f64 {
+    let (pa, pb) = (cubic_value(c, a), cubic_value(c, b));
+    let negative_at_a = pa < 0.0;
+    let mut x = a - pa * (b - a) / (pb - pa);
+    if !(x > a && x < b) {
+        x = 0.5 * (a + b);
     }
-    0.5 * (a + b)
+    for _ in 0..64 {
+        let p = cubic_value(c, x);
+        if p == 0.0 {
+            return x;
+        }
+        if (p < 0.0) == negative_at_a {
+            a = x;
+        } else {
+            b = x;
+        }
+        let slope = (3.0 * c[3] * x + 2.0 * c[2]) * x + c[1];
+        let newton = x - p / slope;
+        let next = if newton > a && newton < b {
+            newton
+        } else {
+            0.5 * (a + b)
+        };
+        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE)
+            || next <= a
+            || next >= b
+        {
+            return next;
+        }
+        x = next;
+    }
+    x
 }
 
 /// `∫₀¹ |p(x)| dx` for the cubic `p` with monomial coefficients `c`.
@@ -177,7 +200,7 @@ fn abs_cubic_integral(c: [f64; 4]) -> f64 {
         let (a, b) = (breaks[i], breaks[i + 1]);
         let (pa, pb) = (cubic_value(&c, a), cubic_value(&c, b));
         if pa != 0.0 && pb != 0.0 && (pa < 0.0) != (pb < 0.0) {
-            let f_root = cubic_antiderivative(&c, bisect(&c, a, b));
+            let f_root = cubic_antiderivative(&c, root_between(&c, a, b));
             total += (f_root - f_from).abs();
             f_from = f_root;
         }
@@ -238,12 +261,15 @@ impl EnergyAccumulator {
         for (x, (t, _)) in nodes.iter_mut().zip(&window[..n]) {
             *x = (t - t0) / dt;
         }
+        let basis = lagrange_basis(&nodes[..n]);
         let term = |i: usize| {
-            let mut f = [0.0; 4];
-            for (v, (_, p)) in f.iter_mut().zip(&window[..n]) {
-                *v = p[i];
+            let mut c = [0.0; 4];
+            for (row, (_, p)) in basis.iter().zip(&window[..n]) {
+                for (ck, bk) in c.iter_mut().zip(row) {
+                    *ck += p[i] * bk;
+                }
             }
-            abs_cubic_integral(polynomial_through(&nodes[..n], &f[..n])) * dt
+            abs_cubic_integral(c) * dt
         };
         self.energy.platform_j += term(0) + term(1);
         for i in 2..8 {

@@ -113,90 +113,158 @@ pub fn inverse_kinematics(
     model: &RobotModel,
     base_from_tool: &Pose,
 ) -> Result<IkSolutions, IkError> {
-    let rot = base_from_tool.rotation.matrix();
-    let p = base_from_tool.translation.vector;
-    if rot.iter().chain(p.iter()).any(|v| !v.is_finite()) {
-        return Err(IkError::NonFinite);
-    }
-    let (d1, a2, d4, d6) = (
-        model.dh[0].d_m,
-        model.dh[1].a_m,
-        model.dh[3].d_m,
-        model.dh[5].d_m,
-    );
-    let z6 = rot.column(2);
-    let pw = p - z6 * d6; // (3.21)
-    let rho = pw.x.hypot(pw.y);
-    let hz = pw.z - d1;
-    let dist = rho.hypot(hz);
-    let (reach_lo, reach_hi) = ((a2 - d4).abs(), a2 + d4);
-    const TOL: f64 = 1e-12;
-    if dist > reach_hi + TOL {
-        return Err(IkError::Unreachable {
-            residual_m: dist - reach_hi,
-        });
-    }
-    if dist < reach_lo - TOL {
-        return Err(IkError::Unreachable {
-            residual_m: reach_lo - dist,
-        });
-    }
-    let cos_delta = ((dist * dist - a2 * a2 - d4 * d4) / (2.0 * a2 * d4)).clamp(-1.0, 1.0);
-    let acos_delta = cos_delta.acos();
-
+    let wrist = WristCentre::of(model, base_from_tool)?;
     let mut out = IkSolutions {
         solutions: [IkSolution {
             q: Vector6::zeros(),
             branch: [0; 3],
         }; 8],
         len: 0,
-        shoulder_singular: rho < 1e-12,
+        shoulder_singular: wrist.shoulder_singular,
         wrist_singular: false,
     };
     for k1 in [-1i8, 1] {
-        let q1 = if out.shoulder_singular {
+        for k2 in [-1i8, 1] {
+            let arm = wrist.arm(model, k1, k2);
+            for k3 in [-1i8, 1] {
+                let (solution, wrist_singular) = arm.solution(model, k3);
+                out.wrist_singular |= wrist_singular;
+                out.push_distinct(solution);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The solution on one branch `[K1, K2, K3]` (3.30) for the tool pose `base_from_tool`: the
+/// member of [`inverse_kinematics`]' solutions with that label, computed alone (at a
+/// singularity, where [`inverse_kinematics`] keeps only one of coinciding solutions, it is
+/// returned under every label that yields it).
+pub fn inverse_kinematics_on_branch(
+    model: &RobotModel,
+    base_from_tool: &Pose,
+    branch: IkBranch,
+) -> Result<IkSolution, IkError> {
+    let wrist = WristCentre::of(model, base_from_tool)?;
+    let [k1, k2, k3] = branch;
+    Ok(wrist.arm(model, k1, k2).solution(model, k3).0)
+}
+
+/// The tool orientation and the wrist centre (3.21) of a reachable pose.
+struct WristCentre {
+    rot: nalgebra::Matrix3<f64>,
+    pw: Vector3<f64>,
+    hz: f64,
+    acos_delta: f64,
+    shoulder_singular: bool,
+}
+
+/// Joints 1–3 of one shoulder and elbow branch and the wrist rotation `R_6^3` they leave.
+struct ArmSolution {
+    q123: [f64; 3],
+    k12: [i8; 2],
+    r36: nalgebra::Matrix3<f64>,
+}
+
+impl WristCentre {
+    /// The wrist centre of `base_from_tool` (3.21), if it lies within the arm's reach.
+    fn of(model: &RobotModel, base_from_tool: &Pose) -> Result<Self, IkError> {
+        let rot = base_from_tool.rotation.matrix();
+        let p = base_from_tool.translation.vector;
+        if rot.iter().chain(p.iter()).any(|v| !v.is_finite()) {
+            return Err(IkError::NonFinite);
+        }
+        let (d1, a2, d4, d6) = (
+            model.dh[0].d_m,
+            model.dh[1].a_m,
+            model.dh[3].d_m,
+            model.dh[5].d_m,
+        );
+        let z6 = rot.column(2);
+        let pw = p - z6 * d6; // (3.21)
+        let rho = pw.x.hypot(pw.y);
+        let hz = pw.z - d1;
+        let dist = rho.hypot(hz);
+        let (reach_lo, reach_hi) = ((a2 - d4).abs(), a2 + d4);
+        const TOL: f64 = 1e-12;
+        if dist > reach_hi + TOL {
+            return Err(IkError::Unreachable {
+                residual_m: dist - reach_hi,
+            });
+        }
+        if dist < reach_lo - TOL {
+            return Err(IkError::Unreachable {
+                residual_m: reach_lo - dist,
+            });
+        }
+        let cos_delta = ((dist * dist - a2 * a2 - d4 * d4) / (2.0 * a2 * d4)).clamp(-1.0, 1.0);
+        Ok(WristCentre {
+            rot: *rot,
+            pw,
+            hz,
+            acos_delta: cos_delta.acos(),
+            shoulder_singular: rho < 1e-12,
+        })
+    }
+
+    /// Joints 1–3 for shoulder branch `k1` (3.22) and elbow branch `k2` (3.23)–(3.25), and
+    /// `R_6^3` (3.26).
+    fn arm(&self, model: &RobotModel, k1: i8, k2: i8) -> ArmSolution {
+        let (a2, d4) = (model.dh[1].a_m, model.dh[3].d_m);
+        let pw = &self.pw;
+        let q1 = if self.shoulder_singular {
             if k1 > 0 { 0.0 } else { PI }
         } else {
             (f64::from(k1) * pw.y).atan2(f64::from(k1) * pw.x) // (3.22)
         };
         let r = pw.x * q1.cos() + pw.y * q1.sin();
-        for k2 in [-1i8, 1] {
-            let delta = -f64::from(k2) * acos_delta;
-            let q3 = FRAC_PI_2 - delta; // (3.24)
-            let q2 = -(hz.atan2(r) - (d4 * delta.sin()).atan2(a2 + d4 * delta.cos())); // (3.25)
-            let base_from_3 = model.dh[0].parent_from_child(q1)
-                * model.dh[1].parent_from_child(q2)
-                * model.dh[2].parent_from_child(q3);
-            let r36 = base_from_3.rotation.matrix().transpose() * rot; // (3.26)
-            let s5 = r36[(0, 2)].hypot(r36[(1, 2)]);
-            for k3 in [-1i8, 1] {
-                let (q4, q5, q6);
-                if s5 < 1e-10 {
-                    out.wrist_singular = true;
-                    q4 = 0.0;
-                    q5 = if r36[(2, 2)] > 0.0 { 0.0 } else { PI };
-                    q6 = residual_q6(&r36, q4, q5);
-                } else {
-                    let k = f64::from(k3);
-                    q5 = k * s5.atan2(r36[(2, 2)]); // (3.27)
-                    q4 = (k * r36[(1, 2)]).atan2(k * r36[(0, 2)]); // (3.28)
-                    // (3.29) would read q6 = atan2(k φ32, −k φ31); taking it from the rest
-                    // rotation Rz(q6) = (Rz(q4) Ry(q5))ᵀ R_6^3 keeps the pose exact even when
-                    // q4 is ill-conditioned near sin q5 = 0.
-                    q6 = residual_q6(&r36, q4, q5);
-                }
-                let raw = [q1, q2, q3, q4, q5, q6];
-                let q = Vector6::from_fn(|i, _| {
-                    into_limits(raw[i], model.q_lower[i], model.q_upper[i])
-                });
-                out.push_distinct(IkSolution {
-                    q,
-                    branch: [k1, k2, k3],
-                });
-            }
+        let delta = -f64::from(k2) * self.acos_delta;
+        let q3 = FRAC_PI_2 - delta; // (3.24)
+        let q2 = -(self.hz.atan2(r) - (d4 * delta.sin()).atan2(a2 + d4 * delta.cos())); // (3.25)
+        let base_from_3 = model.dh[0].parent_from_child(q1)
+            * model.dh[1].parent_from_child(q2)
+            * model.dh[2].parent_from_child(q3);
+        ArmSolution {
+            q123: [q1, q2, q3],
+            k12: [k1, k2],
+            r36: base_from_3.rotation.matrix().transpose() * self.rot, // (3.26)
         }
     }
-    Ok(out)
+}
+
+impl ArmSolution {
+    /// The full solution for wrist branch `k3` (3.27)–(3.29), and whether the wrist is
+    /// singular (sin q5 = 0).
+    fn solution(&self, model: &RobotModel, k3: i8) -> (IkSolution, bool) {
+        let r36 = &self.r36;
+        let s5 = r36[(0, 2)].hypot(r36[(1, 2)]);
+        let singular = s5 < 1e-10;
+        let (q4, q5, q6);
+        if singular {
+            q4 = 0.0;
+            q5 = if r36[(2, 2)] > 0.0 { 0.0 } else { PI };
+            q6 = residual_q6(r36, q4, q5);
+        } else {
+            let k = f64::from(k3);
+            q5 = k * s5.atan2(r36[(2, 2)]); // (3.27)
+            q4 = (k * r36[(1, 2)]).atan2(k * r36[(0, 2)]); // (3.28)
+            // (3.29) would read q6 = atan2(k φ32, −k φ31); taking it from the rest
+            // rotation Rz(q6) = (Rz(q4) Ry(q5))ᵀ R_6^3 keeps the pose exact even when
+            // q4 is ill-conditioned near sin q5 = 0.
+            q6 = residual_q6(r36, q4, q5);
+        }
+        let [q1, q2, q3] = self.q123;
+        let raw = [q1, q2, q3, q4, q5, q6];
+        let q = Vector6::from_fn(|i, _| into_limits(raw[i], model.q_lower[i], model.q_upper[i]));
+        let [k1, k2] = self.k12;
+        (
+            IkSolution {
+                q,
+                branch: [k1, k2, k3],
+            },
+            singular,
+        )
+    }
 }
 
 /// Inverse kinematics for a tool pose in the world with the platform at `[x, y, θ]`:
@@ -259,6 +327,20 @@ mod tests {
             branches.sort();
             branches.dedup();
             prop_assert_eq!(branches.len(), 8);
+        }
+
+        #[test]
+        fn the_solution_on_a_branch_is_the_member_of_all_solutions_with_its_label(
+            q in proptest::array::uniform6(-3.1f64..3.1)
+        ) {
+            let model = RobotModel::vincitech();
+            let mut data = model.create_data();
+            let pose = fk(&model, &mut data, &Vector6::from(q));
+            let all = inverse_kinematics(&model, &pose).unwrap();
+            for s in all.iter() {
+                let alone = inverse_kinematics_on_branch(&model, &pose, s.branch).unwrap();
+                prop_assert_eq!(alone, *s);
+            }
         }
 
         #[test]

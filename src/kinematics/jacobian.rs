@@ -3,7 +3,7 @@
 
 use crate::math::zyz_from_rotation;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
-use nalgebra::{Matrix3, Matrix6, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Fill `data.jacobian`: the geometric Jacobian of frame 6 w.r.t. q in frame-0 axes, linear
 /// rows first: column i is `[z_{i−1} × (p_6 − p_{i−1}); z_{i−1}]` (3.12)–(3.14).
@@ -18,6 +18,37 @@ pub fn compute_jacobian(_model: &RobotModel, data: &mut RobotData) {
         data.jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
         data.jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
     }
+}
+
+/// `J̇ q̇` of the geometric Jacobian of [`compute_jacobian`] at the configuration whose frames
+/// `data` holds, moving at `qd`: the tool's acceleration `[a; α]` at `q̈ = 0`, so that
+/// `[a; α] = J q̈ + J̇ q̇` (the time derivative of (3.10)). With `z_i`, `p_i` the axis and
+/// origin of frame i, `ω_i = Σ_{j<i} z_j q̇_j` the angular velocity of frame i and
+/// `ṗ_i = Σ_{j<i} z_j × (p_i − p_j) q̇_j` the velocity of its origin, column i of `J̇` is
+/// `[ż_i × (p_6 − p_i) + z_i × (ṗ_6 − ṗ_i); ż_i]` with `ż_i = ω_i × z_i`.
+pub fn jacobian_derivative_times_rates(data: &RobotData, qd: &Vector6<f64>) -> Vector6<f64> {
+    let frames = &data.base_from_frame;
+    let axis = |i: usize| frames[i].rotation.matrix().column(2).into_owned();
+    let origin = |i: usize| frames[i].translation.vector;
+    let z: [Vector3<f64>; N_JOINTS] = std::array::from_fn(axis);
+    let p: [Vector3<f64>; N_JOINTS + 1] = std::array::from_fn(origin);
+    // Angular velocity and origin velocity of frames 0..=6.
+    let mut omega = [Vector3::zeros(); N_JOINTS + 1];
+    let mut velocity = [Vector3::zeros(); N_JOINTS + 1];
+    for i in 1..=N_JOINTS {
+        let turn = z[i - 1] * qd[i - 1];
+        omega[i] = omega[i - 1] + turn;
+        velocity[i] = velocity[i - 1] + omega[i].cross(&(p[i] - p[i - 1]));
+    }
+    let (p6, v6) = (p[N_JOINTS], velocity[N_JOINTS]);
+    let mut out = Vector6::zeros();
+    for i in 0..N_JOINTS {
+        let z_dot = omega[i].cross(&z[i]);
+        let lin = z_dot.cross(&(p6 - p[i])) + z[i].cross(&(v6 - velocity[i]));
+        let col = Vector6::new(lin.x, lin.y, lin.z, z_dot.x, z_dot.y, z_dot.z);
+        out += col * qd[i];
+    }
+    out
 }
 
 /// Smallest singular value of a 6×6 Jacobian: the distance to a singular configuration used
@@ -105,6 +136,28 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn the_jacobian_derivative_matches_a_central_difference_of_the_jacobian(
+            q in proptest::array::uniform6(-3.0f64..3.0),
+            qd in proptest::array::uniform6(-2.0f64..2.0)
+        ) {
+            let model = RobotModel::vincitech();
+            let (q, qd) = (Vector6::from(q), Vector6::from(qd));
+            let jacobian_at = |q: &Vector6<f64>| {
+                let mut d = model.create_data();
+                forward_kinematics_base(&model, &mut d, q);
+                compute_jacobian(&model, &mut d);
+                d.jacobian
+            };
+            let h = 1e-5;
+            let numeric = (jacobian_at(&(q + qd * h)) - jacobian_at(&(q - qd * h))) * qd / (2.0 * h);
+            let mut d = model.create_data();
+            forward_kinematics_base(&model, &mut d, &q);
+            let analytic = jacobian_derivative_times_rates(&d, &qd);
+            prop_assert!((analytic - numeric).norm() <= 1e-6 * (1.0 + numeric.norm()),
+                "{analytic} vs {numeric}");
+        }
+
         #[test]
         fn the_geometric_jacobian_matches_central_finite_differences(
             q in proptest::array::uniform6(-3.0f64..3.0)

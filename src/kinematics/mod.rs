@@ -10,8 +10,10 @@ pub use fk::{
     forward_kinematics, forward_kinematics_base, forward_kinematics_from_joints, world_from_base,
 };
 pub use ik::{
-    IkBranch, IkError, IkSolution, IkSolutions, inverse_kinematics, inverse_kinematics_world,
+    IkBranch, IkError, IkSolution, IkSolutions, inverse_kinematics, inverse_kinematics_on_branch,
+    inverse_kinematics_world,
 };
 pub use jacobian::{
-    AnalyticJacobianError, analytic_jacobian, compute_jacobian, min_singular_value, zyz_rate_matrix,
+    AnalyticJacobianError, analytic_jacobian, compute_jacobian, jacobian_derivative_times_rates,
+    min_singular_value, zyz_rate_matrix,
 };

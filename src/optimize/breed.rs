@@ -5,6 +5,7 @@
 
 use super::evaluation::Evaluation;
 use super::generation::Operator;
+use super::memo::EvaluationMemo;
 use super::operators::{crossover, mutate, randomize};
 use super::population::{GenerationView, Population};
 use super::problem::{CombineTools, Problem, SegmentCombiner};
@@ -65,11 +66,14 @@ pub(crate) struct BreedContext<'a, P: Problem> {
     pub key: StreamKey,
     pub iteration: u64,
     pub scratch: &'a ScratchPool<P::Scratch>,
+    /// The evaluations of earlier generations.
+    pub memo: &'a EvaluationMemo,
 }
 
 /// Fill the first `ops.len()` slots of `cur` with the children of `ctx.prev`, evaluated.
-/// Elite copies and children identical to a parent take the parent's evaluation and are not
-/// evaluated again (`evaluated[k] == false`).
+/// Elite copies, children identical to a parent and children evaluated in an earlier
+/// generation ([`EvaluationMemo`]) take that evaluation and are not evaluated again
+/// (`evaluated[k] == false`).
 pub(crate) fn breed_generation<P: Problem>(ctx: &BreedContext<'_, P>, cur: &mut Population) {
     let n = ctx.ops.len();
     let dim = cur.dim;
@@ -107,6 +111,10 @@ pub(crate) fn breed_generation<P: Problem>(ctx: &BreedContext<'_, P>, cur: &mut 
                 return;
             }
             fill_values(ctx.problem.variables(), child, xs);
+            if let Some(seen) = ctx.memo.get(child) {
+                eval.clone_from(seen);
+                return;
+            }
             *eval = ctx
                 .scratch
                 .with(ctx.problem, |s| ctx.problem.evaluate(xs, s))

@@ -45,6 +45,7 @@ mod error;
 mod evaluation;
 mod executor;
 mod generation;
+mod memo;
 mod observer;
 mod operators;
 mod population;

@@ -24,7 +24,9 @@ pub trait Problem: Sync {
 
     fn new_scratch(&self) -> Self::Scratch;
 
-    /// Cost and penalty of the candidate with variable values `x` (one per variable).
+    /// Cost and penalty of the candidate with variable values `x` (one per variable): a
+    /// function of `x` alone (the scratch is workspace only), since candidates are evaluated
+    /// on any thread and one evaluated before is not evaluated again.
     fn evaluate(&self, x: &[f64], scratch: &mut Self::Scratch) -> Evaluation;
 
     /// Number of segments the evaluation reports in [`Evaluation::segment_costs`].

@@ -8,6 +8,7 @@ use super::config::{InitialSolution, SolverConfig};
 use super::error::OptimizeError;
 use super::evaluation::Evaluation;
 use super::generation::Operator;
+use super::memo::EvaluationMemo;
 use super::operators::randomize;
 use super::population::{GenerationView, Member, Population};
 use super::problem::Problem;
@@ -45,6 +46,7 @@ struct State {
     unchanged: u32,
     iteration: u64,
     evaluations: u64,
+    memo: EvaluationMemo,
 }
 
 /// The genetic algorithm. Generic over the problem only for its scratch type.
@@ -106,7 +108,9 @@ impl<P: Problem> GeneticSolver<P> {
             unchanged: 0,
             iteration: 0,
             evaluations: 1,
+            memo: EvaluationMemo::new(),
         };
+        state.memo.record(&state.prev);
         state.best.rank(1, 0);
         Self::finish_generation(problem, &mut state, self.config.plan.keep, true);
         self.state = Some(state);
@@ -142,9 +146,11 @@ impl<P: Problem> GeneticSolver<P> {
             key: state.key,
             iteration: state.iteration,
             scratch: &self.scratch,
+            memo: &state.memo,
         };
         breed_generation(&ctx, &mut state.cur);
         std::mem::swap(&mut state.prev, &mut state.cur);
+        state.memo.record(&state.prev);
         let evaluations = state.prev.evaluated[..state.prev.len]
             .iter()
             .filter(|&&e| e)

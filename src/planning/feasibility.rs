@@ -13,6 +13,7 @@ use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{
     Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine, segment_state,
 };
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The checks of the feasibility pass, each with the unit of its amount: `joint_limits`
@@ -396,45 +397,65 @@ impl<'a> FeasibilityPass<'a> {
     /// [`Check::JointLimits`] one. Returns each segment's certified clearance (`None` where
     /// the motion cannot be evaluated between samples, which the sample checks report).
     fn certify_segments(&mut self, samples: &[Sample], segments: &[Segment]) -> Vec<Option<f64>> {
-        let bounds = SweepBounds::new(self.model);
+        let (model, world) = (self.model, self.world);
+        let bounds = SweepBounds::new(model);
         let required = self.required_clearance_m;
+        // The segments' certificates are independent: computed in parallel, recorded in
+        // segment order.
+        let certificates: Vec<_> = segments
+            .par_iter()
+            .zip(self.summaries.par_iter())
+            .map_init(
+                || (model.create_data(), Vec::new()),
+                |(data, states), (segment, summary)| {
+                    let [first, last] = summary.samples;
+                    let n = last - first;
+                    let tf = segment.time_law.duration_s();
+                    states.clear();
+                    states.extend((first..=last).map(|i| {
+                        let local = if i == last {
+                            tf
+                        } else {
+                            tf * (i - first) as f64 / n as f64
+                        };
+                        let s = &samples[i];
+                        (segment.time_law.eval(local).0, s.platform, s.q)
+                    }));
+                    let segment_bounds = match &segment.motion {
+                        SegmentMotion::Platform { q, .. } => bounds.with_arm_at(model, data, q),
+                        _ => bounds,
+                    };
+                    let sweep = SegmentSweep {
+                        model,
+                        world,
+                        bounds: &segment_bounds,
+                        segment,
+                        required_m: required,
+                    };
+                    let certificate = sweep.certify(data, states);
+                    (
+                        certificate,
+                        states.iter().map(|x| x.0).collect::<Vec<f64>>(),
+                    )
+                },
+            )
+            .collect();
         let mut out = Vec::with_capacity(segments.len());
-        let mut states = Vec::new();
-        for (k, (segment, summary)) in segments.iter().zip(self.summaries).enumerate() {
+        for (k, ((segment, summary), (cert, path_s))) in segments
+            .iter()
+            .zip(self.summaries)
+            .zip(certificates)
+            .enumerate()
+        {
             let [first, last] = summary.samples;
-            let n = last - first;
-            let tf = segment.time_law.duration_s();
-            states.clear();
-            states.extend((first..=last).map(|i| {
-                let local = if i == last {
-                    tf
-                } else {
-                    tf * (i - first) as f64 / n as f64
-                };
-                let s = &samples[i];
-                (segment.time_law.eval(local).0, s.platform, s.q)
-            }));
-            let segment_bounds = match &segment.motion {
-                SegmentMotion::Platform { q, .. } => {
-                    bounds.with_arm_at(self.model, &mut self.data, q)
-                }
-                _ => bounds,
-            };
-            let sweep = SegmentSweep {
-                model: self.model,
-                world: self.world,
-                bounds: &segment_bounds,
-                segment,
-                required_m: required,
-            };
             self.certify_limits_between(samples, segment, k, first, last);
-            let Ok(cert) = sweep.certify(&mut self.data, &states) else {
+            let Ok(cert) = cert else {
                 out.push(None);
                 continue;
             };
             // Violations name this segment at the sample where its interval starts.
             let at = |s_local: f64| {
-                let i = states.iter().rposition(|x| x.0 <= s_local).unwrap_or(0);
+                let i = path_s.iter().rposition(|&s| s <= s_local).unwrap_or(0);
                 let mut state = samples[first + i];
                 state.segment = k;
                 (first + i, state)

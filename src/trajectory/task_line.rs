@@ -3,8 +3,8 @@
 //! kinematics with branch tracking, their rates by the inverse Jacobian.
 
 use crate::kinematics::{
-    IkBranch, IkError, compute_jacobian, forward_kinematics_base, inverse_kinematics,
-    world_from_base,
+    IkBranch, IkError, compute_jacobian, forward_kinematics_base, inverse_kinematics_on_branch,
+    jacobian_derivative_times_rates, world_from_base,
 };
 use crate::math::{Pose, wrap_pi};
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
@@ -91,33 +91,28 @@ impl TaskLine {
     ) -> Result<JointMotion, TaskLineError> {
         let disp = self.displacement_in_base();
         let pose = Translation3::from(disp * sigma) * self.base_from_start;
-        let sols = inverse_kinematics(model, &pose).map_err(|e| match e {
-            IkError::Unreachable { residual_m } => TaskLineError::Unreachable {
-                fraction: sigma,
-                residual_m,
-            },
-            IkError::NonFinite => TaskLineError::Unreachable {
-                fraction: sigma,
-                residual_m: f64::INFINITY,
-            },
-        })?;
-        // Nearest solution on the tracked branch; a jump of more than 0.5 rad in one sample
+        let best =
+            inverse_kinematics_on_branch(model, &pose, self.branch).map_err(|e| match e {
+                IkError::Unreachable { residual_m } => TaskLineError::Unreachable {
+                    fraction: sigma,
+                    residual_m,
+                },
+                IkError::NonFinite => TaskLineError::Unreachable {
+                    fraction: sigma,
+                    residual_m: f64::INFINITY,
+                },
+            })?;
+        // The solution on the tracked branch; a jump of more than 0.5 rad in one sample
         // means the branch was lost through a singularity.
-        let dist = |q: &Vector6<f64>| {
-            (0..N_JOINTS)
-                .map(|i| wrap_pi(q[i] - q_prev[i]).abs())
-                .fold(0.0, f64::max)
-        };
-        let best = sols
-            .iter()
-            .filter(|s| s.branch == self.branch)
-            .min_by(|a, b| dist(&a.q).total_cmp(&dist(&b.q)));
-        let Some(best) = best.filter(|s| dist(&s.q) < 0.5) else {
+        let jump = (0..N_JOINTS)
+            .map(|i| wrap_pi(best.q[i] - q_prev[i]).abs())
+            .fold(0.0, f64::max);
+        if jump >= 0.5 {
             return Err(TaskLineError::BranchLost {
                 fraction: sigma,
                 branch: self.branch,
             });
-        };
+        }
         // Keep the angles continuous with the previous sample (same 2π representative).
         let q = Vector6::from_fn(|i, _| q_prev[i] + wrap_pi(best.q[i] - q_prev[i]));
         forward_kinematics_base(model, data, &q);
@@ -133,18 +128,8 @@ impl TaskLine {
                 fraction: sigma,
                 sigma_min: 0.0,
             })?;
-        // q̈ = J⁻¹ ([a; 0] − J̇ q̇), J̇ q̇ by a central difference of J along q̇.
-        let eps = 1e-6;
-        let mut jdot_qd = nalgebra::Vector6::zeros();
-        if qd.norm() > 0.0 {
-            let mut scratch = data.clone();
-            forward_kinematics_base(model, &mut scratch, &(q + qd * eps));
-            compute_jacobian(model, &mut scratch);
-            let jp = scratch.jacobian;
-            forward_kinematics_base(model, &mut scratch, &(q - qd * eps));
-            compute_jacobian(model, &mut scratch);
-            jdot_qd = (jp - scratch.jacobian) * qd / (2.0 * eps);
-        }
+        // q̈ = J⁻¹ ([a; 0] − J̇ q̇), the tool's orientation fixed along the line.
+        let jdot_qd = jacobian_derivative_times_rates(data, &qd);
         let mut acc = nalgebra::Vector6::zeros();
         acc.fixed_rows_mut::<3>(0).copy_from(&(disp * sigma_ddot));
         let qdd = lu.solve(&(acc - jdot_qd)).ok_or(TaskLineError::Singular {

@@ -367,9 +367,8 @@ fn optimization_report(
     }
 }
 
-/// Plan `job` with the two-stage optimizer: stage 1 on half the time budget, stage 2 on
-/// what is left, then the plan assembled and checked and compared with the benchmark plan.
-pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
+/// Stages 1 and 2 and the assembled plan of their segments.
+fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError> {
     let started = Instant::now();
     let budget = Duration::from_secs_f64(job.planner().time_budget_s());
     let world = job.collision_world();
@@ -415,8 +414,43 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     if time_objective || job.planner().cycle_time_s().is_some() {
         segments = super::retime(job, segments)?;
     }
-    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
-    let benchmark = feasible_benchmark(job);
+    let plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    Ok(Optimized {
+        plan,
+        segments,
+        stage1,
+        stage1_s,
+        reports,
+        histories,
+    })
+}
+
+/// The optimizer's part of a plan: the optimized segments assembled into a plan, with what
+/// the stages reported.
+struct Optimized {
+    plan: Plan,
+    segments: Vec<Segment>,
+    stage1: OptimizationResult,
+    stage1_s: f64,
+    reports: Vec<SegmentOptimization>,
+    histories: Vec<SegmentHistory>,
+}
+
+/// Plan `job` with the two-stage optimizer: stage 1 on half the time budget, stage 2 on
+/// what is left, then the plan assembled and checked and compared with the benchmark plan.
+/// The benchmark plan does not depend on the optimizer and is planned alongside it, by
+/// whichever worker is free.
+pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
+    let started = Instant::now();
+    let (benchmark, optimized) = rayon::join(|| feasible_benchmark(job), || optimize(job, control));
+    let Optimized {
+        mut plan,
+        segments,
+        stage1,
+        stage1_s,
+        reports,
+        histories,
+    } = optimized?;
     plan.pareto = super::pareto_for(job, &segments, &plan, benchmark.as_ref().ok())?;
     let total_j = plan.energy.total_j();
     let report = optimization_report(
