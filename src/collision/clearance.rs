@@ -51,6 +51,42 @@ impl CollisionWorld {
         data: &RobotData,
         cap_m: f64,
     ) -> (Clearance, Clearance) {
+        self.link_clearances(model, data, cap_m, true)
+    }
+
+    /// The first part of [`Self::arm_clearances`] alone: the arm from the walls, obstacles
+    /// and floor (for a platform motion with the arm at rest, whose distance from its own
+    /// platform is that of the rest pose).
+    pub fn arm_world_clearance(
+        &self,
+        model: &RobotModel,
+        data: &RobotData,
+        cap_m: f64,
+    ) -> Clearance {
+        self.link_clearances(model, data, cap_m, false).0
+    }
+
+    /// The platform with the arm from the walls, obstacles and floor: the first part of
+    /// [`Self::robot_clearances`] alone.
+    pub fn robot_world_clearance(
+        &self,
+        model: &RobotModel,
+        data: &RobotData,
+        cap_m: f64,
+    ) -> Clearance {
+        let platform = self.platform_clearance(model, &data.world_from_platform, cap_m);
+        platform.min(self.arm_world_clearance(model, data, cap_m))
+    }
+
+    /// The arm links from the world and, with `own`, from the platform (else the second
+    /// part stays at `cap_m`).
+    fn link_clearances(
+        &self,
+        model: &RobotModel,
+        data: &RobotData,
+        cap_m: f64,
+        own_platform: bool,
+    ) -> (Clearance, Clearance) {
         let (world_from_platform_box, platform_half) =
             platform_box(model, &data.world_from_platform);
         let platform_box_from_world = world_from_platform_box.inverse();
@@ -79,7 +115,7 @@ impl CollisionWorld {
                     result.record(d, part, s.object);
                 }
             }
-            if link.body != 1 {
+            if own_platform && link.body != 1 {
                 let d = capsule_box_distance_m(
                     &(platform_box_from_world * a),
                     &(platform_box_from_world * b),

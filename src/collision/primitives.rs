@@ -103,15 +103,28 @@ pub(crate) const GJK_TOLERANCE_M: f64 = 1e-6;
 /// half extents `half_m` centred at the origin of the frame `a` and `b` are given in:
 /// negative inside (minus [`capsule_box_depth_m`]), a lower bound on the gap when separated:
 /// the segment's exact distance from the box in closed form less the capsule's radius and
-/// the rounding allowance. `cap_m` is accepted for symmetry with the box–box query; the
-/// closed form costs less than any bound that would use it.
+/// the rounding allowance. A capsule whose bounding box in the box's frame keeps `cap_m` or
+/// more from the box gets that bounding-box distance (a lower bound, at least `cap_m`)
+/// without the closed form.
 pub(crate) fn capsule_box_distance_m(
     a: &Point3<f64>,
     b: &Point3<f64>,
     radius_m: f64,
     half_m: &Vector3<f64>,
-    _cap_m: f64,
+    cap_m: f64,
 ) -> f64 {
+    let aabb_gap_sq: f64 = (0..3)
+        .map(|i| {
+            let g = (a[i].min(b[i]) - half_m[i])
+                .max(-half_m[i] - a[i].max(b[i]))
+                .max(0.0);
+            g * g
+        })
+        .sum();
+    let aabb_bound_m = aabb_gap_sq.sqrt() - CLOSED_FORM_TOLERANCE_M - radius_m;
+    if aabb_bound_m >= cap_m {
+        return aabb_bound_m;
+    }
     let gap_m = segment_box_distance_m(a, b, half_m);
     if gap_m > 0.0 {
         return gap_m - CLOSED_FORM_TOLERANCE_M - radius_m;

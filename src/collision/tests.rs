@@ -427,16 +427,20 @@ proptest! {
             }
         }
         let by_axes = candidates.iter().flat_map(|c| [overlap(c), overlap(&-c)]).fold(f64::INFINITY, f64::min);
-        let expected = -min_over_sphere(overlap).min(by_axes) - r;
         let got = capsule_box_distance_m(&a, &b, r, &h, 10.0);
-        prop_assert!((got - expected).abs() < 1e-4, "got {got}, expected {expected}");
         // Any pair of points gives an upper bound on the distance: the certified value must
-        // not exceed it.
+        // not exceed it. The point–box distance is 1-Lipschitz along the segment, so the
+        // dense sampling's minimum is also within half a sample spacing of the true one.
         let upper = (0..=2000)
             .map(|k| point_box_distance_m(&(a + (b - a) * (k as f64 / 2000.0)), &h))
             .fold(f64::INFINITY, f64::min) - r;
-        if upper > 0.0 {
+        if upper + r > 1e-9 {
             prop_assert!(got <= upper + 1e-12, "not a lower bound: {got} > {upper}");
+            let lower = upper - (b - a).norm() / 4000.0 - 2e-9;
+            prop_assert!(got >= lower, "got {got}, the sampling bounds it below by {lower}");
+        } else {
+            let expected = -min_over_sphere(overlap).min(by_axes) - r;
+            prop_assert!((got - expected).abs() < 1e-4, "got {got}, expected {expected}");
         }
         // Capped: anything at or beyond the cap is reported as at least the cap, never more
         // than the true distance.

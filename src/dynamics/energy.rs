@@ -166,6 +166,20 @@ fn root_between(c: &[f64; 4], mut a: f64, mut b: f64) -> f64 {
 /// `∫₀¹ |p(x)| dx` for the cubic `p` with monomial coefficients `c`.
 #[inline]
 fn abs_cubic_integral(c: [f64; 4]) -> f64 {
+    // Without a sign change in [0, 1] the integral is |P(1)|. The Bernstein coefficients of
+    // p on [0, 1] enclose it (convex hull), so when they share a strict sign there is none.
+    let bernstein = [
+        c[0],
+        c[0] + c[1] / 3.0,
+        c[0] + (2.0 * c[1] + c[2]) / 3.0,
+        c[0] + c[1] + c[2] + c[3],
+    ];
+    if c == [0.0; 4] {
+        return 0.0;
+    }
+    if bernstein.iter().all(|&b| b > 0.0) || bernstein.iter().all(|&b| b < 0.0) {
+        return cubic_antiderivative(&c, 1.0).abs();
+    }
     // Monotone pieces between the critical points of p (roots of 3c3 x² + 2c2 x + c1).
     let mut breaks = [0.0, 1.0, 1.0, 1.0];
     let mut n_breaks = 1;

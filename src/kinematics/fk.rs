@@ -48,6 +48,12 @@ pub fn forward_kinematics_from_joints(
     for i in 0..N_JOINTS {
         data.base_from_frame[i + 1] = data.base_from_frame[i] * data.parent_from_child[i];
     }
+    place_frames_in_world(model, data, platform);
+}
+
+/// The world poses (3.6)–(3.9) of the frames `data.base_from_frame` already holds, with the
+/// platform at `[x m, y m, θ rad]`: what moving the platform alone changes.
+pub fn place_frames_in_world(model: &RobotModel, data: &mut RobotData, platform: &Vector3<f64>) {
     data.world_from_platform = world_from_platform(platform);
     let world_from_base =
         data.world_from_platform * Translation3::from(model.platform.arm_base_in_platform);

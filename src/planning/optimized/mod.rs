@@ -6,6 +6,7 @@
 mod geometry;
 mod penalty;
 mod report;
+mod reversal;
 mod seed;
 mod stage1;
 mod stage2;
@@ -303,6 +304,7 @@ fn optimize_segment(
         initial_energy_j: first.map(|e| e.best_cost),
         optimized_energy_j: optimized.energy_j,
         feasible: result.is_feasible(),
+        reversal_of: None,
     };
     let history = SegmentHistory {
         segment: k,
@@ -313,18 +315,77 @@ fn optimize_segment(
     Ok((best, report, history))
 }
 
+/// Segment `k` as the time reversal of segment `j`'s outcome ([`reversal`]), if the reversed
+/// candidate passes segment `k`'s own check.
+fn reversed_outcome(
+    job: &Job,
+    input: &Stage2Input<'_>,
+    k: usize,
+    j: usize,
+    (_, source, history): &SegmentOutcome,
+) -> Option<SegmentOutcome> {
+    let template = &input.templates[k];
+    let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
+    let variables = reversal::reversed_variables(&source.variables);
+    let segment = problem.decode(&variables);
+    let mut data = problem.model().create_data();
+    let check = problem.check(&segment, &mut data);
+    if !source.feasible || check.penalty() > 0.0 {
+        return None;
+    }
+    let report = SegmentOptimization {
+        segment: k,
+        task: template.task,
+        kind: template.kind,
+        termination: source.termination,
+        iterations: 0,
+        evaluations: 1,
+        variables,
+        initial_energy_j: source.initial_energy_j,
+        optimized_energy_j: check.energy_j,
+        feasible: true,
+        reversal_of: Some(j),
+    };
+    let history = SegmentHistory {
+        segment: k,
+        task: template.task,
+        kind: template.kind,
+        entries: history.entries.clone(),
+    };
+    Some((segment, report, history))
+}
+
 /// Stage 2 for every segment, in parallel; the outcomes in segment order (the first error,
-/// in segment order, if any).
+/// in segment order, if any). A return to rest that is the time reversal of its move to the
+/// task ([`reversal`]) takes that move's optimum reversed instead of a search of its own.
 fn run_stage2(
     job: &Job,
     input: &Stage2Input<'_>,
     control: PlanControl<'_>,
 ) -> Result<Vec<SegmentOutcome>, PlanError> {
-    let outcomes: Vec<Result<SegmentOutcome, PlanError>> = (0..input.templates.len())
-        .into_par_iter()
-        .map(|k| optimize_segment(job, input, k, control))
+    let n = input.templates.len();
+    let sources: Vec<Option<usize>> = (0..n)
+        .map(|k| reversal::reversal_source(input.templates, k))
         .collect();
-    outcomes.into_iter().collect()
+    let searched: Vec<Result<Option<SegmentOutcome>, PlanError>> = (0..n)
+        .into_par_iter()
+        .map(|k| match sources[k] {
+            Some(_) => Ok(None),
+            None => optimize_segment(job, input, k, control).map(Some),
+        })
+        .collect();
+    let mut outcomes = searched.into_iter().collect::<Result<Vec<_>, _>>()?;
+    for (k, source) in sources.iter().enumerate() {
+        let Some(j) = *source else { continue };
+        let reversed = outcomes[j]
+            .as_ref()
+            .and_then(|o| reversed_outcome(job, input, k, j, o));
+        outcomes[k] = Some(match reversed {
+            Some(outcome) => outcome,
+            None => optimize_segment(job, input, k, control)?,
+        });
+    }
+    Ok(outcomes.into_iter().flatten().collect())
 }
 
 /// The benchmark plan of `job` when it is feasible, else why there is none.

@@ -47,6 +47,13 @@ pub struct SegmentOptimization {
     pub optimized_energy_j: f64,
     /// Whether the best solution of the run is feasible.
     pub feasible: bool,
+    /// The segment whose optimum this segment is, played backwards (an `arm_to_rest` that
+    /// retraces its task's `arm_to_task`: same energy, limits, clearance and tipping margin by
+    /// time-reversal symmetry, checked on its own); no search of its own ran, and `termination`,
+    /// `initial_energy_j` and the history are that segment's. Absent for a segment searched
+    /// on its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reversal_of: Option<usize>,
 }
 
 /// The optimizer's record in a plan.

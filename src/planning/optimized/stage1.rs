@@ -8,7 +8,7 @@ use super::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 use crate::collision::CollisionWorld;
 use crate::collision::{Clearance, Object};
 use crate::job::Job;
-use crate::kinematics::forward_kinematics;
+use crate::kinematics::{forward_kinematics, forward_kinematics_base, place_frames_in_world};
 use crate::optimize::{
     CombineRecipe, CombineTools, Evaluation, GenerationView, Problem, SegmentCombiner,
     SegmentScore, VariableSpec,
@@ -51,6 +51,8 @@ pub struct Stage1<'a> {
     sweep: crate::planning::SweepBounds,
     /// Minimise estimated energy instead of path length (`Stage1Cost::Energy`).
     energy_cost: bool,
+    /// Forward kinematics of the rest pose in frame 0 (the arm on a moving platform).
+    rest: RobotData,
     /// Per (task, stop): the arm-position penalty, or the estimated arm energy when feasible.
     /// It memoizes a pure function, so results do not depend on the thread schedule or on
     /// what the bounded cache has evicted; lookups take no lock shared by the workers.
@@ -141,6 +143,11 @@ impl<'a> Stage1<'a> {
                 &model.q_rest,
             ),
             energy_cost: job.planner().stage1_cost() == crate::job::Stage1Cost::Energy,
+            rest: {
+                let mut rest = model.create_data();
+                forward_kinematics_base(model, &mut rest, &model.q_rest);
+                rest
+            },
             arm_cache: Cache::new(ARM_CACHE_CAPACITY),
         }
     }
@@ -268,24 +275,25 @@ impl<'a> Stage1<'a> {
             .filter(|e| e.is_finite())
     }
 
-    /// Distance of the platform with the arm at rest at `pose` from the world, capped just
-    /// above what the clearance needs.
+    /// Distance of the platform with the arm at rest at `pose` from the world and from its
+    /// own platform, capped just above what the clearance needs.
     fn platform_clearance(&self, pose: &Vector3<f64>, data: &mut RobotData) -> Clearance {
-        let (world, own) = self.platform_clearances(pose, data);
-        world.min(own)
-    }
-
-    /// [`Self::platform_clearance`] from the world and from the robot's own platform (which
-    /// a platform motion leaves unchanged).
-    fn platform_clearances(
-        &self,
-        pose: &Vector3<f64>,
-        data: &mut RobotData,
-    ) -> (Clearance, Clearance) {
         let model = self.model();
         forward_kinematics(model, data, pose, &model.q_rest);
         self.world
-            .robot_clearances(model, data, self.required_m() + PATH_SWEEP_CAP_M)
+            .robot_clearance(model, data, self.required_m() + PATH_SWEEP_CAP_M)
+    }
+
+    /// [`Self::platform_clearance`] from the world alone (a platform motion leaves the arm's
+    /// distance from its own platform unchanged), at a sample of a platform path: the rest
+    /// pose's frames moved with the platform.
+    fn path_clearance(&self, pose: &Vector3<f64>, data: &mut RobotData) -> Clearance {
+        let model = self.model();
+        data.parent_from_child = self.rest.parent_from_child;
+        data.base_from_frame = self.rest.base_from_frame;
+        place_frames_in_world(model, data, pose);
+        self.world
+            .robot_world_clearance(model, data, self.required_m() + PATH_SWEEP_CAP_M)
     }
 
     /// The clearance a stop and the path samples must keep: `planner.clearance_m` plus the
@@ -396,12 +404,12 @@ impl Stage1<'_> {
         let (mut worst, mut hits, mut len) = (0.0f64, 0usize, 0.0);
         let mut nearest = Clearance::beyond(f64::INFINITY);
         let mut last = *prev;
-        let mut last_distance = self.platform_clearances(prev, data).0.distance_m;
+        let mut last_distance = self.path_clearance(prev, data).distance_m;
         for k in 1..n {
             let p = path.eval(k as f64 / (n - 1) as f64).0;
             len += path_length_step(model, &last, &p);
             // The arm rests on the moving platform: only its distance from the world changes.
-            let c = self.platform_clearances(&p, data).0;
+            let c = self.path_clearance(&p, data);
             // At the sample, and between it and the previous one by the midpoint rule.
             let delta = (p - last).abs();
             let sweep =

@@ -208,16 +208,12 @@ pub fn check_segment(
             forward_kinematics_from_joints(model, data, &platform);
             // A platform move carries the arm at rest: only its distance from the world
             // changes (the distance from its own platform is that of the stop).
-            let (mut clearance, own) = world.arm_clearances(model, data, cap_m);
-            if segment.kind == SegmentKind::PlatformMove {
-                clearance = clearance.min(world.platform_clearance(
-                    model,
-                    &data.world_from_platform,
-                    cap_m,
-                ));
+            let clearance = if segment.kind == SegmentKind::PlatformMove {
+                world.robot_world_clearance(model, data, cap_m)
             } else {
-                clearance = clearance.min(own);
-            }
+                let (clearance, own) = world.arm_clearances(model, data, cap_m);
+                clearance.min(own)
+            };
             // At the sample, and over the interval from the previous one by the midpoint rule:
             // the distance stays above (d_prev + d − sweep) / 2, with the sweep estimated
             // from the two samples' coordinates (the plan's certificate bounds it exactly).
