@@ -64,3 +64,68 @@ pub(super) fn reversed_variables(x: &[f64]) -> Vec<f64> {
     }
     reversed
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::{Job, JobLimits};
+    use crate::planning::optimized::SegmentProblem;
+    use crate::planning::q_hints;
+    use crate::trajectory::segment_state;
+
+    fn case1() -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        Job::from_json_str(
+            &std::fs::read_to_string(path).unwrap(),
+            &JobLimits::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_reversed_return_retraces_the_move_out_backwards_at_the_same_energy() {
+        let job = case1();
+        let world = job.collision_world();
+        let model = job.robot().as_ref();
+        let rules = crate::planning::BenchmarkRules::default();
+        let templates = crate::planning::benchmark_segments(&job, &rules, &world).unwrap();
+        let hints = q_hints(&job, &templates).unwrap();
+        let mut pairs = 0;
+        for k in 0..templates.len() {
+            let Some(j) = reversal_source(&templates, k) else {
+                assert_ne!(templates[k].kind, SegmentKind::ArmToRest, "segment {k}");
+                continue;
+            };
+            pairs += 1;
+            let out = SegmentProblem::new(&job, &world, templates[j], hints[j]);
+            let back = SegmentProblem::new(&job, &world, templates[k], hints[k]);
+            // Some path shape, speed shape and time law of the move out.
+            let x = [0.8, -1.3, 0.4, 2.0, -0.7, 0.1, 1.2, 0.35];
+            let (seg_out, seg_back) = (out.decode(&x), back.decode(&reversed_variables(&x)));
+            let tf = seg_out.time_law.duration_s();
+            let mut data = model.create_data();
+            for i in 0..=16 {
+                let t = tf * f64::from(i) / 16.0;
+                let (q, qd, qdd) =
+                    segment_state(model, &mut data, &seg_back, t, &hints[k]).unwrap();
+                let (q0, qd0, qdd0) =
+                    segment_state(model, &mut data, &seg_out, tf - t, &hints[j]).unwrap();
+                assert!((q - q0).amax() < 1e-9, "q at {t}");
+                assert!((qd + qd0).amax() < 1e-9, "q̇ at {t}");
+                assert!((qdd - qdd0).amax() < 1e-9, "q̈ at {t}");
+            }
+            // The energy from the Newton–Euler model over the samples, and every penalty.
+            let (a, b) = (
+                out.check(&seg_out, &mut data),
+                back.check(&seg_back, &mut data),
+            );
+            assert!(a.energy_j > 0.0);
+            assert!(
+                (a.energy_j - b.energy_j).abs() <= 1e-9 * a.energy_j,
+                "{a:?} {b:?}"
+            );
+            assert!((a.penalty() - b.penalty()).abs() <= 1e-9 * (1.0 + a.penalty()));
+        }
+        assert_eq!(pairs, job.tasks().len());
+    }
+}
