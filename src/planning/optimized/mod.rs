@@ -268,6 +268,21 @@ struct Stage2Input<'a> {
     budget: Duration,
 }
 
+/// Samples per segment of stage 2's search for a segment of `kind`: every other one of the
+/// plan's samples on the arm's moves and task lines. The energy rule is of fourth order in the
+/// spacing and the joint limits are enclosed between the samples at any spacing, so the search
+/// ranks those candidates as at full resolution at half the cost; its best is checked at full
+/// resolution, and searched on from there at full resolution where that check fails. Platform
+/// moves keep every sample: their paths pass the obstacles, where the clearance's interval
+/// rule, which widens with the sweep between samples, would keep a coarser search farther
+/// away than the plan needs (measured: +1.3 % energy on thesis case 6's platform moves).
+fn search_samples(kind: SegmentKind, samples: usize) -> usize {
+    match kind {
+        SegmentKind::PlatformMove => samples,
+        _ => samples.div_ceil(2),
+    }
+}
+
 /// Stage 2 for segment `k` of `input.templates`.
 fn optimize_segment(
     job: &Job,
@@ -280,15 +295,43 @@ fn optimize_segment(
     let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
     let initial = segment_initial_solution(job, &problem, template, k);
     let key = StreamKey::new(job.planner().seed(), 2, k as u32);
-    let result = run_executor(
-        &problem,
-        SolverConfig::stage2(),
-        key,
-        initial,
-        executor_config(job, input.budget),
-        control,
-        |e| control.report(&Progress::segment_optimization(e, k, n)),
-    )?;
+    let search = |problem: &SegmentProblem<'_>, initial: InitialSolution| {
+        run_executor(
+            problem,
+            SolverConfig::stage2(),
+            key,
+            initial,
+            executor_config(job, input.budget),
+            control,
+            |e| control.report(&Progress::segment_optimization(e, k, n)),
+        )
+    };
+    let coarse = SegmentProblem::new(job, input.world, *template, input.hints[k])
+        .with_samples(search_samples(template.kind, problem.samples()));
+    let mut result = search(&coarse, initial)?;
+    if result.is_feasible() {
+        let mut data = problem.model().create_data();
+        let full = problem.check(&problem.decode(&result.best_x), &mut data);
+        if full.penalty() > 0.0 {
+            let refined = search(
+                &problem,
+                InitialSolution::Given(result.best.indices.clone()),
+            )?;
+            let (iterations, evaluations) = (result.iterations, result.evaluations);
+            let mut history = std::mem::take(&mut result.history);
+            history.extend(refined.history.iter().map(|e| HistoryEntry {
+                iteration: e.iteration + iterations + 1,
+                evaluations: e.evaluations + evaluations,
+                ..*e
+            }));
+            result = OptimizationResult {
+                iterations: iterations + 1 + refined.iterations,
+                evaluations: evaluations + refined.evaluations,
+                history,
+                ..refined
+            };
+        }
+    }
     let best = problem.decode(&result.best_x);
     let first = result.history.iter().find(|e| !e.penalized);
     let mut data = problem.model().create_data();

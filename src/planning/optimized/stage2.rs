@@ -295,6 +295,18 @@ impl<'a> SegmentProblem<'a> {
         }
     }
 
+    /// The same problem evaluated over `samples` samples per segment (at least 4, the energy
+    /// rule's stencil).
+    pub fn with_samples(mut self, samples: usize) -> Self {
+        self.samples = samples.max(4);
+        self
+    }
+
+    /// Samples per segment of the evaluation.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
     /// The segment for variable values `x`.
     pub fn decode(&self, x: &[f64]) -> Segment {
         let mut seg = self.template;
