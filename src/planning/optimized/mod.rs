@@ -275,7 +275,7 @@ struct Stage2Input<'a> {
 /// resolution, and searched on from there at full resolution where that check fails. Platform
 /// moves keep every sample: their paths pass the obstacles, where the clearance's interval
 /// rule, which widens with the sweep between samples, would keep a coarser search farther
-/// away than the plan needs (measured: +1.3 % energy on thesis case 6's platform moves).
+/// away than the plan needs (1.3 % more energy on thesis case 6's platform moves).
 fn search_samples(kind: SegmentKind, samples: usize) -> usize {
     match kind {
         SegmentKind::PlatformMove => samples,
