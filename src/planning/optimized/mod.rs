@@ -295,13 +295,15 @@ fn optimize_segment(
     let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
     let initial = segment_initial_solution(job, &problem, template, k);
     let key = StreamKey::new(job.planner().seed(), 2, k as u32);
+    let started = Instant::now();
+    // The refining search gets what the first one left of the budget.
     let search = |problem: &SegmentProblem<'_>, initial: InitialSolution| {
         run_executor(
             problem,
             SolverConfig::stage2(),
             key,
             initial,
-            executor_config(job, input.budget),
+            executor_config(job, input.budget.saturating_sub(started.elapsed())),
             control,
             |e| control.report(&Progress::segment_optimization(e, k, n)),
         )
