@@ -37,6 +37,7 @@ struct BenchArgs {
 
 /// What became of one layout.
 struct Row {
+    seed: u64,
     solvable: bool,
     wall_s: f64,
     result: Result<PlanResult, String>,
@@ -57,6 +58,7 @@ fn run(seed: u64) -> Row {
         .filter(|r| r.plan.feasible)
         .and_then(|r| r.plan.feasibility.min_clearance_m);
     Row {
+        seed,
         solvable,
         wall_s,
         result,
@@ -179,6 +181,13 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         quantile(&walls, 0.95),
         walls.last().copied().unwrap_or(f64::NAN)
     );
+    for r in rows.iter().filter(|r| r.solvable && !feasible(r)) {
+        let why = match &r.result {
+            Ok(p) => p.plan.feasibility.describe(),
+            Err(e) => e.clone(),
+        };
+        let _ = writeln!(s, "  not planned: seed {}: {why}", r.seed);
+    }
     Ok(s)
 }
 

@@ -27,9 +27,15 @@ use std::time::Instant;
 
 /// Layouts the planner failed on; each must be planned with a certificate. The first six
 /// had plans the planner called feasible that penetrate an obstacle between two samples
-/// (by 0.3–4 mm); the others stand for stage 1 finding no stop (at the stop, on the path
-/// into it, singular task lines, joint limits) although the reference has one.
-const REGRESSION_SEEDS: &[u64] = &[85, 92, 118, 119, 166, 193, 0, 4, 9, 24];
+/// (by 0.3–4 mm); 0, 4, 9 and 24 stand for stage 1 finding no stop (at the stop, on the path
+/// into it, singular task lines, joint limits) although the reference has one; 10 and 105
+/// for tasks whose only stops lie off the thesis' stop parametrisation; 133 for a task line
+/// along a joint limit; 147 for a routed path passing an obstacle at the clearance; 178 for
+/// a path after a route that ended whole turns away; 199 for σ_min(J) dipping below the
+/// margin between the stop search's check points.
+const REGRESSION_SEEDS: &[u64] = &[
+    85, 92, 118, 119, 166, 193, 0, 4, 9, 24, 10, 105, 133, 147, 178, 199,
+];
 
 /// Smallest share of the solvable layouts the optimizer must plan.
 const REQUIRED_PASS_RATE: f64 = 0.99;
@@ -560,9 +566,10 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
 }
 
 #[test]
-#[ignore = "the optimizer certifies 151 of 178 solvable layouts (84.8 %, 30 iterations): arm \
-            moves between rest and the task start that stage 2 leaves beyond the limits or \
-            within the clearance, and stage 1 ending with a stop inside the clearance"]
+#[ignore = "with the default options the optimizer plans 176 of 178 solvable layouts \
+            (98.9 %, cargo bench --bench layouts): seeds 146 and 151 have reference stops that \
+            no platform route reaches from the start (none of 64 map stops, even without \
+            clearance); slow in a debug build — run with --release"]
 fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
     let mut seeds: Vec<u64> = (0..layout_count()).collect();
     seeds.extend(REGRESSION_SEEDS);
@@ -580,7 +587,7 @@ fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
 }
 
 #[test]
-#[ignore = "9 of the 10 regression seeds are certified; seed 24 still ends stage 1 inside the clearance of obstacles[1]"]
+#[ignore = "plans 16 layouts: minutes in a debug build — run with --release"]
 fn the_regression_seeds_are_planned() {
     let (_, _, failures) = property(REGRESSION_SEEDS);
     assert!(failures.is_empty(), "{failures:?}");

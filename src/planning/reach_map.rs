@@ -11,7 +11,7 @@
 //! use and kept per model for the life of the process. The map is an index: every stop taken
 //! from it is verified exactly for the real task, with the job's margins and world.
 
-use super::stops::check_task_line;
+use super::stops::{LINE_LIMIT_MARGIN_RAD, check_task_line};
 use crate::job::Task;
 use crate::kinematics::{IkBranch, inverse_kinematics_world};
 use crate::math::rot_z;
@@ -120,7 +120,7 @@ impl ReachSlice {
                         else {
                             continue;
                         };
-                        if check.limit_excess_rad <= 0.0
+                        if check.limit_gap_rad >= LINE_LIMIT_MARGIN_RAD
                             && best.is_none_or(|(sigma, _)| check.sigma_min > sigma)
                         {
                             best = Some((check.sigma_min, s.branch));

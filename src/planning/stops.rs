@@ -26,8 +26,9 @@ pub struct TaskConfiguration {
 pub enum TaskConfigurationError {
     #[error("task start pose unreachable from this stop ({residual_m:.3} m beyond reach)")]
     Unreachable { residual_m: f64 },
+    /// How far the best branch comes beyond the joint limits less [`LINE_LIMIT_MARGIN_RAD`].
     #[error(
-        "every IK branch leaves the joint limits along the task line (best by {excess_rad:.3} rad)"
+        "every IK branch leaves the joint limits (less a {LINE_LIMIT_MARGIN_RAD} rad margin) along the task line (best by {excess_rad:.3} rad)"
     )]
     JointLimits { excess_rad: f64 },
     #[error(
@@ -74,12 +75,27 @@ impl TaskMargins {
 /// certificate of the plan covers the motion between them.
 pub const LINE_CHECK_POINTS: usize = 21;
 
+/// Points at which a task line is checked whose σ_min(J) at [`LINE_CHECK_POINTS`] points
+/// comes within [`NEAR_MARGIN_FACTOR`] times the singularity margin (as many as a segment's
+/// default samples).
+pub const DENSE_LINE_CHECK_POINTS: usize = 101;
+/// See [`DENSE_LINE_CHECK_POINTS`].
+pub const NEAR_MARGIN_FACTOR: f64 = 2.0;
+
+/// How far inside its joint limits a task line is kept at the check points [rad]. The
+/// certificate encloses the joints between samples of a task line by a bound on the joint
+/// path's length; a line running along a limit cannot be certified however finely it is
+/// sampled, one kept this far inside can.
+pub const LINE_LIMIT_MARGIN_RAD: f64 = 1e-4;
+
 /// How well a candidate follows its task line: the worst limit excess [rad], the smallest
+/// distance of a joint inside its limits (negative beyond) [rad], the smallest
 /// singular value of J, the deepest arm penetration [m] and the arm's smallest distance from
 /// the world (capped at 1 m) over `n` points of the line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineCheck {
     pub limit_excess_rad: f64,
+    pub limit_gap_rad: f64,
     pub sigma_min: f64,
     pub penetration_m: f64,
     pub clearance: Clearance,
@@ -95,6 +111,7 @@ pub fn check_task_line(
 ) -> Result<LineCheck, TaskLineError> {
     let mut check = LineCheck {
         limit_excess_rad: 0.0,
+        limit_gap_rad: f64::INFINITY,
         sigma_min: f64::INFINITY,
         penetration_m: 0.0,
         clearance: Clearance::beyond(1.0),
@@ -104,6 +121,10 @@ pub fn check_task_line(
         let sigma = k as f64 / (n - 1) as f64;
         let q = line.joint_state(model, data, sigma, 0.0, 0.0, &q_prev)?.q;
         check.limit_excess_rad = check.limit_excess_rad.max(model.limit_excess(&q));
+        for j in 0..N_JOINTS {
+            let gap = (q[j] - model.q_lower[j]).min(model.q_upper[j] - q[j]);
+            check.limit_gap_rad = check.limit_gap_rad.min(gap);
+        }
         check.sigma_min = check.sigma_min.min(min_singular_value(&data.jacobian));
         if let Some(w) = world {
             forward_kinematics(model, data, &line.platform, &q);
@@ -117,7 +138,8 @@ pub fn check_task_line(
 }
 
 /// Choose the start configuration for `task` with the platform at `platform`: among the IK
-/// branches of the start pose whose task line stays within the limits, above the singularity
+/// branches of the start pose whose task line stays within the limits (by
+/// [`LINE_LIMIT_MARGIN_RAD`]), above the singularity
 /// margin and at least the clearance from the world (at [`LINE_CHECK_POINTS`] points plus
 /// the rounding allowance of the certificate), the one closest (max-norm) to `q_near` (the
 /// rest pose).
@@ -155,13 +177,23 @@ pub fn choose_task_configuration(
     for &(dist, k) in order.iter() {
         let s = &sols.as_slice()[k];
         let line = TaskLine::new(model, *platform, &start, &task.position_m(), s.q, s.branch);
-        let Ok(check) = check_task_line(model, data, &line, LINE_CHECK_POINTS, world) else {
+        let mut checked = check_task_line(model, data, &line, LINE_CHECK_POINTS, world);
+        // σ_min(J) is checked at the plan's samples; near the margin it can dip between
+        // the check points (the joints move fast there), so such lines are checked densely.
+        if checked
+            .as_ref()
+            .is_ok_and(|c| c.sigma_min < NEAR_MARGIN_FACTOR * singularity_margin)
+        {
+            checked = check_task_line(model, data, &line, DENSE_LINE_CHECK_POINTS, world);
+        }
+        let Ok(check) = checked else {
             // The branch is lost along the line: a singularity is crossed.
             best_excess = best_excess.min(0.0);
             continue;
         };
-        best_excess = best_excess.min(check.limit_excess_rad);
-        if check.limit_excess_rad > 0.0 {
+        let excess = LINE_LIMIT_MARGIN_RAD - check.limit_gap_rad;
+        best_excess = best_excess.min(excess);
+        if excess > 0.0 {
             continue;
         }
         best_sigma = best_sigma.max(check.sigma_min);
@@ -289,4 +321,67 @@ pub fn arm_segments_at_stop(
         other => other,
     })?;
     Ok(segments)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::{Job, JobLimits};
+
+    fn case1() -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        Job::from_json_str(
+            &std::fs::read_to_string(path).unwrap(),
+            &JobLimits::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_task_line_closer_to_a_joint_limit_than_the_margin_is_refused_and_one_beyond_it_kept() {
+        let job = case1();
+        let world = job.collision_world();
+        let model = job.robot().as_ref().clone();
+        let mut data = model.create_data();
+        let stop = crate::planning::map_stops(&job, &world, &mut data, 0, 1).unwrap()[0];
+        let task = &job.tasks()[0];
+        let margins = TaskMargins {
+            singularity: 0.01,
+            clearance_m: 0.0,
+        };
+        let choose = |m: &RobotModel, data: &mut RobotData| {
+            choose_task_configuration(m, data, &stop, task, &margins, None, &m.q_rest)
+        };
+        let config = choose(&model, &mut data).unwrap();
+        // The largest value of joint 1 along the chosen line, densely.
+        let mut q_prev = config.line.q_start;
+        let mut q1_max = f64::NEG_INFINITY;
+        for k in 0..=2000 {
+            let lambda = k as f64 / 2000.0;
+            let q = config
+                .line
+                .joint_state(&model, &mut data, lambda, 0.0, 0.0, &q_prev)
+                .unwrap()
+                .q;
+            q1_max = q1_max.max(q[0]);
+            q_prev = q;
+        }
+        let with_upper = |upper: f64| {
+            let mut m = model.clone();
+            m.q_upper[0] = upper;
+            m
+        };
+        // Half the margin beyond the line's extreme: that branch is refused.
+        let near = with_upper(q1_max + 0.5 * LINE_LIMIT_MARGIN_RAD);
+        match choose(&near, &mut data) {
+            Ok(c) => assert_ne!(c.branch, config.branch),
+            Err(TaskConfigurationError::JointLimits { excess_rad }) => {
+                assert!(excess_rad > 0.0 && excess_rad <= 0.5 * LINE_LIMIT_MARGIN_RAD + 1e-6);
+            }
+            Err(e) => panic!("{e}"),
+        }
+        // Twice the margin beyond it: the same branch is chosen again.
+        let far = with_upper(q1_max + 2.0 * LINE_LIMIT_MARGIN_RAD);
+        assert_eq!(choose(&far, &mut data).unwrap().branch, config.branch);
+    }
 }

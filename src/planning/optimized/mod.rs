@@ -3,6 +3,7 @@
 //! energy, segments in parallel. The result is re-checked by the same feasibility pass as
 //! the benchmark and compared with the benchmark plan of the same job.
 
+mod anchors;
 mod geometry;
 mod penalty;
 mod report;
@@ -11,6 +12,7 @@ mod seed;
 mod stage1;
 mod stage2;
 
+pub use anchors::MapAnchors;
 pub use geometry::TaskGeometry;
 pub use penalty::PenaltyScale;
 pub use report::{
@@ -44,6 +46,40 @@ use crate::trajectory::{
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
+
+/// Extra clearance a routed platform path keeps where it can [m].
+const ROUTE_MARGIN_M: f64 = 0.005;
+/// Stops of the reachability map tried for a task whose stage-1 stop no route reaches.
+const ROUTE_STOPS: usize = 16;
+
+/// A collision-free route from `here` into `stop` for task `i`, or else into one of the
+/// task's map stops ([`crate::planning::map_stops`]): the poses between straight moves, the
+/// last the stop reached (up to whole turns of θ). Each route keeps [`ROUTE_MARGIN_M`]
+/// beyond the clearance where the room allows it, so that its legs keep the clearance
+/// between stage 2's samples too.
+fn route_into(
+    job: &Job,
+    world: &CollisionWorld,
+    data: &mut crate::robot::RobotData,
+    i: usize,
+    here: &Vector3<f64>,
+    stop: &Vector3<f64>,
+) -> Option<Vec<Vector3<f64>>> {
+    let model = job.robot().as_ref();
+    let walls = job.workspace().walls();
+    let clearance = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
+    let mut wide = crate::planning::Router::new(model, world, &walls, clearance + ROUTE_MARGIN_M);
+    let mut tight = crate::planning::Router::new(model, world, &walls, clearance);
+    let mut route = |to: &Vector3<f64>| wide.route(here, to).or_else(|| tight.route(here, to));
+    route(stop).or_else(|| {
+        let stops = crate::planning::map_stops(job, world, data, i, ROUTE_STOPS).ok()?;
+        stops.iter().find_map(|s| {
+            // θ continued from here, as the stage-1 stop's.
+            let s = Vector3::new(s.x, s.y, here.z + crate::math::wrap_pi(s.z - here.z));
+            route(&s)
+        })
+    })
+}
 
 /// The result of [`plan_optimized`].
 pub type OptimizedPlan = PlanResult;
@@ -91,9 +127,9 @@ fn run_stage1(
     control: PlanControl<'_>,
     budget: Duration,
 ) -> Result<(Stage1Decoded, OptimizationResult, Vec<bool>), PlanError> {
-    let problem = Stage1::new(job, world);
+    let mut problem = Stage1::new(job, world);
     // The stops are the same for C(i,F) and C(i,R): only stage 2 starts at random (5.6).
-    let seed = seed::stage1_seed(job, world, &problem);
+    let seed = seed::stage1_seed(job, world, &mut problem);
     let initial = seed.initial;
     let key = StreamKey::new(job.planner().seed(), 1, 0);
     let result = run_executor(
@@ -124,26 +160,30 @@ fn initial_segments(
     let a_max = job.planner().a_max_m_s2();
     let mut segments = Vec::new();
     let mut here = job.start_platform();
-    let walls = job.workspace().walls();
     let clearance = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
+    let mut decoded_previous_theta = here.z;
     for (i, &route_it) in routed.iter().enumerate() {
         let mut stop = decoded.stops[i].ok_or_else(|| PlanError::Task {
             task: i,
             reason: "no arm-base position found from which joint 1 can follow the task line".into(),
         })?;
+        // Stage 1 continued θ from its own previous stop; where a route ended that stop whole
+        // turns away, this stop moves by the same turns, so that its path turns as decoded.
+        let turns = ((here.z - decoded_previous_theta) / std::f64::consts::TAU).round();
+        decoded_previous_theta = stop.z;
+        stop.z += turns * std::f64::consts::TAU;
         let legs: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> = if route_it {
-            let route = crate::planning::platform_route(
-                model, world, &walls, &here, &stop, clearance,
-            )
-            .ok_or_else(|| PlanError::Blocked {
-                task: i,
-                check: crate::planning::BlockingCheck::Path,
-                amount: clearance,
-                reason: format!(
-                    "no route for the platform into the stop keeps planner.clearance_m = {:.3} m \
-                     from the walls and obstacles",
-                    job.required_clearance_m()
-                ),
+            let route = route_into(job, world, &mut data, i, &here, &stop).ok_or_else(|| {
+                PlanError::Blocked {
+                    task: i,
+                    check: crate::planning::BlockingCheck::Path,
+                    amount: clearance,
+                    reason: format!(
+                        "no route for the platform into a stop of the task keeps \
+                         planner.clearance_m = {:.3} m from the walls and obstacles",
+                        job.required_clearance_m()
+                    ),
+                }
             })?;
             // The route's last pose is the stop, up to whole turns of θ.
             stop = *route.last().unwrap_or(&stop);
@@ -174,6 +214,29 @@ fn initial_segments(
     Ok(segments)
 }
 
+/// The tasks whose (unrouted) platform path into the stop, as stage 2 checks it, comes
+/// within the clearance of the world.
+fn unclear_paths(
+    job: &Job,
+    world: &CollisionWorld,
+    templates: &[Segment],
+    routed: &[bool],
+) -> Vec<usize> {
+    let model = job.robot().as_ref();
+    let mut data = model.create_data();
+    let mut tasks: Vec<usize> = templates
+        .iter()
+        .filter(|t| t.kind == SegmentKind::PlatformMove && !routed[t.task])
+        .filter(|t| {
+            let problem = SegmentProblem::new(job, world, **t, model.q_rest);
+            problem.check(t, &mut data).collision_depth_m > 0.0
+        })
+        .map(|t| t.task)
+        .collect();
+    tasks.dedup();
+    tasks
+}
+
 /// Stage 1 must end with a feasible solution; otherwise the error names the first task
 /// (`tasks[i]`) whose stop or path is still penalized in the best candidate, the check that
 /// blocks it and by how much.
@@ -201,10 +264,11 @@ fn require_feasible_stage1(
     {
         return Err(e.plan_error(task));
     }
+    // The first task blocked at its stop: paths alone would have been routed.
     let (task, block) = blocks
         .iter()
         .enumerate()
-        .find_map(|(i, b)| b.map(|b| (i, b)))
+        .find_map(|(i, b)| b.filter(Stage1Block::is_at_stop).map(|b| (i, b)))
         .map_or((0, None), |(i, b)| (i, Some(b)));
     let reason = |why: String| {
         format!(
@@ -478,10 +542,25 @@ fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError>
     let started = Instant::now();
     let budget = Duration::from_secs_f64(job.planner().time_budget_s());
     let world = job.collision_world();
-    let (decoded, stage1, routed) = run_stage1(job, &world, control, budget / 2)?;
+    let (decoded, stage1, mut routed) = run_stage1(job, &world, control, budget / 2)?;
     let stage1_s = started.elapsed().as_secs_f64();
     let mut templates = initial_segments(job, &world, &decoded, &routed)?;
     super::stretch_all(job, &mut templates)?;
+    // Stage 1 checks its paths at fewer samples with a midpoint rule between them; a path
+    // that stage 2's check finds within the clearance is routed instead, so that stage 2
+    // starts every platform move from a feasible one.
+    // (A route changes where the next path starts: checked again until none is left.)
+    loop {
+        let unclear = unclear_paths(job, &world, &templates, &routed);
+        if unclear.is_empty() {
+            break;
+        }
+        for task in unclear {
+            routed[task] = true;
+        }
+        templates = initial_segments(job, &world, &decoded, &routed)?;
+        super::stretch_all(job, &mut templates)?;
+    }
     let time_objective = job.planner().objective() == crate::job::Objective::Time;
     // A takt time: durations allocated on the stage-1 shapes, stage 2 shapes within them.
     if !time_objective {

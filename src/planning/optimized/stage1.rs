@@ -2,6 +2,7 @@
 //! plus wheel path length (4.17), with graded penalties in the order of 4.3.2 — arm base
 //! position, platform configuration, path — decreasing in magnitude and given per task.
 
+use super::anchors::MapAnchors;
 use super::geometry::{TaskGeometry, platform_for};
 use super::penalty::PenaltyScale;
 use super::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
@@ -45,6 +46,9 @@ pub struct Stage1<'a> {
     job: &'a Job,
     world: &'a CollisionWorld,
     geometry: Vec<TaskGeometry>,
+    /// Per task, the map stops its variables choose among where the thesis' parametrisation
+    /// cannot express a stop that serves it ([`MapAnchors`]); `None`: (4.3)–(4.8).
+    anchors: Vec<Option<MapAnchors>>,
     variables: Vec<VariableSpec>,
     path_samples: usize,
     penalties: PenaltyScale,
@@ -133,6 +137,7 @@ impl<'a> Stage1<'a> {
         Stage1 {
             job,
             world,
+            anchors: vec![None; geometry.len()],
             geometry,
             variables,
             path_samples: 41,
@@ -161,6 +166,16 @@ impl<'a> Stage1<'a> {
         &self.geometry
     }
 
+    /// Let task `i`'s variables choose among `anchors` instead of (4.3)–(4.8).
+    pub fn anchor_task(&mut self, i: usize, anchors: MapAnchors) {
+        self.anchors[i] = Some(anchors);
+    }
+
+    /// Per task, the map stops its variables choose among, where they do.
+    pub fn anchors(&self) -> &[Option<MapAnchors>] {
+        &self.anchors
+    }
+
     /// Decode variable values into stops and path coefficients.
     pub fn decode(&self, x: &[f64]) -> Stage1Decoded {
         let model = self.model();
@@ -169,11 +184,15 @@ impl<'a> Stage1<'a> {
         let mut path_p5 = Vec::with_capacity(self.geometry.len());
         for (i, g) in self.geometry.iter().enumerate() {
             let o = &x[i * VARS_PER_TASK..(i + 1) * VARS_PER_TASK];
-            let base = g.arm_base(o[0], o[1]);
-            let stop = g
-                .heading_range(model, &base)
-                .ok()
-                .map(|(lo, hi)| platform_for(model, &base, lo + o[2] * (hi - lo), prev_theta));
+            let stop = match &self.anchors[i] {
+                Some(a) => Some(a.decode(model, o, prev_theta)),
+                None => {
+                    let base = g.arm_base(o[0], o[1]);
+                    g.heading_range(model, &base).ok().map(|(lo, hi)| {
+                        platform_for(model, &base, lo + o[2] * (hi - lo), prev_theta)
+                    })
+                }
+            };
             if let Some(s) = stop {
                 prev_theta = s.z;
             }

@@ -154,6 +154,127 @@ fn limits_between_samples(model: &RobotModel, segment: &Segment, n: usize) -> f6
     penalty
 }
 
+/// Most halvings of an interval of a platform move where the midpoint rule falls short.
+const PLATFORM_REFINEMENTS: u32 = 4;
+
+/// The arm's frames at rest in the platform frame and the displacement bounds of the robot
+/// carrying it, for refining the clearance between a platform move's samples.
+struct PlatformSweep {
+    rest: RobotData,
+    bounds: crate::planning::SweepBounds,
+}
+
+impl PlatformSweep {
+    fn new(model: &RobotModel, segment: &Segment, q_hint: &Vector6<f64>) -> Self {
+        let q = match &segment.motion {
+            SegmentMotion::Platform { q, .. } => *q,
+            _ => *q_hint,
+        };
+        let mut rest = model.create_data();
+        crate::kinematics::forward_kinematics_base(model, &mut rest, &q);
+        let bounds = crate::planning::SweepBounds::new(model).with_arm_at(
+            model,
+            &mut model.create_data(),
+            &q,
+        );
+        PlatformSweep { rest, bounds }
+    }
+
+    /// Distance of the robot from the world at path coordinate `s` of `path` [m].
+    fn distance_m(
+        &self,
+        model: &RobotModel,
+        world: &CollisionWorld,
+        data: &mut RobotData,
+        path: &QuarticPath<3>,
+        s: f64,
+        cap_m: f64,
+    ) -> f64 {
+        data.parent_from_child = self.rest.parent_from_child;
+        data.base_from_frame = self.rest.base_from_frame;
+        crate::kinematics::place_frames_in_world(model, data, &path.eval(s).0);
+        world.robot_world_clearance(model, data, cap_m).distance_m
+    }
+
+    /// How far the robot may come within `required_m` of the world between path coordinates
+    /// `a.0` and `b.0` of `path` where it keeps distances `a.1`, `b.1` (0 when certified): the
+    /// distance over an interval stays above that at either end less the largest displacement
+    /// of a robot point from there (bounded from the path's certified range), the interval
+    /// halved up to [`PLATFORM_REFINEMENTS`] times where that falls short.
+    #[allow(clippy::too_many_arguments)]
+    fn shortfall_m(
+        &self,
+        model: &RobotModel,
+        world: &CollisionWorld,
+        data: &mut RobotData,
+        path: &QuarticPath<3>,
+        a: (f64, f64),
+        b: (f64, f64),
+        required_m: f64,
+    ) -> f64 {
+        self.interval(model, world, data, path, a, b, required_m, 0)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn interval(
+        &self,
+        model: &RobotModel,
+        world: &CollisionWorld,
+        data: &mut RobotData,
+        path: &QuarticPath<3>,
+        (sa, da): (f64, f64),
+        (sb, db): (f64, f64),
+        required_m: f64,
+        depth: u32,
+    ) -> f64 {
+        let (lo, hi) = path.range_on(sa.min(sb), sa.max(sb));
+        let from = |s: f64| {
+            let p = path.eval(s).0;
+            let ex = (hi - p).sup(&(p - lo));
+            self.bounds
+                .displacement_m(&Vector6::zeros(), ex.x.hypot(ex.y), ex.z)
+        };
+        let bound = (da - from(sa)).max(db - from(sb));
+        let shortfall = required_m - bound;
+        if shortfall <= 0.0 || depth >= PLATFORM_REFINEMENTS {
+            return shortfall.max(0.0);
+        }
+        let sm = 0.5 * (sa + sb);
+        let dm = self.distance_m(
+            model,
+            world,
+            data,
+            path,
+            sm,
+            required_m + SWEEP_ALLOWANCE_CAP_M,
+        );
+        if dm < required_m {
+            return required_m - dm;
+        }
+        let left = self.interval(
+            model,
+            world,
+            data,
+            path,
+            (sa, da),
+            (sm, dm),
+            required_m,
+            depth + 1,
+        );
+        let right = self.interval(
+            model,
+            world,
+            data,
+            path,
+            (sm, dm),
+            (sb, db),
+            required_m,
+            depth + 1,
+        );
+        left.max(right)
+    }
+}
+
 /// Evaluate a segment over `n` samples: energy (4.32)–(4.42) and every penalty in one pass.
 pub fn check_segment(
     job: &Job,
@@ -176,7 +297,9 @@ pub fn check_segment(
         ..SegmentCheck::default()
     };
     let mut hits = 0usize;
-    let mut previous: Option<f64> = None;
+    // The previous sample's distance from the world and path coordinate.
+    let mut previous: Option<(f64, f64)> = None;
+    let mut rest_frames: Option<PlatformSweep> = None;
     let limits = model.limits.scaled(crate::planning::LIMIT_USE);
     let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
         let q = s.q;
@@ -220,10 +343,30 @@ pub fn check_segment(
             let d = clearance.distance_m;
             let mut depth = clearance.deficit_m(required_m);
             let sweep = points.advance(model, data);
-            if let Some(dp) = previous {
-                depth = depth.max(required_m - 0.5 * (dp + d - sweep));
+            let path_s = segment.time_law.eval(s.t_s).0;
+            if let Some((dp, sp)) = previous {
+                let between = required_m - 0.5 * (dp + d - sweep);
+                // A platform move passing an obstacle at the clearance: the rule is refined
+                // on the interval (the samples themselves keep the clearance).
+                let refined = match &segment.motion {
+                    SegmentMotion::Platform { path, .. } if between > 0.0 && depth <= 0.0 => {
+                        let rest = rest_frames
+                            .get_or_insert_with(|| PlatformSweep::new(model, segment, q_hint));
+                        rest.shortfall_m(
+                            model,
+                            world,
+                            data,
+                            path,
+                            (sp, dp),
+                            (path_s, d),
+                            required_m,
+                        )
+                    }
+                    _ => between,
+                };
+                depth = depth.max(refined);
             }
-            previous = Some(d);
+            previous = Some((d, path_s));
             if depth > 0.0 {
                 hits += 1;
                 out.collision_depth_m = out.collision_depth_m.max(depth);
@@ -386,5 +529,99 @@ impl Problem for SegmentProblem<'_> {
         } else {
             Evaluation::feasible(check.energy_j)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::JobLimits;
+    use crate::kinematics::forward_kinematics;
+    use std::f64::consts::FRAC_PI_2;
+
+    fn case1(clearance_m: f64) -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["planner"]["clearance_m"] = clearance_m.into();
+        Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap()
+    }
+
+    fn platform_move(model: &RobotModel, from: Vector3<f64>, to: Vector3<f64>) -> Segment {
+        Segment {
+            task: 0,
+            kind: SegmentKind::PlatformMove,
+            motion: SegmentMotion::Platform {
+                path: QuarticPath::new(from, to, Vector3::zeros()),
+                q: model.q_rest,
+            },
+            time_law: TimeLaw::linear(4.0),
+        }
+    }
+
+    /// The robot's smallest distance from the world over `n` + 1 path coordinates.
+    fn dense_min(job: &Job, segment: &Segment, n: usize) -> f64 {
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let mut data = model.create_data();
+        let SegmentMotion::Platform { path, q } = &segment.motion else {
+            unreachable!()
+        };
+        (0..=n)
+            .map(|k| {
+                forward_kinematics(model, &mut data, &path.eval(k as f64 / n as f64).0, q);
+                world.robot_world_clearance(model, &data, 1.0).distance_m
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_platform_move_along_a_wall_just_beyond_the_clearance_is_not_penalized() {
+        // 3 m along the x = 3 wall, 5 mm beyond what stage 2 requires: the midpoint rule
+        // alone (sweep 3 cm between samples) would call it 1 cm short.
+        let job = case1(0.02);
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let required = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
+        let probe = platform_move(
+            model,
+            Vector3::new(2.5, 1.0, FRAC_PI_2),
+            Vector3::new(2.5, 4.0, FRAC_PI_2),
+        );
+        // Near the wall (the arm at rest stands 0.275 m above the floor).
+        let shift = dense_min(&job, &probe, 10) - (required + 0.005);
+        let segment = platform_move(
+            model,
+            Vector3::new(2.5 + shift, 1.0, FRAC_PI_2),
+            Vector3::new(2.5 + shift, 4.0, FRAC_PI_2),
+        );
+        let truth = dense_min(&job, &segment, 3000);
+        assert!((truth - required - 0.005).abs() < 1e-6, "{truth}");
+        let mut data = model.create_data();
+        let check = check_segment(&job, &world, &mut data, &segment, 101, &model.q_rest);
+        assert_eq!(check.collision_depth_m, 0.0, "{check:?}");
+        assert_eq!(check.penalty(), 0.0, "{check:?}");
+    }
+
+    #[test]
+    fn a_platform_turn_clear_at_its_samples_but_not_between_them_is_penalized() {
+        // A quarter turn in place near the x = 3 wall: the footprint's corner reaches
+        // furthest towards the wall between the samples at 0°, 45° and 90°.
+        let probe_job = case1(0.0);
+        let model = probe_job.robot().as_ref();
+        let turn = platform_move(
+            model,
+            Vector3::new(3.0 - 0.58, 2.0, 0.0),
+            Vector3::new(3.0 - 0.58, 2.0, FRAC_PI_2),
+        );
+        let truth = dense_min(&probe_job, &turn, 20_000);
+        let at_samples = dense_min(&probe_job, &turn, 2);
+        assert!(at_samples > truth + 0.003, "{at_samples} vs {truth}");
+        // Required 2 mm beyond the true closest approach: the samples keep it.
+        let job = case1(truth + 0.002 - crate::planning::TIGHTNESS_M);
+        let world = job.collision_world();
+        let mut data = model.create_data();
+        let check = check_segment(&job, &world, &mut data, &turn, 3, &model.q_rest);
+        assert!(check.collision_depth_m > 0.0, "{check:?}");
     }
 }
