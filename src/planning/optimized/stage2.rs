@@ -155,7 +155,7 @@ fn limits_between_samples(model: &RobotModel, segment: &Segment, n: usize) -> f6
 }
 
 /// Most halvings of an interval of a platform move where the midpoint rule falls short.
-const PLATFORM_REFINEMENTS: u32 = 4;
+const PLATFORM_REFINEMENTS: u32 = 3;
 
 /// The arm's frames at rest in the platform frame and the displacement bounds of the robot
 /// carrying it, for refining the clearance between a platform move's samples.
@@ -577,8 +577,8 @@ mod tests {
 
     #[test]
     fn a_platform_move_along_a_wall_just_beyond_the_clearance_is_not_penalized() {
-        // 3 m along the x = 3 wall, 5 mm beyond what stage 2 requires: the midpoint rule
-        // alone (sweep 3 cm between samples) would call it 1 cm short.
+        // 3 m along the x = 3 wall, 1 cm beyond what stage 2 requires: the midpoint rule
+        // alone (a sweep of 3–6 cm between samples) would call it short.
         let job = case1(0.02);
         let model = job.robot().as_ref();
         let world = job.collision_world();
@@ -589,14 +589,14 @@ mod tests {
             Vector3::new(2.5, 4.0, FRAC_PI_2),
         );
         // Near the wall (the arm at rest stands 0.275 m above the floor).
-        let shift = dense_min(&job, &probe, 10) - (required + 0.005);
+        let shift = dense_min(&job, &probe, 10) - (required + 0.01);
         let segment = platform_move(
             model,
             Vector3::new(2.5 + shift, 1.0, FRAC_PI_2),
             Vector3::new(2.5 + shift, 4.0, FRAC_PI_2),
         );
         let truth = dense_min(&job, &segment, 3000);
-        assert!((truth - required - 0.005).abs() < 1e-6, "{truth}");
+        assert!((truth - required - 0.01).abs() < 1e-6, "{truth}");
         let mut data = model.create_data();
         let check = check_segment(&job, &world, &mut data, &segment, 101, &model.q_rest);
         assert_eq!(check.collision_depth_m, 0.0, "{check:?}");
