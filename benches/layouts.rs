@@ -39,6 +39,8 @@ struct BenchArgs {
 struct Row {
     seed: u64,
     solvable: bool,
+    /// Whether a task has reference stops, none of them reachable from the start.
+    unreachable: bool,
     wall_s: f64,
     result: Result<PlanResult, String>,
     /// Smallest distance of the robot to the world over the samples [m].
@@ -48,7 +50,9 @@ struct Row {
 fn run(seed: u64) -> Row {
     // The default options: the optimizer, 400 iterations, a 60 s budget.
     let job = layout(seed).job(serde_json::json!({}));
-    let solvable = ReferenceSearch::new(&job).job_stops(&job).is_ok();
+    let reference = ReferenceSearch::new(&job).job_stops(&job);
+    let solvable = reference.is_ok();
+    let unreachable = reference.is_err_and(|u| u.stop_exists);
     let t0 = Instant::now();
     let result = mmplan::planning::plan(&job, PlanControl::default()).map_err(|e| e.to_string());
     let wall_s = t0.elapsed().as_secs_f64();
@@ -60,6 +64,7 @@ fn run(seed: u64) -> Row {
     Row {
         seed,
         solvable,
+        unreachable,
         wall_s,
         result,
         clearance_m,
@@ -89,6 +94,20 @@ fn distribution(mut v: Vec<f64>, scale: f64, unit: &str) -> String {
         scale * quantile(&v, 0.95),
         scale * v[v.len() - 1]
     )
+}
+
+/// The reason without its numbers and task indices, to group reasons by.
+fn reason_group(reason: &str) -> String {
+    let mut head = String::new();
+    let mut digits = false;
+    for c in reason.chars() {
+        let d = c.is_ascii_digit() || (digits && c == '.');
+        if !(d && digits) {
+            head.push(if d { '#' } else { c });
+        }
+        digits = d;
+    }
+    head
 }
 
 fn bench(args: &BenchArgs) -> Result<String, String> {
@@ -139,6 +158,19 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         100.0 * planned_solvable as f64 / solvable.max(1) as f64,
         rows.len() - solvable
     );
+    let unreachable: Vec<u64> = rows
+        .iter()
+        .filter(|r| r.unreachable)
+        .map(|r| r.seed)
+        .collect();
+    let _ = writeln!(
+        s,
+        "unsolvable: {} (a task without a valid stop: {}; with valid stops, none reachable \
+         from the start: {} {unreachable:?})",
+        rows.len() - solvable,
+        rows.len() - solvable - unreachable.len(),
+        unreachable.len()
+    );
     let _ = writeln!(
         s,
         "certified clearance (the plans' lower bound over continuous time, capped at 500 mm): \
@@ -160,6 +192,24 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         ok.iter().filter(|r| r.benchmark.is_some()).count(),
         ok.len()
     );
+    let mut refusals: std::collections::BTreeMap<String, Vec<u64>> = Default::default();
+    for r in &rows {
+        if let Ok(p) = &r.result
+            && p.plan.feasible
+            && p.benchmark.is_none()
+        {
+            let why = p
+                .plan
+                .optimization
+                .as_ref()
+                .and_then(|o| o.benchmark_unavailable.as_deref())
+                .unwrap_or("no reason given");
+            refusals.entry(reason_group(why)).or_default().push(r.seed);
+        }
+    }
+    for (why, seeds) in &refusals {
+        let _ = writeln!(s, "  no benchmark plan ({}): {why}: {seeds:?}", seeds.len());
+    }
     let _ = writeln!(
         s,
         "saving against the benchmark: {}",

@@ -12,7 +12,7 @@ mod generator;
 use generator::{
     APPROACH_M, CLEARANCE_M, ConnectivityGrid, Layout, MAX_HEADING_DEVIATION_RAD, MAX_OBSTACLES,
     MAX_TASKS, ObstacleKind, PLANNER_HAS_CLEARANCE_OPTION, ROOM_X_M, ROOM_Y_M, ReferenceSearch,
-    TASK_ABOVE_WALL_M, TASK_Z_M, WALL_HEIGHT_M, Wall, layout,
+    TASK_ABOVE_WALL_M, TASK_Z_M, Unsolvable, WALL_HEIGHT_M, Wall, layout,
 };
 use mmplan::collision::CollisionWorld;
 use mmplan::job::{Job, JobLimits, Task, TaskDoc};
@@ -43,8 +43,9 @@ const REQUIRED_PASS_RATE: f64 = 0.99;
 /// Iteration cap of each optimization: small, so that 200 layouts plan in a few minutes
 /// (`MMPLAN_LAYOUT_ITERATIONS` overrides it).
 const MAX_ITERATIONS: u32 = 30;
-/// Wall-clock budget of each job [s].
-const TIME_BUDGET_S: f64 = 3.0;
+/// Wall-clock budget of each job [s]: generous, so that the iteration caps, not the
+/// machine's speed, decide every plan.
+const TIME_BUDGET_S: f64 = 60.0;
 
 /// The optimizer with a small budget.
 fn planner_options(seed: u64) -> serde_json::Value {
@@ -306,6 +307,58 @@ fn the_reference_finds_no_stop_for_a_task_1_5_m_above_the_floor() {
     assert_eq!(ReferenceSearch::new(&job).stop(&task), None);
 }
 
+/// Thesis case 1 started at the south of its room, with a rack across the room at
+/// y = 2.5 m from the west wall to `rack_east_m` (the tasks stand on the north wall).
+fn case1_behind_a_rack(rack_east_m: f64) -> Job {
+    let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    doc["start"] = serde_json::json!({"x_m": -2.0, "y_m": 0.3, "theta_rad": 0.0});
+    let (x0, x1) = (-3.0, rack_east_m);
+    doc["obstacles"] = serde_json::json!([{
+        "center_m": [0.5 * (x0 + x1), 2.5],
+        "size_m": [x1 - x0, 0.3, 1.2],
+        "yaw_rad": 0.0
+    }]);
+    Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap()
+}
+
+#[test]
+fn the_reference_calls_a_task_behind_a_rack_across_the_room_unsolvable() {
+    let job = case1_behind_a_rack(3.0);
+    let search = ReferenceSearch::new(&job);
+    assert!(
+        search.stop(&job.tasks()[0]).is_some(),
+        "the stop itself is valid"
+    );
+    assert_eq!(
+        search.job_stops(&job),
+        Err(Unsolvable {
+            task: 0,
+            stop_exists: true
+        })
+    );
+}
+
+#[test]
+fn the_reference_reaches_a_task_through_a_gap_the_robot_fits_and_not_through_a_narrower_one() {
+    // The footprint with the clearance is 2 (half_x + 0.02) long and 2 (half_y + 0.02)
+    // wide; a gap of its width plus 10 cm lets it through, one of its width less 5 cm not.
+    let model = thesis_case(1).robot().as_ref().clone();
+    let width = 2.0 * (model.platform.half_x_m.min(model.platform.half_y_m) + CLEARANCE_M);
+    let through = case1_behind_a_rack(3.0 - width - 0.10);
+    let stops = ReferenceSearch::new(&through)
+        .job_stops(&through)
+        .expect("the gap lets the robot through");
+    assert_eq!(stops.len(), 3);
+    let blocked = case1_behind_a_rack(3.0 - width + 0.05);
+    assert!(
+        ReferenceSearch::new(&blocked)
+            .job_stops(&blocked)
+            .is_err_and(|u| u.stop_exists)
+    );
+}
+
 // ---------------------------------------------------------------------------------------
 // The certificate
 
@@ -443,8 +496,8 @@ fn certificate(job: &Job, plan: &Plan) -> Result<(), (Option<usize>, String)> {
 
 /// What became of one layout.
 enum Outcome {
-    /// Task `0` has no reference stop.
-    Unsolvable(usize),
+    /// A task without a reference stop the platform can reach.
+    Unsolvable(Unsolvable),
     Certified,
     Failed {
         task: Option<usize>,
@@ -454,8 +507,8 @@ enum Outcome {
 
 fn run(l: &Layout) -> Outcome {
     let job = l.job(planner_options(l.seed));
-    if let Err(task) = ReferenceSearch::new(&job).job_stops(&job) {
-        return Outcome::Unsolvable(task);
+    if let Err(why) = ReferenceSearch::new(&job).job_stops(&job) {
+        return Outcome::Unsolvable(why);
     }
     match plan(
         &job,
@@ -514,11 +567,13 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
     let mut unsolvable: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     for (seed, o, _) in &outcomes {
         match o {
-            Outcome::Unsolvable(task) => {
+            Outcome::Unsolvable(Unsolvable { task, stop_exists }) => {
                 let l = layout(*seed);
                 let s = &l.spots[*task];
                 let z = l.document.tasks[*task].position_m[2];
-                let why = if z > 0.8 {
+                let why = if *stop_exists {
+                    "unreachable"
+                } else if z > 0.8 {
                     "high"
                 } else if z < 0.4 {
                     "low"
@@ -550,7 +605,7 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
     );
     for (why, s) in &unsolvable {
         println!(
-            "  unsolvable ({why} task first without a stop): {} {s:?}",
+            "  unsolvable (the first task without a reachable stop is {why}): {} {s:?}",
             s.len()
         );
     }
@@ -566,10 +621,10 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
 }
 
 #[test]
-#[ignore = "with the default options the optimizer plans 176 of 178 solvable layouts \
-            (98.9 %, cargo bench --bench layouts): seeds 146 and 151 have reference stops that \
-            no platform route reaches from the start (none of 64 map stops, even without \
-            clearance); slow in a debug build — run with --release"]
+#[ignore = "plans 200 layouts, about 7 minutes on two cores: cargo test --test suite \
+            layouts:: -- --ignored. At 30 iterations with the layout's seed it certifies \
+            174 of 176 (98.9 %; seeds 64 and 84 end infeasible); with the default options, \
+            176 of 176 (cargo bench --bench layouts)"]
 fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
     let mut seeds: Vec<u64> = (0..layout_count()).collect();
     seeds.extend(REGRESSION_SEEDS);
@@ -587,7 +642,6 @@ fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
 }
 
 #[test]
-#[ignore = "plans 16 layouts: minutes in a debug build — run with --release"]
 fn the_regression_seeds_are_planned() {
     let (_, _, failures) = property(REGRESSION_SEEDS);
     assert!(failures.is_empty(), "{failures:?}");

@@ -58,14 +58,18 @@ pub struct Hit {
 impl Hit {
     /// Human-readable form with the link name, e.g. `link4 in wall y_max`.
     pub fn describe(&self, model: &RobotModel) -> String {
-        let part = match self.part {
+        format!("{} in {}", self.part_name(model), self.object)
+    }
+
+    /// The robot part's name: `platform`, or the link's name from the model.
+    pub fn part_name(&self, model: &RobotModel) -> String {
+        match self.part {
             RobotPart::Platform => "platform".to_string(),
             RobotPart::Link(i) => model
                 .links
                 .get(i)
                 .map_or_else(|| format!("link #{i}"), |l| l.name.clone()),
-        };
-        format!("{part} in {}", self.object)
+        }
     }
 }
 

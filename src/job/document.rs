@@ -157,7 +157,8 @@ pub struct PlannerOptionsDoc {
     /// lets the planner choose; > 0.
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub benchmark_safe_distance_m: Option<f64>,
-    /// Iteration cap n_max of each optimization, in 1..=100000; default 400.
+    /// Iteration cap n_max of each optimization, in 1..=100000; default 400. A search whose
+    /// best candidate is still infeasible at the cap searches on up to 400 iterations.
     #[cfg_attr(feature = "service", schema(minimum = 1, maximum = 100000))]
     pub max_iterations: u32,
     /// Let stage 2 reshape each move's speed profile with the quintic term c (an extension

@@ -1,6 +1,7 @@
 //! Runs a [`GeneticSolver`] on a [`Problem`] until a stopping criterion holds (argmin's
 //! `Executor`): convergence after `n_stop` unchanged feasible iterations, the iteration cap
-//! `n_max`, a wall-clock deadline, or a cancellation token.
+//! `n_max` (`n_max_infeasible` while the best is penalized), a wall-clock deadline, or a
+//! cancellation token.
 //!
 //! Order of the checks per iteration: cancellation before the iteration starts; after it,
 //! convergence, then the cap, then the deadline. Time only decides *when* to stop, never what
@@ -135,7 +136,14 @@ impl<'a, P: Problem> Executor<'a, P> {
                     unchanged_iterations: report.unchanged_iterations,
                 };
             }
-            if report.iteration >= self.config.n_max {
+            let cap = if feasible {
+                self.config.n_max
+            } else {
+                self.config
+                    .n_max_infeasible
+                    .map_or(self.config.n_max, |n| n.max(self.config.n_max))
+            };
+            if report.iteration >= cap {
                 break TerminationReason::IterationCap;
             }
             if deadline.is_some_and(|d| Instant::now() >= d) {

@@ -12,8 +12,9 @@ pub enum TerminationReason {
     /// The best solution is feasible and was unchanged for `unchanged_iterations` (= n_stop)
     /// consecutive iterations — the thesis' stopping criterion (4.3.3).
     Converged { unchanged_iterations: u32 },
-    /// `n_max` iterations ran without convergence — in the thesis' use, no feasible solution
-    /// was found ("the algorithm has to stop searching after n_max iterations").
+    /// `n_max` iterations ran without convergence (or, with a penalized best,
+    /// `n_max_infeasible`) — in the thesis' use, no feasible solution was found ("the
+    /// algorithm has to stop searching after n_max iterations").
     IterationCap,
     /// The wall-clock deadline passed (checked after every iteration; at least one
     /// iteration always runs).
@@ -32,6 +33,10 @@ pub const DEFAULT_N_STOP: u32 = 40;
 pub struct ExecutorConfig {
     /// Hard cap on iterations (the initial evaluation is iteration 0 and does not count).
     pub n_max: u64,
+    /// Cap on iterations while no feasible candidate has been found, when higher than
+    /// `n_max`: a run whose best is still penalized at `n_max` searches on up to this many
+    /// (and stops at `n_max` as soon as its best is feasible). `None`: `n_max` alone.
+    pub n_max_infeasible: Option<u64>,
     /// Unchanged iterations of a feasible best before the run has converged.
     pub n_stop: u32,
     /// Wall-clock budget of the run, if any.
@@ -42,6 +47,7 @@ impl Default for ExecutorConfig {
     fn default() -> Self {
         Self {
             n_max: DEFAULT_N_MAX,
+            n_max_infeasible: None,
             n_stop: DEFAULT_N_STOP,
             time_budget: None,
         }

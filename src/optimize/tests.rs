@@ -304,3 +304,82 @@ fn the_literal_4_19_variation_still_converges_close_to_the_optimum() {
     assert!(r.history[0].best_cost > 0.1, "{}", r.history[0].best_cost);
     assert!(r.best_eval.cost < 0.01, "{}", r.best_eval.cost);
 }
+
+/// Feasible only for `x ≥ threshold`; the penalty is the distance to it.
+struct Threshold {
+    vars: [VariableSpec; 1],
+    threshold: f64,
+}
+
+impl Problem for Threshold {
+    type Scratch = ();
+    fn variables(&self) -> &[VariableSpec] {
+        &self.vars
+    }
+    fn new_scratch(&self) {}
+    fn evaluate(&self, x: &[f64], _: &mut ()) -> Evaluation {
+        if x[0] >= self.threshold {
+            Evaluation::feasible(x[0])
+        } else {
+            Evaluation::penalized(self.threshold - x[0])
+        }
+    }
+}
+
+fn run_threshold(threshold: f64, n_max: u64, n_max_infeasible: Option<u64>) -> OptimizationResult {
+    let p = Threshold {
+        vars: [VariableSpec::new(0.0, 1.0, 1001)],
+        threshold,
+    };
+    Executor::new(&p, GeneticSolver::new(SolverConfig::stage2()))
+        .stream(StreamKey::new(3, 2, 0))
+        .config(ExecutorConfig {
+            n_max,
+            n_max_infeasible,
+            ..Default::default()
+        })
+        .run()
+        .unwrap()
+}
+
+#[test]
+fn a_penalized_run_searches_on_past_the_cap_and_stops_once_feasible() {
+    // From the middle of the range, the (4.19) steps of 5 % need more than 3 iterations to
+    // reach 0.95.
+    let capped = run_threshold(0.95, 3, None);
+    assert!(!capped.is_feasible());
+    assert_eq!(
+        (capped.iterations, capped.termination),
+        (3, TerminationReason::IterationCap)
+    );
+    let on = run_threshold(0.95, 3, Some(300));
+    assert!(on.is_feasible(), "{:?}", on.best_eval);
+    assert!(
+        on.iterations > 3 && on.iterations < 300,
+        "{}",
+        on.iterations
+    );
+    // It stops in the iteration that found the first feasible candidate.
+    let first_feasible = on.history.iter().position(|e| !e.penalized).unwrap() as u64;
+    assert_eq!(on.iterations, first_feasible);
+    assert_eq!(on.termination, TerminationReason::IterationCap);
+    // The same prefix as the capped run: searching on changes nothing before the cap.
+    let untimed = |r: &OptimizationResult| -> Vec<HistoryEntry> {
+        r.history[..=3].iter().map(|e| e.without_time()).collect()
+    };
+    assert_eq!(untimed(&on), untimed(&capped));
+}
+
+#[test]
+fn a_run_that_never_finds_a_feasible_candidate_stops_at_the_higher_cap() {
+    let r = run_threshold(2.0, 3, Some(25));
+    assert!(!r.is_feasible());
+    assert_eq!(
+        (r.iterations, r.termination),
+        (25, TerminationReason::IterationCap)
+    );
+    // A feasible run stops at n_max whatever the higher cap.
+    let feasible = run_threshold(0.0, 3, Some(25));
+    assert!(feasible.is_feasible());
+    assert_eq!(feasible.iterations, 3);
+}

@@ -22,20 +22,28 @@
 //!   [`BenchmarkRules::clearance_m`] around the footprint ([`super::route`]), driven as a
 //!   chain of straight rest-to-rest moves. A safe-line point that is itself blocked is left
 //!   out: the platform is routed straight to the stop and does not back out afterwards.
-//! * **Other stops.** When the rule's stop is infeasible (a collision at the stop, no IK
-//!   branch that follows the task line, an arm move that collides, leaves the limits or
-//!   tips, or no route to the stop), the stops at the reach fractions [`REACH_FRACTIONS`]
-//!   and heading offsets [`HEADING_OFFSETS_RAD`] are tried in that order (offsets outer);
-//!   the first feasible one is taken.
+//!   Every straight move keeps the clearance (relaxed near a tight stop it leaves or enters,
+//!   see [`Router::straight_keeps_clearance`]); routes keep [`super::ROUTE_MARGIN_M`] more
+//!   where the room allows.
+//! * **Other stops.** When the rule's stop is infeasible (the robot at rest within the
+//!   clearance of the world at the stop, no IK branch that follows the task line, an arm move
+//!   that collides, leaves the limits or tips, or no route to the stop), the stops at the
+//!   reach fractions [`REACH_FRACTIONS`] and heading offsets [`HEADING_OFFSETS_RAD`] are tried
+//!   in that order (offsets outer), then up to [`MAP_STOPS`] verified stops of the
+//!   reachability map ([`super::map_stops`]), the nearest to the rule's stop first; the first
+//!   feasible one is taken. The map's stops serve tasks the aligned stops cannot: next to a
+//!   room corner, or where the arm base on the approach line brings the wrist within the
+//!   singularity margin.
 
 use super::optimized::check_segment;
 use super::route::Router;
+use super::stop_search::map_stops;
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan};
-use crate::collision::{CollisionWorld, Penetration};
+use crate::collision::{Clearance, CollisionWorld};
 use crate::job::{Job, PlannerKind, Task};
 use crate::kinematics::forward_kinematics;
-use crate::math::{world_from_platform, wrap_pi};
+use crate::math::wrap_pi;
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::{
     QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, platform_move_duration_s,
@@ -47,6 +55,11 @@ pub const REACH_FRACTIONS: [f64; 7] = [0.6, 0.5, 0.7, 0.4, 0.8, 0.3, 0.9];
 /// Offsets of the platform heading from the task heading tried for a stop [rad], the
 /// thesis' alignment first; the arm base stays on the approach line.
 pub const HEADING_OFFSETS_RAD: [f64; 5] = [0.0, 0.1, -0.1, 0.2, -0.2];
+/// Stops of the reachability map tried for a task none of the aligned stops serves.
+pub const MAP_STOPS: usize = 16;
+/// Weight of a heading difference against a distance when the map's stops are ordered by
+/// their nearness to the rule's stop [m/rad].
+const HEADING_WEIGHT_M_PER_RAD: f64 = 0.5;
 
 /// The benchmark's free numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,7 +127,9 @@ struct Context<'a> {
     world: &'a CollisionWorld,
     rules: &'a BenchmarkRules,
     data: RobotData,
+    /// Routes with the clearance, and with [`super::ROUTE_MARGIN_M`] more.
     router: Router<'a>,
+    wide: Router<'a>,
 }
 
 /// One task's visit: the moves to the stop, the four arm segments, the moves back out.
@@ -129,26 +144,53 @@ impl Context<'_> {
         self.job.robot().as_ref()
     }
 
-    /// Deepest intrusion of the platform at `pose` with the arm at rest.
-    fn rest_penetration(&mut self, pose: &Vector3<f64>) -> Penetration {
+    /// Distance of the robot at `pose` with the arm at rest from the world (and of the arm
+    /// from its platform), as the plan's certificate measures it.
+    fn rest_clearance(&mut self, pose: &Vector3<f64>) -> Clearance {
         let model = self.job.robot().as_ref();
         forward_kinematics(model, &mut self.data, pose, &model.q_rest);
         self.world
-            .platform_penetration(model, &world_from_platform(pose))
-            .max(self.world.arm_penetration(model, &self.data))
+            .robot_clearance(model, &self.data, self.rules.clearance_m + 0.1)
+    }
+
+    /// Why the robot at rest at the stop `pose` is too close to the world, if it is.
+    fn stop_blocked(&mut self, pose: &Vector3<f64>) -> Option<String> {
+        let c = self.rest_clearance(pose);
+        if c.distance_m >= self.rules.clearance_m {
+            return None;
+        }
+        let model = self.model();
+        Some(match c.hit {
+            Some(hit) if c.distance_m < 0.0 => {
+                format!(
+                    "{} at the stop by {:.3} m",
+                    hit.describe(model),
+                    -c.distance_m
+                )
+            }
+            Some(hit) => format!(
+                "{} at the stop within {:.3} m of {} (the clearance asks {:.3} m)",
+                hit.part_name(model),
+                c.distance_m,
+                hit.object,
+                self.rules.clearance_m
+            ),
+            None => format!("the robot at the stop within {:.3} m", c.distance_m),
+        })
     }
 
     /// The poses of a collision-free platform move `from → to`: the straight move when it
-    /// is clear, else the route around what is in the way.
+    /// keeps the clearance, else the route around what is in the way.
     fn moves(
         &mut self,
         from: &Vector3<f64>,
         to: &Vector3<f64>,
     ) -> Result<Vec<Vector3<f64>>, String> {
-        if self.router.straight_is_clear(from, to) {
+        if self.router.straight_keeps_clearance(from, to) {
             return Ok(vec![*from, *to]);
         }
-        self.router.route(from, to).ok_or_else(|| {
+        let wide = self.wide.route(from, to);
+        wide.or_else(|| self.router.route(from, to)).ok_or_else(|| {
             format!(
                 "no collision-free platform route from ({:.2}, {:.2}) to ({:.2}, {:.2})",
                 from.x, from.y, to.x, to.y
@@ -207,13 +249,8 @@ impl Context<'_> {
         let mut stop = stop;
         // Keep θ continuous: turn the short way from the current heading.
         stop.z = here.z + wrap_pi(stop.z - here.z);
-        let at_stop = self.rest_penetration(&stop);
-        if let Some(hit) = at_stop.hit {
-            return Err(format!(
-                "{} at the stop by {:.3} m",
-                hit.describe(self.model()),
-                at_stop.depth_m
-            ));
+        if let Some(why) = self.stop_blocked(&stop) {
+            return Err(why);
         }
         let (normal, edge) = job.workspace().edge_facing(&task.approach_direction().xy());
         let dir = task.approach_direction();
@@ -226,7 +263,7 @@ impl Context<'_> {
             stop.z,
         );
         let mut arm = self.arm_segments(i, &stop)?;
-        let safe_is_clear = self.rest_penetration(&safe).is_clear();
+        let safe_is_clear = self.rest_clearance(&safe).distance_m >= self.rules.clearance_m;
         let mut segments = Vec::new();
         let arrival = if safe_is_clear {
             let to_safe = self.moves(here, &safe)?;
@@ -286,22 +323,42 @@ pub fn benchmark_segments(
         rules,
         data: model.create_data(),
         router: Router::new(model, world, &walls, rules.clearance_m),
+        wide: Router::new(
+            model,
+            world,
+            &walls,
+            rules.clearance_m + super::ROUTE_MARGIN_M,
+        ),
     };
     let mut segments = Vec::new();
     let mut here = job.start_platform();
     for (i, task) in job.tasks().iter().enumerate() {
         let stops = candidate_stops(model, task, rules);
         let mut first_reason = None;
-        let mut visit = None;
-        for stop in &stops {
-            match ctx.visit(i, &here, *stop) {
-                Ok(v) => {
-                    visit = Some(v);
-                    break;
+        let mut visit = stops.iter().find_map(|stop| {
+            ctx.visit(i, &here, *stop)
+                .map_err(|reason| first_reason.get_or_insert(reason).clone())
+                .ok()
+        });
+        let mut map_reason = None;
+        let mut map_tried = 0;
+        if visit.is_none() {
+            match map_stops(job, world, &mut ctx.data, i, MAP_STOPS) {
+                Ok(mut found) => {
+                    let rule = stops[0];
+                    let nearness = |s: &Vector3<f64>| {
+                        (s.xy() - rule.xy()).norm()
+                            + HEADING_WEIGHT_M_PER_RAD * wrap_pi(s.z - rule.z).abs()
+                    };
+                    found.sort_by(|a, b| nearness(a).total_cmp(&nearness(b)));
+                    map_tried = found.len();
+                    visit = found.iter().find_map(|stop| {
+                        ctx.visit(i, &here, *stop)
+                            .map_err(|reason| map_reason.get_or_insert(reason).clone())
+                            .ok()
+                    });
                 }
-                Err(reason) => {
-                    first_reason.get_or_insert(reason);
-                }
+                Err(no_stop) => map_reason = Some(no_stop.to_string()),
             }
         }
         let Some(visit) = visit else {
@@ -309,9 +366,11 @@ pub fn benchmark_segments(
                 task: i,
                 reason: format!(
                     "no feasible benchmark stop among {} tried (reach fractions 0.3–0.9, \
-                     heading offsets up to ±0.2 rad); at the thesis' stop: {}",
-                    stops.len(),
-                    first_reason.unwrap_or_default()
+                     heading offsets up to ±0.2 rad, {map_tried} stops of the reachability \
+                     map); at the thesis' stop: {}; at the map's: {}",
+                    stops.len() + map_tried,
+                    first_reason.unwrap_or_default(),
+                    map_reason.unwrap_or_default()
                 ),
             });
         };
@@ -424,6 +483,60 @@ mod tests {
         );
         let first = benchmark_stop(model, &free.tasks()[0], &rules);
         assert_eq!(plan.stops[0].platform, first);
+    }
+
+    #[test]
+    fn a_stop_within_the_clearance_of_a_box_moves_though_nothing_touches() {
+        let free = case(1);
+        let model = free.robot().as_ref();
+        let rule = benchmark_stop(model, &free.tasks()[1], &BenchmarkRules::default());
+        // A box 1 cm behind the platform's rear edge: clear of it, but within the 2 cm
+        // clearance the plan keeps.
+        let rear = rule.y - model.platform.half_x_m;
+        let job = case1_with(&[[rule.x, rear - 0.01 - 0.03, 0.06, 0.06]]);
+        let plan = plan_benchmark(&job).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        assert!((plan.stops[1].platform - rule).norm() > 0.01);
+        assert!(plan.feasibility.min_clearance_m.unwrap() >= job.required_clearance_m());
+    }
+
+    #[test]
+    fn a_task_next_to_a_room_corner_takes_the_nearest_stop_of_the_reachability_map() {
+        // The third task 0.6 m from the east wall: facing it, the platform reaches 0.86 m
+        // east of the task (the arm base sits at its front left corner), into the wall, at
+        // every reach fraction and heading offset of the rule.
+        let mut doc = document(1);
+        doc["tasks"][2]["position_m"][0] = 2.4.into();
+        let job = job(&doc);
+        let model = job.robot().as_ref();
+        let rules = BenchmarkRules::default();
+        for stop in candidate_stops(model, &job.tasks()[2], &rules) {
+            let east = crate::math::world_from_platform(&stop) * nalgebra::Point3::origin();
+            assert!(
+                east.x + 0.8 * model.platform.half_y_m > job.workspace().x_max_m(),
+                "{stop:?}"
+            );
+        }
+        let plan = plan_benchmark(&job).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+        let free = plan_benchmark(&case(1)).unwrap();
+        assert_eq!(plan.stops[0].platform, free.stops[0].platform);
+        assert_eq!(plan.stops[1].platform, free.stops[1].platform);
+        let map = map_stops(
+            &job,
+            &job.collision_world(),
+            &mut model.create_data(),
+            2,
+            MAP_STOPS,
+        )
+        .unwrap();
+        let chosen = plan.stops[2].platform;
+        assert!(
+            map.iter()
+                .any(|s| (s.xy() - chosen.xy()).norm() < 1e-12
+                    && wrap_pi(s.z - chosen.z).abs() < 1e-9),
+            "{chosen:?} is none of the map's stops"
+        );
     }
 
     #[test]

@@ -35,7 +35,7 @@ pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
 pub use pose_check::{PoseCheck, straight_move_is_clear};
 pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};
-pub use route::{Router, platform_route};
+pub use route::{ROUTE_MARGIN_M, Router, platform_route};
 pub use stop_search::{NoStop, map_stops};
 pub use stops::{
     LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,

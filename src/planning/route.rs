@@ -36,6 +36,9 @@ pub const HEADINGS: usize = 16;
 const LATTICE_CHECK_STEP_M: f64 = 0.04;
 /// Lattice cells (per axis) around an end pose that it may join directly.
 const JOIN_CELLS: i64 = 2;
+/// Extra clearance a routed platform path keeps where the room allows it [m], so that its
+/// straight legs keep the clearance between the samples of their certificate too.
+pub const ROUTE_MARGIN_M: f64 = 0.005;
 
 /// A* queue entry: smallest estimate first, then smallest state index.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,6 +171,16 @@ impl<'a> Router<'a> {
     /// The straight move `from → to` is clear for the real footprint and the arm at rest.
     pub fn straight_is_clear(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> bool {
         self.check.move_is_clear(from, to, |_| 0.0)
+    }
+
+    /// The straight move `from → to` keeps the router's clearance (relaxed to half the
+    /// distance from either end, where a move leaves or enters a tight stop).
+    pub fn straight_keeps_clearance(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> bool {
+        let (a, b, c) = (from.xy(), to.xy(), self.clearance_m);
+        self.check.move_is_clear(from, to, |p: &Vector3<f64>| {
+            let d = (p.xy() - a).norm().min((p.xy() - b).norm());
+            c.min(0.5 * d)
+        })
     }
 
     /// See [`platform_route`].

@@ -20,7 +20,7 @@ pub enum NoStop {
     )]
     Reach { height_m: f64 },
     #[error(
-        "every platform pose within reach brings the arm within the singularity margin along the task line (best σ_min {best_sigma:.4} where planner.singularity_margin is {margin:.4})"
+        "every stop of the reachability map brings the arm within the singularity margin along the task line (best σ_min {best_sigma:.4} where planner.singularity_margin is {margin:.4})"
     )]
     Singularity { best_sigma: f64, margin: f64 },
     #[error(
@@ -32,7 +32,7 @@ pub enum NoStop {
         required_m: f64,
         object: Option<Object>,
     },
-    #[error("from every platform pose within reach that is clear of the world, {0}")]
+    #[error("from every stop of the reachability map that is clear of the world, {0}")]
     Arm(TaskConfigurationError),
 }
 

@@ -823,6 +823,8 @@ pub struct ReferenceSearch {
     grown: Grown,
     world: CollisionWorld,
     room: Room,
+    /// Floor rectangles of the obstacles.
+    obstacles: Vec<Rect2>,
     singularity_margin: f64,
     clearance: f64,
 }
@@ -841,18 +843,38 @@ impl ReferenceSearch {
                 y0: ws.y_min_m(),
                 y1: ws.y_max_m(),
             },
+            obstacles: job
+                .obstacles()
+                .iter()
+                .map(|o| Rect2 {
+                    c: [o.center_xy_m().x, o.center_xy_m().y],
+                    half: [0.5 * o.size_m().x, 0.5 * o.size_m().y],
+                    yaw: o.yaw_rad(),
+                })
+                .collect(),
             singularity_margin: job.planner().singularity_margin(),
             clearance: REFERENCE_CLEARANCE_M,
         }
     }
 
-    /// The first task of `job` (in document order) without a valid stop, or every task's
-    /// stop.
-    pub fn job_stops(&self, job: &Job) -> Result<Vec<ReferenceStop>, usize> {
+    /// Every task's first valid stop that the platform can reach from the job's start pose
+    /// (see [`Reachability`]), or the first task (in document order) without one.
+    pub fn job_stops(&self, job: &Job) -> Result<Vec<ReferenceStop>, Unsolvable> {
+        let mut reach = Reachability::new(self, job.start_platform());
         job.tasks()
             .iter()
             .enumerate()
-            .map(|(i, t)| self.stop(t).ok_or(i))
+            .map(|(task, t)| {
+                let mut any = false;
+                self.stop_where(t, |p| {
+                    any = true;
+                    reach.reaches(self, p)
+                })
+                .ok_or(Unsolvable {
+                    task,
+                    stop_exists: any,
+                })
+            })
             .collect()
     }
 
@@ -907,6 +929,16 @@ impl ReferenceSearch {
 
     /// A valid stop of `task`, if the grid has one.
     pub fn stop(&self, task: &Task) -> Option<ReferenceStop> {
+        self.stop_where(task, |_| true)
+    }
+
+    /// The first valid stop of `task` on the grid that `accept` accepts; `accept` is asked
+    /// about valid stops only.
+    fn stop_where(
+        &self,
+        task: &Task,
+        mut accept: impl FnMut(&Vector3<f64>) -> bool,
+    ) -> Option<ReferenceStop> {
         let m = &self.model;
         let mut data = m.create_data();
         let start = task.world_from_tool_start();
@@ -950,6 +982,9 @@ impl ReferenceSearch {
                     rest_checked = true;
                 }
                 if self.line_clear(&mut data, &line) {
+                    if !accept(&platform) {
+                        break;
+                    }
                     return Some(ReferenceStop {
                         platform,
                         q_start: s.q,
@@ -981,6 +1016,192 @@ impl ReferenceSearch {
                 return false;
             }
             q_prev = j.q;
+        }
+        true
+    }
+}
+
+/// A job whose task has no valid stop the platform can reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unsolvable {
+    /// Index of the task in the document.
+    pub task: usize,
+    /// Whether the task has valid stops, none of them reachable from the start.
+    pub stop_exists: bool,
+}
+
+/// Headings of the reference grid.
+const LATTICE_HEADINGS: usize = 36;
+
+/// Platform poses reachable from a start pose with the arm at rest, searched breadth first
+/// (lazily, as far as each question needs) on the reference's grid of positions and headings:
+/// a pose is free when the platform footprint and the arm at rest keep [`CLEARANCE_M`] to the
+/// world; each pose is joined to its 26 neighbours (steps of one grid cell in x, y and
+/// heading, alone or combined). The moves between poses are not checked, so the search may
+/// call a pose reachable that a continuous motion cannot reach, never the reverse at this
+/// grid: it errs towards calling a layout solvable.
+pub struct Reachability {
+    /// Grid index of `x = 0`, `y = 0` shifted so that the room starts at index 0.
+    i0: i64,
+    j0: i64,
+    nx: usize,
+    ny: usize,
+    /// 0 not yet checked, 1 blocked, 2 free and not yet reached, 3 reached.
+    state: Vec<u8>,
+    queue: std::collections::VecDeque<usize>,
+    platform: RobotModel,
+    links: RobotModel,
+    obstacles: Vec<Rect2>,
+    /// Radius of a circle about the platform centre holding the footprint and the arm at
+    /// rest, grown by the clearance [m].
+    radius_m: f64,
+    data: RobotData,
+}
+
+impl Reachability {
+    fn new(search: &ReferenceSearch, start: Vector3<f64>) -> Self {
+        let m = &search.model;
+        let grown = with_clearance(m, CLEARANCE_M);
+        let mut data = m.create_data();
+        forward_kinematics(m, &mut data, &Vector3::zeros(), &m.q_rest);
+        let arm_radius = m
+            .links
+            .iter()
+            .flat_map(|l| {
+                let pose = &data.world_from_frame[l.body];
+                [pose * l.start_in_body, pose * l.end_in_body]
+                    .map(|p| p.x.hypot(p.y) + l.radius_m + CLEARANCE_M)
+            })
+            .fold(0.0, f64::max);
+        let radius_m = (m.platform.half_x_m + CLEARANCE_M)
+            .hypot(m.platform.half_y_m + CLEARANCE_M)
+            .max(arm_radius);
+        let room = &search.room;
+        let i0 = (room.x0 / REFERENCE_XY_M).floor() as i64;
+        let j0 = (room.y0 / REFERENCE_XY_M).floor() as i64;
+        let nx = ((room.x1 / REFERENCE_XY_M).ceil() as i64 - i0 + 1) as usize;
+        let ny = ((room.y1 / REFERENCE_XY_M).ceil() as i64 - j0 + 1) as usize;
+        let mut r = Reachability {
+            i0,
+            j0,
+            nx,
+            ny,
+            state: vec![0; nx * ny * LATTICE_HEADINGS],
+            queue: Default::default(),
+            platform: grown.platform,
+            links: grown.links,
+            obstacles: search.obstacles.clone(),
+            radius_m,
+            data,
+        };
+        // The start joins the grid poses of the cell and heading interval around it (and,
+        // where all of those are blocked, the next ring around them).
+        let fi = start.x / REFERENCE_XY_M - i0 as f64;
+        let fj = start.y / REFERENCE_XY_M - j0 as f64;
+        let fk = start.z.rem_euclid(TAU) / REFERENCE_HEADING_RAD;
+        for ring in [0i64, 1] {
+            for di in -ring..=1 + ring {
+                for dj in -ring..=1 + ring {
+                    for dk in -ring..=1 + ring {
+                        let n = r.node(
+                            fi.floor() as i64 + di,
+                            fj.floor() as i64 + dj,
+                            fk.floor() as i64 + dk,
+                        );
+                        if let Some(n) = n
+                            && r.state[n] != 3
+                            && r.free(search, n)
+                        {
+                            r.state[n] = 3;
+                            r.queue.push_back(n);
+                        }
+                    }
+                }
+            }
+            if !r.queue.is_empty() {
+                break;
+            }
+        }
+        r
+    }
+
+    /// The node of grid cell `(i, j)` (from the room's first cell) and heading `k`
+    /// (wrapped), if inside the grid.
+    fn node(&self, i: i64, j: i64, k: i64) -> Option<usize> {
+        let k = k.rem_euclid(LATTICE_HEADINGS as i64) as usize;
+        (i >= 0 && j >= 0 && (i as usize) < self.nx && (j as usize) < self.ny)
+            .then(|| (k * self.ny + j as usize) * self.nx + i as usize)
+    }
+
+    fn pose(&self, n: usize) -> Vector3<f64> {
+        let (k, rest) = (n / (self.nx * self.ny), n % (self.nx * self.ny));
+        let (j, i) = (rest / self.nx, rest % self.nx);
+        Vector3::new(
+            (i as i64 + self.i0) as f64 * REFERENCE_XY_M,
+            (j as i64 + self.j0) as f64 * REFERENCE_XY_M,
+            k as f64 * REFERENCE_HEADING_RAD,
+        )
+    }
+
+    /// Whether node `n` is free, checked once.
+    fn free(&mut self, search: &ReferenceSearch, n: usize) -> bool {
+        if self.state[n] == 0 {
+            let p = self.pose(n);
+            let room = &search.room;
+            let r = self.radius_m;
+            let far = p.x - r >= room.x0
+                && p.x + r <= room.x1
+                && p.y - r >= room.y0
+                && p.y + r <= room.y1
+                && self.obstacles.iter().all(|b| b.distance_to([p.x, p.y]) > r);
+            let free = far || {
+                forward_kinematics(&search.model, &mut self.data, &p, &search.model.q_rest);
+                search
+                    .world
+                    .platform_penetration(&self.platform, &self.data.world_from_platform)
+                    .is_clear()
+                    && arm_clear(
+                        &search.model,
+                        &self.links,
+                        &search.world,
+                        &mut self.data,
+                        &p,
+                        None,
+                    )
+            };
+            self.state[n] = if free { 2 } else { 1 };
+        }
+        self.state[n] >= 2
+    }
+
+    /// Whether the grid pose `platform` is reachable from the start.
+    fn reaches(&mut self, search: &ReferenceSearch, platform: &Vector3<f64>) -> bool {
+        let Some(target) = self.node(
+            (platform.x / REFERENCE_XY_M).round() as i64 - self.i0,
+            (platform.y / REFERENCE_XY_M).round() as i64 - self.j0,
+            (platform.z.rem_euclid(TAU) / REFERENCE_HEADING_RAD).round() as i64,
+        ) else {
+            return false;
+        };
+        while self.state[target] != 3 {
+            let Some(n) = self.queue.pop_front() else {
+                return false;
+            };
+            let (k, rest) = (n / (self.nx * self.ny), n % (self.nx * self.ny));
+            let (j, i) = ((rest / self.nx) as i64, (rest % self.nx) as i64);
+            for dk in -1..=1 {
+                for dj in -1..=1 {
+                    for di in -1..=1 {
+                        let Some(m) = self.node(i + di, j + dj, k as i64 + dk) else {
+                            continue;
+                        };
+                        if self.state[m] != 3 && self.free(search, m) {
+                            self.state[m] = 3;
+                            self.queue.push_back(m);
+                        }
+                    }
+                }
+            }
         }
         true
     }

@@ -47,15 +47,14 @@ use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-/// Extra clearance a routed platform path keeps where it can [m].
-const ROUTE_MARGIN_M: f64 = 0.005;
 /// Stops of the reachability map tried for a task whose stage-1 stop no route reaches.
 const ROUTE_STOPS: usize = 16;
 
 /// A collision-free route from `here` into `stop` for task `i`, or else into one of the
 /// task's map stops ([`crate::planning::map_stops`]): the poses between straight moves, the
-/// last the stop reached (up to whole turns of θ). Each route keeps [`ROUTE_MARGIN_M`]
-/// beyond the clearance where the room allows it, so that its legs keep the clearance
+/// last the stop reached (up to whole turns of θ). Each route keeps a margin
+/// beyond the clearance where the room allows it
+/// ([`crate::planning::ROUTE_MARGIN_M`]), so that its legs keep the clearance
 /// between stage 2's samples too.
 fn route_into(
     job: &Job,
@@ -68,7 +67,12 @@ fn route_into(
     let model = job.robot().as_ref();
     let walls = job.workspace().walls();
     let clearance = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
-    let mut wide = crate::planning::Router::new(model, world, &walls, clearance + ROUTE_MARGIN_M);
+    let mut wide = crate::planning::Router::new(
+        model,
+        world,
+        &walls,
+        clearance + crate::planning::ROUTE_MARGIN_M,
+    );
     let mut tight = crate::planning::Router::new(model, world, &walls, clearance);
     let mut route = |to: &Vector3<f64>| wide.route(here, to).or_else(|| tight.route(here, to));
     route(stop).or_else(|| {
@@ -84,13 +88,21 @@ fn route_into(
 /// The result of [`plan_optimized`].
 pub type OptimizedPlan = PlanResult;
 
+/// The stopping parameters of stage 1 and of each stage-2 segment: `planner.max_iterations`,
+/// searching on up to [`FEASIBILITY_ITERATIONS`] while the best candidate is penalized.
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
     ExecutorConfig {
         n_max: u64::from(job.planner().max_iterations()),
+        n_max_infeasible: Some(FEASIBILITY_ITERATIONS),
         n_stop: DEFAULT_N_STOP,
         time_budget: Some(budget),
     }
 }
+
+/// Iterations a search spends at least while its best candidate is still penalized (the
+/// default `planner.max_iterations`): a small cap bounds how far a feasible plan is
+/// optimized, not the search for one, which the time budget still bounds.
+pub const FEASIBILITY_ITERATIONS: u64 = 400;
 
 fn run_executor<P: crate::optimize::Problem>(
     problem: &P,
