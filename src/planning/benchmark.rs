@@ -38,7 +38,7 @@
 use super::optimized::check_segment;
 use super::route::Router;
 use super::stop_search::map_stops;
-use super::stops::arm_segments_at_stop;
+use super::stops::{TaskMargins, arm_segments_for, task_configurations};
 use super::{Plan, PlanError, assemble_plan};
 use crate::collision::{Clearance, CollisionWorld};
 use crate::job::{Job, PlannerKind, Task};
@@ -208,14 +208,40 @@ impl Context<'_> {
     }
 
     /// The arm segments of task `i` at `stop`, each arm move checked for collisions, joint
-    /// limits and tipping.
+    /// limits and tipping: in the IK branch nearest to the rest pose whose task line is
+    /// feasible, else in the next such branch whose arm moves are; or why none is.
     fn arm_segments(&mut self, i: usize, stop: &Vector3<f64>) -> Result<[Segment; 4], String> {
-        let arm = arm_segments_at_stop(self.job, self.world, &mut self.data, i, stop).map_err(
-            |e| match e {
+        let job = self.job;
+        let model = job.robot().as_ref();
+        let configs = task_configurations(
+            model,
+            &mut self.data,
+            stop,
+            &job.tasks()[i],
+            &TaskMargins::of(job),
+            Some(self.world),
+            &model.q_rest,
+            usize::MAX,
+        )
+        .map_err(|e| format!("tasks[{i}]: {e}"))?;
+        let mut first_reason = None;
+        for config in &configs {
+            let arm = arm_segments_for(job, i, stop, config).map_err(|e| match e {
                 PlanError::Task { reason, .. } => reason,
                 other => other.to_string(),
-            },
-        )?;
+            });
+            match arm.and_then(|arm| self.arm_moves_feasible(arm)) {
+                Ok(arm) => return Ok(arm),
+                Err(reason) => {
+                    first_reason.get_or_insert(reason);
+                }
+            }
+        }
+        Err(first_reason.unwrap_or_default())
+    }
+
+    /// `arm` when its arm moves keep the clearance, the joint limits and the tipping margin.
+    fn arm_moves_feasible(&mut self, arm: [Segment; 4]) -> Result<[Segment; 4], String> {
         let n = self.job.planner().samples_per_segment();
         let arm_moves =
             |s: &&Segment| matches!(s.kind, SegmentKind::ArmToTask | SegmentKind::ArmToRest);

@@ -140,6 +140,24 @@ pub fn platform_route(
     Router::new(model, world, walls, clearance_m).route(from, to)
 }
 
+/// The clearance required at a pose of a move `from → to`: `clearance_m`, relaxed to half
+/// the distance from the nearer end (the larger of the centre distance and the wheel arc,
+/// so that a turn in place is held to the clearance too), where a move leaves or enters a
+/// tight pose.
+fn tapered<'m>(
+    model: &'m RobotModel,
+    from: &Vector3<f64>,
+    to: &Vector3<f64>,
+    clearance_m: f64,
+) -> impl Fn(&Vector3<f64>) -> f64 + use<'m> {
+    let (a, b, r) = (*from, *to, turn_radius_m(model));
+    // The footprint at θ and θ + 2π is the same: the turn is measured the short way.
+    let travelled = move |e: &Vector3<f64>, p: &Vector3<f64>| {
+        (p.xy() - e.xy()).norm().max(r * wrap_pi(p.z - e.z).abs())
+    };
+    move |p: &Vector3<f64>| clearance_m.min(0.5 * travelled(&a, p).min(travelled(&b, p)))
+}
+
 /// Routes in one world, remembering which lattice states a start pose reaches once a search
 /// from it has run out of states: a later goal from that start with no reached state within
 /// [`JOIN_CELLS`] + 2 cells has no route either (the required clearance differs only within
@@ -176,21 +194,14 @@ impl<'a> Router<'a> {
     /// The straight move `from → to` keeps the router's clearance (relaxed to half the
     /// distance from either end, where a move leaves or enters a tight stop).
     pub fn straight_keeps_clearance(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> bool {
-        let (a, b, c) = (from.xy(), to.xy(), self.clearance_m);
-        self.check.move_is_clear(from, to, |p: &Vector3<f64>| {
-            let d = (p.xy() - a).norm().min((p.xy() - b).norm());
-            c.min(0.5 * d)
-        })
+        let required = tapered(self.model, from, to, self.clearance_m);
+        self.check.move_is_clear(from, to, required)
     }
 
     /// See [`platform_route`].
     pub fn route(&mut self, from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Vec<Vector3<f64>>> {
-        let (a, b, c) = (from.xy(), to.xy(), self.clearance_m);
-        let required = |p: &Vector3<f64>| {
-            let d = (p.xy() - a).norm().min((p.xy() - b).norm());
-            c.min(0.5 * d)
-        };
-        if self.check.move_is_clear(from, to, required) {
+        let required = tapered(self.model, from, to, self.clearance_m);
+        if self.check.move_is_clear(from, to, &required) {
             return Some(vec![*from, *to]);
         }
         if let Some((start, reached)) = &self.reached_from {

@@ -123,3 +123,32 @@ fn a_router_remembers_what_a_start_cannot_reach() {
     assert_eq!(route[route.len() - 1], outside);
     assert_clear_at_dense_samples(&model, &world, &route);
 }
+
+#[test]
+fn a_turn_in_place_is_held_to_the_clearance_between_its_ends() {
+    // Turning a quarter turn at (0, 2), the footprint's rear right corner (0.570 m from the
+    // centre) sweeps past −y at 38°, 1 cm short of a box standing 0.58–0.68 m from the
+    // centre: clear by 13 cm at both ends, within the 2 cm clearance in between.
+    let model = RobotModel::vincitech();
+    let (walls, world) = room(&[[0.0, 2.0 - 0.63, 0.05, 0.05]]);
+    let (from, to) = (
+        Vector3::new(0.0, 2.0, 0.0),
+        Vector3::new(0.0, 2.0, FRAC_PI_2),
+    );
+    let mut check = PoseCheck::new(&model, &world);
+    assert!(check.pose_is_clear(&from, 0.1) && check.pose_is_clear(&to, 0.1));
+    let (hx, hy) = (model.platform.half_x_m, model.platform.half_y_m);
+    let mid = Vector3::new(0.0, 2.0, hx.atan2(hy));
+    assert!(check.pose_is_clear(&mid, 0.0) && !check.pose_is_clear(&mid, 0.02));
+    let mut router = Router::new(&model, &world, &walls, 0.02);
+    assert!(!router.straight_keeps_clearance(&from, &to));
+    let route = router.route(&from, &to).expect("a route around the box");
+    assert!(route.len() > 2, "{route:?}");
+    let mut inflated = PoseCheck::new(&model, &world);
+    for w in route.windows(2) {
+        for k in 0..=200 {
+            let pose = w[0] + (w[1] - w[0]) * (k as f64 / 200.0);
+            assert!(inflated.pose_is_clear(&pose, 0.0), "collides at {pose:?}");
+        }
+    }
+}

@@ -152,6 +152,23 @@ pub fn choose_task_configuration(
     world: Option<&CollisionWorld>,
     q_near: &Vector6<f64>,
 ) -> Result<TaskConfiguration, TaskConfigurationError> {
+    let mut found = task_configurations(model, data, platform, task, margins, world, q_near, 1)?;
+    Ok(found.swap_remove(0))
+}
+
+/// Up to `max` (≥ 1) of the configurations [`choose_task_configuration`] chooses from, the
+/// closest to `q_near` first; or why there is none.
+#[allow(clippy::too_many_arguments)]
+pub fn task_configurations(
+    model: &RobotModel,
+    data: &mut RobotData,
+    platform: &Vector3<f64>,
+    task: &Task,
+    margins: &TaskMargins,
+    world: Option<&CollisionWorld>,
+    q_near: &Vector6<f64>,
+    max: usize,
+) -> Result<Vec<TaskConfiguration>, TaskConfigurationError> {
     let singularity_margin = margins.singularity;
     let required_m = margins.clearance_m + super::TIGHTNESS_M;
     let start = task.world_from_tool_start();
@@ -171,10 +188,10 @@ pub fn choose_task_configuration(
     }
     let order = &mut order[..sols.len()];
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut best: Option<(f64, TaskConfiguration)> = None;
+    let mut found: Vec<TaskConfiguration> = Vec::new();
     let (mut best_excess, mut best_sigma) = (f64::INFINITY, 0.0f64);
     let mut best_clearance = Clearance::beyond(f64::NEG_INFINITY);
-    for &(dist, k) in order.iter() {
+    for &(_, k) in order.iter() {
         let s = &sols.as_slice()[k];
         let line = TaskLine::new(model, *platform, &start, &task.position_m(), s.q, s.branch);
         let mut checked = check_task_line(model, data, &line, LINE_CHECK_POINTS, world);
@@ -206,25 +223,24 @@ pub fn choose_task_configuration(
         if check.clearance.distance_m < required_m {
             continue;
         }
-        best = Some((
-            dist,
-            TaskConfiguration {
-                q_start: s.q,
-                branch: s.branch,
-                line,
-            },
-        ));
-        break;
+        found.push(TaskConfiguration {
+            q_start: s.q,
+            branch: s.branch,
+            line,
+        });
+        if found.len() >= max.max(1) {
+            break;
+        }
     }
-    match best {
-        Some((_, c)) => Ok(c),
-        None if best_excess > 0.0 => Err(TaskConfigurationError::JointLimits {
+    match found.is_empty() {
+        false => Ok(found),
+        true if best_excess > 0.0 => Err(TaskConfigurationError::JointLimits {
             excess_rad: best_excess,
         }),
-        None if best_sigma < singularity_margin => Err(TaskConfigurationError::Singular {
+        true if best_sigma < singularity_margin => Err(TaskConfigurationError::Singular {
             sigma_min: best_sigma,
         }),
-        None => Err(TaskConfigurationError::Collision {
+        true => Err(TaskConfigurationError::Collision {
             shortfall_m: required_m - best_clearance.distance_m,
             object: best_clearance.hit.map(|h| h.object),
         }),
@@ -285,12 +301,11 @@ pub fn arm_segments_at_stop(
     stop: &Vector3<f64>,
 ) -> Result<[crate::trajectory::Segment; 4], super::PlanError> {
     let model = job.robot().as_ref();
-    let task = &job.tasks()[task_index];
     let config = choose_task_configuration(
         model,
         data,
         stop,
-        task,
+        &job.tasks()[task_index],
         &TaskMargins::of(job),
         Some(world),
         &model.q_rest,
@@ -304,12 +319,25 @@ pub fn arm_segments_at_stop(
             reason: e.to_string(),
         }
     })?;
+    arm_segments_for(job, task_index, stop, &config)
+}
+
+/// The four arm segments of task `task_index` at `stop` in the configuration `config`, each
+/// stretched where the rule's duration breaks a motion limit.
+pub fn arm_segments_for(
+    job: &crate::job::Job,
+    task_index: usize,
+    stop: &Vector3<f64>,
+    config: &TaskConfiguration,
+) -> Result<[crate::trajectory::Segment; 4], super::PlanError> {
+    let model = job.robot().as_ref();
+    let task = &job.tasks()[task_index];
     let mut segments = task_arm_segments(
         model,
         task_index,
         task,
         stop,
-        &config,
+        config,
         job.planner().a_max_m_s2(),
     );
     // Durations long enough for the robot's motion limits (the arm starts from rest).
