@@ -622,9 +622,10 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
 
 #[test]
 #[ignore = "plans 200 layouts, about 7 minutes on two cores: cargo test --test suite \
-            layouts:: -- --ignored. At 30 iterations with the layout's seed it certifies \
-            174 of 176 (98.9 %; seeds 64 and 84 end infeasible); with the default options, \
-            176 of 176 (cargo bench --bench layouts)"]
+            layouts:: -- --ignored. At 30 iterations with the layout's seed as the planner \
+            seed it certifies 174 of 176 (98.9 %; seeds 64 and 84 end infeasible with their \
+            seeds even at 400 iterations); with the default options (seed 0), 176 of 176 \
+            (cargo bench --bench layouts)"]
 fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
     let mut seeds: Vec<u64> = (0..layout_count()).collect();
     seeds.extend(REGRESSION_SEEDS);

@@ -38,7 +38,7 @@
 use super::optimized::check_segment;
 use super::route::Router;
 use super::stop_search::map_stops;
-use super::stops::{TaskMargins, arm_segments_for, task_configurations};
+use super::stops::{TaskConfiguration, TaskMargins, arm_segments_for, task_configurations};
 use super::{Plan, PlanError, assemble_plan};
 use crate::collision::{Clearance, CollisionWorld};
 use crate::job::{Job, PlannerKind, Task};
@@ -209,35 +209,58 @@ impl Context<'_> {
 
     /// The arm segments of task `i` at `stop`, each arm move checked for collisions, joint
     /// limits and tipping: in the IK branch nearest to the rest pose whose task line is
-    /// feasible, else in the next such branch whose arm moves are; or why none is.
+    /// feasible, else in the next such branch whose arm moves are; or why none is (the
+    /// nearest branch's reason).
     fn arm_segments(&mut self, i: usize, stop: &Vector3<f64>) -> Result<[Segment; 4], String> {
-        let job = self.job;
-        let model = job.robot().as_ref();
-        let configs = task_configurations(
+        // The other branches' task lines are checked only where the nearest one fails.
+        let nearest = self.configurations(i, stop, 1)?[0];
+        let reason = match self.arm_in(i, stop, &nearest) {
+            Ok(arm) => return Ok(arm),
+            Err(reason) => reason,
+        };
+        let others = self.configurations(i, stop, usize::MAX).unwrap_or_default();
+        for config in others.iter().skip(1) {
+            if let Ok(arm) = self.arm_in(i, stop, config) {
+                return Ok(arm);
+            }
+        }
+        Err(reason)
+    }
+
+    /// Up to `max` configurations of task `i` at `stop` whose task line is feasible, nearest
+    /// to the rest pose first.
+    fn configurations(
+        &mut self,
+        i: usize,
+        stop: &Vector3<f64>,
+        max: usize,
+    ) -> Result<Vec<TaskConfiguration>, String> {
+        let model = self.job.robot().as_ref();
+        task_configurations(
             model,
             &mut self.data,
             stop,
-            &job.tasks()[i],
-            &TaskMargins::of(job),
+            &self.job.tasks()[i],
+            &TaskMargins::of(self.job),
             Some(self.world),
             &model.q_rest,
-            usize::MAX,
+            max,
         )
-        .map_err(|e| format!("tasks[{i}]: {e}"))?;
-        let mut first_reason = None;
-        for config in &configs {
-            let arm = arm_segments_for(job, i, stop, config).map_err(|e| match e {
-                PlanError::Task { reason, .. } => reason,
-                other => other.to_string(),
-            });
-            match arm.and_then(|arm| self.arm_moves_feasible(arm)) {
-                Ok(arm) => return Ok(arm),
-                Err(reason) => {
-                    first_reason.get_or_insert(reason);
-                }
-            }
-        }
-        Err(first_reason.unwrap_or_default())
+        .map_err(|e| format!("tasks[{i}]: {e}"))
+    }
+
+    /// The arm segments of task `i` at `stop` in `config`, when its arm moves are feasible.
+    fn arm_in(
+        &mut self,
+        i: usize,
+        stop: &Vector3<f64>,
+        config: &TaskConfiguration,
+    ) -> Result<[Segment; 4], String> {
+        let arm = arm_segments_for(self.job, i, stop, config).map_err(|e| match e {
+            PlanError::Task { reason, .. } => reason,
+            other => other.to_string(),
+        })?;
+        self.arm_moves_feasible(arm)
     }
 
     /// `arm` when its arm moves keep the clearance, the joint limits and the tipping margin.
