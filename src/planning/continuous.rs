@@ -17,7 +17,11 @@
 //!   the joint path's length e over a line fraction Δλ satisfies `de/dλ ≤ |ℓ| / σ_min(J)`, and
 //!   σ_min(J) falls at most `L_J e` from its value σ_a at the sample (Weyl's inequality with
 //!   the Lipschitz constant `L_J` of J). Integrating `(σ_a − L_J e) de ≤ |ℓ| dλ` gives
-//!   `e ≤ (σ_a − √(σ_a² − 2 L_J |ℓ| Δλ)) / L_J` whenever the root is real.
+//!   `e ≤ (σ_a − √(σ_a² − 2 L_J |ℓ| Δλ)) / L_J` whenever the root is real. Tighter, from
+//!   the joint rate g_a = ‖q'‖ = ‖J⁻¹ [ℓ; 0]‖ at the sample itself: differentiating
+//!   `J q' = [ℓ; 0]` gives `‖q''‖ ≤ L_J g² / σ_min(J)`, so `dg/de ≤ L_J g / (σ_a − L_J e)`,
+//!   `g ≤ g_a σ_a / (σ_a − L_J e)`, and the same integral holds with |ℓ| replaced by
+//!   `g_a σ_a` (≤ |ℓ|, since ‖J⁻¹ x‖ ≤ ‖x‖ / σ_min).
 //!
 //! Where the bound does not certify the required clearance (or the limits), the interval is
 //! halved at a configuration computed from the segment's closed-form motion, down to
@@ -118,6 +122,8 @@ impl SweepBounds {
 
     /// Bound on the joint-path length over a task-line fraction `dlambda` of a line of
     /// length `line_m` starting where σ_min(J) = `sigma`; `None` when no bound follows.
+    /// With `line_m` = g σ_min(J) (g the joint rate per unit line fraction there) the bound
+    /// is the tighter one of the module documentation.
     pub fn line_joint_path_bound(&self, sigma: f64, line_m: f64, dlambda: f64) -> Option<f64> {
         let l = self.jacobian_lipschitz;
         let disc = sigma * sigma - 2.0 * l * line_m * dlambda;
@@ -154,8 +160,10 @@ struct End {
     /// platform (which only the joints change).
     world: Clearance,
     own: Clearance,
-    /// σ_min(J) (task lines only).
+    /// σ_min(J) and `g σ_min(J)` with g = ‖J⁻¹ [ℓ; 0]‖ the joint rate per unit line
+    /// fraction (at most |ℓ|) [m] (task lines only).
     sigma: f64,
+    rate_sigma_m: f64,
 }
 
 impl End {
@@ -211,11 +219,21 @@ impl SegmentSweep<'_> {
         let (world, own) = self
             .world
             .robot_clearances(self.model, data, CLEARANCE_REPORT_CAP_M);
-        let sigma = if matches!(self.segment.motion, SegmentMotion::Line { .. }) {
-            compute_jacobian(self.model, data);
-            min_singular_value(&data.jacobian)
-        } else {
-            f64::INFINITY
+        let (sigma, rate_sigma_m) = match &self.segment.motion {
+            SegmentMotion::Line { line, .. } => {
+                compute_jacobian(self.model, data);
+                let sigma = min_singular_value(&data.jacobian);
+                let d = line.displacement_in_base();
+                let v = Vector6::new(d.x, d.y, d.z, 0.0, 0.0, 0.0);
+                let rate = data
+                    .jacobian
+                    .lu()
+                    .solve(&v)
+                    .map_or(f64::INFINITY, |x| x.norm());
+                // Rounding of the solve is covered by a relative allowance far above it.
+                (sigma, (rate * sigma * (1.0 + 1e-9)).min(d.norm()))
+            }
+            _ => (f64::INFINITY, 0.0),
         };
         End {
             s,
@@ -224,6 +242,7 @@ impl SegmentSweep<'_> {
             world,
             own,
             sigma,
+            rate_sigma_m,
         }
     }
 
@@ -280,12 +299,15 @@ impl SegmentSweep<'_> {
                 let (excess, joint) = excess_of(&lo, &hi);
                 (Some((from(a), from(b))), excess, joint)
             }
-            SegmentMotion::Line { line, outward } => {
+            SegmentMotion::Line { outward, .. } => {
                 let dlambda =
                     (Self::line_fraction(b.s, *outward) - Self::line_fraction(a.s, *outward)).abs();
-                let len = line.length_m();
-                let ea = self.bounds.line_joint_path_bound(a.sigma, len, dlambda);
-                let eb = self.bounds.line_joint_path_bound(b.sigma, len, dlambda);
+                let ea = self
+                    .bounds
+                    .line_joint_path_bound(a.sigma, a.rate_sigma_m, dlambda);
+                let eb = self
+                    .bounds
+                    .line_joint_path_bound(b.sigma, b.rate_sigma_m, dlambda);
                 let (Some(ea), Some(eb)) = (ea, eb) else {
                     return (None, 0.0, 0);
                 };
@@ -548,7 +570,7 @@ mod tests {
         let bounds = SweepBounds::new(model);
         let plan = crate::planning::plan_benchmark(&job).unwrap();
         let mut data = model.create_data();
-        let mut checked = 0;
+        let (mut checked, mut tight) = (0, 0);
         for stop in &plan.stops {
             let task = &job.tasks()[stop.task];
             let config = crate::planning::choose_task_configuration(
@@ -565,12 +587,17 @@ mod tests {
             )
             .unwrap();
             let line = config.line;
-            // Walk the whole line finely, accumulating the joint path length from an anchor
-            // that moves on every 50 steps, and compare it at every step with the bound from
-            // the anchor's σ_min.
+            let d = line.displacement_in_base();
+            let v = Vector6::new(d.x, d.y, d.z, 0.0, 0.0, 0.0);
+            // Walk the whole line finely, accumulating the joint path length from anchors
+            // that move on every 50 steps (the bound from σ_min and |ℓ|) and on every 1000
+            // steps (the bound from σ_min and the joint rate at the anchor), and compare it at
+            // every step with both bounds.
             let steps = 20_000;
             let mut q = line.q_start;
             let (mut anchor, mut sigma0, mut length) = (0.0, 0.0, 0.0);
+            let (mut far_anchor, mut far_sigma, mut far_rate, mut far_length) =
+                (0.0, 0.0, 0.0, 0.0);
             for k in 0..=steps {
                 let lambda = k as f64 / steps as f64;
                 let next = line
@@ -578,7 +605,24 @@ mod tests {
                     .unwrap()
                     .q;
                 length += (next - q).norm();
+                far_length += (next - q).norm();
                 q = next;
+                if k % 1000 == 0 {
+                    far_sigma = min_singular_value(&data.jacobian);
+                    let rate = data.jacobian.lu().solve(&v).unwrap().norm();
+                    assert!(rate * far_sigma <= line.length_m() * (1.0 + 1e-12));
+                    (far_anchor, far_rate, far_length) = (lambda, rate, 0.0);
+                } else if let Some(e) = bounds.line_joint_path_bound(
+                    far_sigma,
+                    far_rate * far_sigma,
+                    lambda - far_anchor,
+                ) {
+                    assert!(
+                        far_length <= e + 1e-12,
+                        "{far_length} > {e} at λ = {lambda}"
+                    );
+                    tight += 1;
+                }
                 if k % 50 == 0 {
                     (anchor, sigma0, length) = (lambda, min_singular_value(&data.jacobian), 0.0);
                     continue;
@@ -590,6 +634,10 @@ mod tests {
                 }
             }
         }
+        assert!(
+            tight > 1_000,
+            "the rate bound applied at only {tight} points"
+        );
         assert!(
             checked > 20_000,
             "the bound applied at only {checked} points"

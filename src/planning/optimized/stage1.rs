@@ -41,6 +41,13 @@ const ARM_CACHE_CAPACITY: u64 = 16_384;
 /// A task index and the bit patterns of a stop `[x, y, θ]`.
 type StopKey = (usize, [u64; 3]);
 
+/// A task index and the bit patterns of the previous stop, the task's stop and its path
+/// coefficients p5: everything a task's score depends on.
+type TaskKey = (usize, [u64; 9]);
+
+/// Most task scores kept per stage-1 problem.
+const TASK_CACHE_CAPACITY: u64 = 65_536;
+
 /// The stage-1 problem for one job.
 pub struct Stage1<'a> {
     job: &'a Job,
@@ -61,6 +68,10 @@ pub struct Stage1<'a> {
     /// It memoizes a pure function, so results do not depend on the thread schedule or on
     /// what the bounded cache has evicted; lookups take no lock shared by the workers.
     arm_cache: Cache<StopKey, Result<f64, (f64, Stage1Block)>>,
+    /// Per task, previous stop, stop and path coefficients: the task's score. Children of a
+    /// generation often keep some tasks of a parent unchanged; their scores are taken from
+    /// here (a pure function again, as `arm_cache`).
+    task_cache: Cache<TaskKey, (SegmentScore, Option<Stage1Block>)>,
 }
 
 /// The check that penalizes a task of a stage-1 candidate, with how far it is violated —
@@ -154,6 +165,7 @@ impl<'a> Stage1<'a> {
                 rest
             },
             arm_cache: Cache::new(ARM_CACHE_CAPACITY),
+            task_cache: Cache::new(TASK_CACHE_CAPACITY),
         }
     }
 
@@ -382,6 +394,29 @@ impl Stage1<'_> {
     /// Score task `i` of a decoded candidate whose previous stop is `prev`; the block names
     /// the check that penalizes it (None when it is feasible).
     fn score_task(
+        &self,
+        i: usize,
+        stop: Option<&Vector3<f64>>,
+        prev: &Vector3<f64>,
+        decoded: &Stage1Decoded,
+        data: &mut RobotData,
+    ) -> (SegmentScore, Option<Stage1Block>) {
+        let Some(at) = stop else {
+            return self.compute_task_score(i, stop, prev, decoded, data);
+        };
+        let p5 = &decoded.path_p5[i];
+        let bits = [prev.x, prev.y, prev.z, at.x, at.y, at.z, p5.x, p5.y, p5.z].map(f64::to_bits);
+        let key = (i, bits);
+        if let Some(hit) = self.task_cache.get(&key) {
+            return hit;
+        }
+        let score = self.compute_task_score(i, stop, prev, decoded, data);
+        self.task_cache.insert(key, score);
+        score
+    }
+
+    /// [`Self::score_task`] without the cache.
+    fn compute_task_score(
         &self,
         i: usize,
         stop: Option<&Vector3<f64>>,
