@@ -124,6 +124,11 @@ impl<'a, P: Problem> Executor<'a, P> {
         let mut history = HistoryRecorder::new();
         self.publish(&report, start, &mut history);
 
+        // The feasible best costs of the last `stall.iterations` iterations, oldest first.
+        let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+        if report.best_penalty == 0.0 {
+            recent.push_back(report.best_cost);
+        }
         let termination = loop {
             if self.cancel.as_ref().is_some_and(CancelToken::is_cancelled) {
                 break TerminationReason::Cancelled;
@@ -135,6 +140,24 @@ impl<'a, P: Problem> Executor<'a, P> {
                 break TerminationReason::Converged {
                     unchanged_iterations: report.unchanged_iterations,
                 };
+            }
+            if let Some(rule) = self.config.stall {
+                if feasible {
+                    recent.push_back(report.best_cost);
+                    if recent.len() > rule.iterations as usize + 1 {
+                        recent.pop_front();
+                    }
+                    let oldest = recent[0];
+                    if recent.len() > rule.iterations as usize
+                        && oldest - report.best_cost <= rule.relative_improvement * oldest.abs()
+                    {
+                        break TerminationReason::Stalled {
+                            iterations: rule.iterations,
+                        };
+                    }
+                } else {
+                    recent.clear();
+                }
             }
             let cap = if feasible {
                 self.config.n_max

@@ -73,7 +73,9 @@ pub use rng::{
     unit_f64,
 };
 pub use solver::{GeneticSolver, IterationReport};
-pub use termination::{DEFAULT_N_MAX, DEFAULT_N_STOP, ExecutorConfig, TerminationReason};
+pub use termination::{
+    DEFAULT_N_MAX, DEFAULT_N_STOP, ExecutorConfig, StallRule, TerminationReason,
+};
 pub use variables::{Candidate, SearchBounds, VariableSpec, check_variables, fill_values};
 pub use variation::{StepDistribution, VariationContext, clamp_offset, variation_step, vary};
 

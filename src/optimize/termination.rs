@@ -3,15 +3,19 @@
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
-/// Why the executor stopped: `{"Converged": {"unchanged_iterations": n}}`, `"IterationCap"`,
-/// `"TimeBudget"` or `"Cancelled"`. Only `Converged` implies that the returned best is a
-/// feasible solution (`OptimizationResult::is_feasible` tells for the others).
+/// Why the executor stopped: `{"Converged": {"unchanged_iterations": n}}`,
+/// `{"Stalled": {"iterations": n}}`, `"IterationCap"`, `"TimeBudget"` or `"Cancelled"`. Only
+/// `Converged` and `Stalled` imply that the returned best is a feasible solution
+/// (`OptimizationResult::is_feasible` tells for the others).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub enum TerminationReason {
     /// The best solution is feasible and was unchanged for `unchanged_iterations` (= n_stop)
     /// consecutive iterations — the thesis' stopping criterion (4.3.3).
     Converged { unchanged_iterations: u32 },
+    /// The best solution is feasible and its cost fell by less than the stall rule's
+    /// relative improvement ([`StallRule`]) over the last `iterations` iterations.
+    Stalled { iterations: u32 },
     /// `n_max` iterations ran without convergence (or, with a penalized best,
     /// `n_max_infeasible`) — in the thesis' use, no feasible solution was found ("the
     /// algorithm has to stop searching after n_max iterations").
@@ -41,6 +45,17 @@ pub struct ExecutorConfig {
     pub n_stop: u32,
     /// Wall-clock budget of the run, if any.
     pub time_budget: Option<Duration>,
+    /// Stop a feasible run whose cost no longer falls by a relative amount, if set.
+    pub stall: Option<StallRule>,
+}
+
+/// A feasible run stops when its best cost has fallen by less than `relative_improvement`
+/// of itself over the last `iterations` iterations: the search still creeps (a few grid
+/// steps per iteration) but what is left cannot matter at that scale.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StallRule {
+    pub iterations: u32,
+    pub relative_improvement: f64,
 }
 
 impl Default for ExecutorConfig {
@@ -50,6 +65,7 @@ impl Default for ExecutorConfig {
             n_max_infeasible: None,
             n_stop: DEFAULT_N_STOP,
             time_budget: None,
+            stall: None,
         }
     }
 }

@@ -327,19 +327,88 @@ impl Problem for Threshold {
 }
 
 fn run_threshold(threshold: f64, n_max: u64, n_max_infeasible: Option<u64>) -> OptimizationResult {
+    run_threshold_with(
+        threshold,
+        ExecutorConfig {
+            n_max,
+            n_max_infeasible,
+            ..Default::default()
+        },
+    )
+}
+
+fn run_threshold_with(threshold: f64, config: ExecutorConfig) -> OptimizationResult {
     let p = Threshold {
         vars: [VariableSpec::new(0.0, 1.0, 1001)],
         threshold,
     };
     Executor::new(&p, GeneticSolver::new(SolverConfig::stage2()))
         .stream(StreamKey::new(3, 2, 0))
-        .config(ExecutorConfig {
-            n_max,
-            n_max_infeasible,
-            ..Default::default()
-        })
+        .config(config)
         .run()
         .unwrap()
+}
+
+#[test]
+fn a_feasible_run_that_improves_by_less_than_the_stall_rule_stops_stalled() {
+    // Cost x ≥ 0 from the middle of [0, 1]: over any window it falls by less than 100 %.
+    let rule = StallRule {
+        iterations: 5,
+        relative_improvement: 1.0,
+    };
+    let stalled = run_threshold_with(
+        0.0,
+        ExecutorConfig {
+            stall: Some(rule),
+            ..Default::default()
+        },
+    );
+    assert!(stalled.is_feasible());
+    assert_eq!(
+        (stalled.iterations, stalled.termination),
+        (5, TerminationReason::Stalled { iterations: 5 })
+    );
+    // Without the rule the same search runs on, through the same first iterations.
+    let free = run_threshold_with(0.0, ExecutorConfig::default());
+    assert!(free.iterations > 5);
+    let untimed = |r: &OptimizationResult| -> Vec<HistoryEntry> {
+        r.history[..=5].iter().map(|e| e.without_time()).collect()
+    };
+    assert_eq!(untimed(&stalled), untimed(&free));
+    // A rule no improvement can meet stops the run only once its best stops changing.
+    let strict = run_threshold_with(
+        0.0,
+        ExecutorConfig {
+            stall: Some(StallRule {
+                iterations: 5,
+                relative_improvement: 0.0,
+            }),
+            ..Default::default()
+        },
+    );
+    let last = &strict.history[strict.history.len() - 6..];
+    assert!(last.iter().all(|e| e.best_cost == last[0].best_cost));
+    assert!(strict.iterations > 5);
+}
+
+#[test]
+fn a_penalized_run_never_stalls() {
+    let r = run_threshold_with(
+        2.0,
+        ExecutorConfig {
+            n_max: 20,
+            stall: Some(StallRule {
+                iterations: 1,
+                relative_improvement: 1.0,
+            }),
+            ..Default::default()
+        },
+    );
+    assert!(!r.is_feasible());
+    assert_eq!(
+        (r.iterations, r.termination),
+        (20, TerminationReason::IterationCap)
+    );
 }
 
 #[test]

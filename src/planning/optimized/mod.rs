@@ -88,6 +88,16 @@ fn route_into(
 /// The result of [`plan_optimized`].
 pub type OptimizedPlan = PlanResult;
 
+/// Stage 2 stops a segment's feasible search once its energy has fallen by less than 0.2 %
+/// over the last 50 iterations. Past that point an arm move's search creeps on by grid steps
+/// of its path coefficients to the iteration cap: on the six thesis cases and the ten-task
+/// job the rule cuts a third of the planning time for at most 0.09 % more energy
+/// (`cargo bench --bench cases`, docs/performance.md).
+pub const STAGE2_STALL: crate::optimize::StallRule = crate::optimize::StallRule {
+    iterations: 50,
+    relative_improvement: 0.002,
+};
+
 /// The stopping parameters of stage 1 and of each stage-2 segment: `planner.max_iterations`,
 /// searching on up to [`FEASIBILITY_ITERATIONS`] while the best candidate is penalized.
 fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
@@ -96,6 +106,7 @@ fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
         n_max_infeasible: Some(FEASIBILITY_ITERATIONS),
         n_stop: DEFAULT_N_STOP,
         time_budget: Some(budget),
+        stall: None,
     }
 }
 
@@ -379,7 +390,10 @@ fn optimize_segment(
             SolverConfig::stage2(),
             key,
             initial,
-            executor_config(job, input.budget.saturating_sub(started.elapsed())),
+            ExecutorConfig {
+                stall: Some(STAGE2_STALL),
+                ..executor_config(job, input.budget.saturating_sub(started.elapsed()))
+            },
             control,
             |e| control.report(&Progress::segment_optimization(e, k, n)),
         )
