@@ -32,9 +32,10 @@ use std::time::Instant;
 /// for tasks whose only stops lie off the thesis' stop parametrisation; 133 for a task line
 /// along a joint limit; 147 for a routed path passing an obstacle at the clearance; 178 for
 /// a path after a route that ended whole turns away; 199 for σ_min(J) dipping below the
-/// margin between the stop search's check points.
+/// margin between the stop search's check points; 64 for an arm move whose search ends
+/// penalized on its first random stream and feasible on a restart.
 const REGRESSION_SEEDS: &[u64] = &[
-    85, 92, 118, 119, 166, 193, 0, 4, 9, 24, 10, 105, 133, 147, 178, 199,
+    85, 92, 118, 119, 166, 193, 0, 4, 9, 24, 10, 105, 133, 147, 178, 199, 64,
 ];
 
 /// Smallest share of the solvable layouts the optimizer must plan.

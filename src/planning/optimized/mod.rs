@@ -370,6 +370,27 @@ fn search_samples(kind: SegmentKind, samples: usize) -> usize {
     }
 }
 
+/// Searches of a stage-2 segment after the first one that ended penalized.
+pub const STAGE2_RESTARTS: u32 = 2;
+
+/// The run `first` continued by `then`: `then`'s result, the iterations, evaluations and
+/// history of both (`then`'s numbered on from `first`'s).
+fn followed_by(mut first: OptimizationResult, then: OptimizationResult) -> OptimizationResult {
+    let (iterations, evaluations) = (first.iterations, first.evaluations);
+    let mut history = std::mem::take(&mut first.history);
+    history.extend(then.history.iter().map(|e| HistoryEntry {
+        iteration: e.iteration + iterations + 1,
+        evaluations: e.evaluations + evaluations,
+        ..*e
+    }));
+    OptimizationResult {
+        iterations: iterations + 1 + then.iterations,
+        evaluations: evaluations + then.evaluations,
+        history,
+        ..then
+    }
+}
+
 /// Stage 2 for segment `k` of `input.templates`.
 fn optimize_segment(
     job: &Job,
@@ -381,10 +402,9 @@ fn optimize_segment(
     let n = input.templates.len();
     let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
     let initial = segment_initial_solution(job, &problem, template, k);
-    let key = StreamKey::new(job.planner().seed(), 2, k as u32);
     let started = Instant::now();
     // The refining search gets what the first one left of the budget.
-    let search = |problem: &SegmentProblem<'_>, initial: InitialSolution| {
+    let search = |problem: &SegmentProblem<'_>, initial: InitialSolution, key: StreamKey| {
         run_executor(
             problem,
             SolverConfig::stage2(),
@@ -400,29 +420,36 @@ fn optimize_segment(
     };
     let coarse = SegmentProblem::new(job, input.world, *template, input.hints[k])
         .with_samples(search_samples(template.kind, problem.samples()));
-    let mut result = search(&coarse, initial)?;
-    if result.is_feasible() {
-        let mut data = problem.model().create_data();
-        let full = problem.check(&problem.decode(&result.best_x), &mut data);
-        if full.penalty() > 0.0 {
-            let refined = search(
-                &problem,
-                InitialSolution::Given(result.best.indices.clone()),
-            )?;
-            let (iterations, evaluations) = (result.iterations, result.evaluations);
-            let mut history = std::mem::take(&mut result.history);
-            history.extend(refined.history.iter().map(|e| HistoryEntry {
-                iteration: e.iteration + iterations + 1,
-                evaluations: e.evaluations + evaluations,
-                ..*e
-            }));
-            result = OptimizationResult {
-                iterations: iterations + 1 + refined.iterations,
-                evaluations: evaluations + refined.evaluations,
-                history,
-                ..refined
-            };
+    // One attempt: the search at the coarse samples, on at full resolution where its best
+    // fails there.
+    let attempt = |key: StreamKey| -> Result<OptimizationResult, PlanError> {
+        let mut result = search(&coarse, initial.clone(), key)?;
+        if result.is_feasible() {
+            let mut data = problem.model().create_data();
+            let full = problem.check(&problem.decode(&result.best_x), &mut data);
+            if full.penalty() > 0.0 {
+                let refined = search(
+                    &problem,
+                    InitialSolution::Given(result.best.indices.clone()),
+                    key,
+                )?;
+                result = followed_by(result, refined);
+            }
         }
+        Ok(result)
+    };
+    let mut result = attempt(StreamKey::new(job.planner().seed(), 2, k as u32))?;
+    // A search that ends penalized starts again from the same initial solution on other
+    // random streams (stage numbers 3, 4, …): deterministic, and only where it failed.
+    for restart in 1..=STAGE2_RESTARTS {
+        if result.is_feasible()
+            || result.termination == TerminationReason::Cancelled
+            || started.elapsed() >= input.budget
+        {
+            break;
+        }
+        let key = StreamKey::new(job.planner().seed(), 2 + restart, k as u32);
+        result = followed_by(result, attempt(key)?);
     }
     let best = problem.decode(&result.best_x);
     let first = result.history.iter().find(|e| !e.penalized);
