@@ -622,10 +622,10 @@ fn property(seeds: &[u64]) -> (usize, usize, Vec<Failure>) {
 }
 
 #[test]
-#[ignore = "plans 200 layouts, about 7 minutes on two cores: cargo test --test suite \
+#[ignore = "plans 200 layouts, about 4 minutes on two cores: cargo test --test suite \
             layouts:: -- --ignored. At 30 iterations with the layout's seed as the planner \
-            seed it certifies 174 of 176 (98.9 %; seeds 64 and 84 end infeasible with their \
-            seeds even at 400 iterations); with the default options (seed 0), 176 of 176 \
+            seed it certifies 175 of 176 (99.4 %; seed 84 ends without a stop for a task at \
+            0.89 m that the map's grid misses); with the default options (seed 0), 176 of 176 \
             (cargo bench --bench layouts)"]
 fn the_optimizer_plans_99_percent_of_the_solvable_layouts() {
     let mut seeds: Vec<u64> = (0..layout_count()).collect();
