@@ -1,8 +1,9 @@
 //! The optimizer on the six thesis cases and a ten-task job along one wall, with 1 and 2
 //! worker threads — wall time, evaluations per second per stage, final energy, speed-up, and
 //! the cost of one stage-2 evaluation per sample against forward kinematics plus
-//! Newton–Euler: `cargo bench --bench cases -- [OPTIONS]` (`-- --help` lists them). Run it on
-//! a quiet machine; cargo builds it with the bench profile (release settings) and runs it in
+//! Newton–Euler: `cargo bench --bench cases -- [OPTIONS]` (`-- --help` lists them). Each job
+//! runs `--repeat` times per thread count and the fastest run counts; run it on a quiet
+//! machine all the same; cargo builds it with the bench profile (release settings) and runs it in
 //! the package root, where `examples/` holds the jobs.
 
 use clap::Parser;
@@ -10,8 +11,8 @@ use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
 use mmplan::dynamics::rnea;
 use mmplan::job::{Job, PlannerKind};
 use mmplan::kinematics::forward_kinematics;
-use mmplan::planning::optimized::check_segment;
-use mmplan::planning::{BenchmarkRules, PlanControl, benchmark_segments, q_hints};
+use mmplan::planning::optimized::SegmentProblem;
+use mmplan::planning::{BenchmarkRules, PlanControl, PlanResult, benchmark_segments, q_hints};
 use mmplan::trajectory::{Segment, segment_state};
 use nalgebra::{Vector3, Vector6};
 use std::fmt::Write as _;
@@ -37,6 +38,10 @@ struct BenchArgs {
     /// optimized planner.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,ten")]
     case: Vec<String>,
+    /// Runs of each job and thread count, alternating between the thread counts; the table
+    /// shows the fastest run of each (the least disturbed by the rest of the machine).
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
     /// Passed by `cargo bench`; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -51,21 +56,28 @@ fn job_file(args: &BenchArgs, case: &str) -> Result<PathBuf, String> {
     }
 }
 
-/// Seconds per call of `f`, the best of five rounds of `reps` calls.
-fn seconds_per_call(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..5)
-        .map(|_| {
-            let t0 = Instant::now();
-            for _ in 0..reps {
-                f();
-            }
-            t0.elapsed().as_secs_f64() / reps as f64
-        })
-        .fold(f64::INFINITY, f64::min)
+/// Seconds per call of `f` and of `g`, each the best of fifteen rounds of `reps` calls, the
+/// rounds of the two alternating so that both see the same state of the machine.
+fn seconds_per_call_of_both(reps: usize, mut f: impl FnMut(), mut g: impl FnMut()) -> (f64, f64) {
+    let round = |h: &mut dyn FnMut()| {
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            h();
+        }
+        t0.elapsed().as_secs_f64() / reps as f64
+    };
+    let (mut best_f, mut best_g) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..15 {
+        best_f = best_f.min(round(&mut f));
+        best_g = best_g.min(round(&mut g));
+    }
+    (best_f, best_g)
 }
 
 /// Per sample: a stage-2 evaluation of the job's benchmark segments (every check, as the
-/// optimizer runs it) and forward kinematics plus Newton–Euler at the same samples [µs].
+/// optimizer runs it: [`SegmentProblem::evaluate_segment`], a task line from the joint path
+/// its problem tabulated once) and forward kinematics plus Newton–Euler at the same samples
+/// [µs].
 fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
     let model = job.robot().as_ref();
     let world = job.collision_world();
@@ -74,11 +86,12 @@ fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
     let n = job.planner().samples_per_segment();
     let hints = q_hints(job, &segments).map_err(|e| e.to_string())?;
     let mut data = model.create_data();
-    let eval = seconds_per_call(20, || {
-        for (seg, hint) in segments.iter().zip(&hints) {
-            black_box(check_segment(job, &world, &mut data, seg, n, hint));
-        }
-    });
+    let mut data_eval = model.create_data();
+    let problems: Vec<SegmentProblem<'_>> = segments
+        .iter()
+        .zip(&hints)
+        .map(|(seg, hint)| SegmentProblem::new(job, &world, *seg, *hint))
+        .collect();
     let mut states = Vec::new();
     for (seg, hint) in segments.iter().zip(&hints) {
         let tf = seg.time_law.duration_s();
@@ -91,14 +104,22 @@ fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
             states.push(state);
         }
     }
-    let model_cost = seconds_per_call(20, || {
-        for (q, qd, qdd) in &states {
-            let platform = Vector3::new(q[0], q[1], q[2]);
-            let arm = q.fixed_rows::<6>(3).into_owned();
-            forward_kinematics(model, &mut data, &platform, &arm);
-            black_box(rnea(model, &mut data, q, qd, qdd)[0]);
-        }
-    });
+    let (eval, model_cost) = seconds_per_call_of_both(
+        20,
+        || {
+            for (seg, problem) in segments.iter().zip(&problems) {
+                black_box(problem.evaluate_segment(seg, &mut data_eval));
+            }
+        },
+        || {
+            for (q, qd, qdd) in &states {
+                let platform = Vector3::new(q[0], q[1], q[2]);
+                let arm = q.fixed_rows::<6>(3).into_owned();
+                forward_kinematics(model, &mut data, &platform, &arm);
+                black_box(rnea(model, &mut data, q, qd, qdd)[0]);
+            }
+        },
+    );
     let samples = states.len() as f64;
     Ok((1e6 * eval / samples, 1e6 * model_cost / samples))
 }
@@ -124,16 +145,51 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         };
         let job = parse_job_with(&text, &overrides)?;
         costs.push((case.clone(), per_sample_cost(&job)?));
-        for &threads in &args.threads {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| e.to_string())?;
-            let t0 = Instant::now();
-            let out = pool
-                .install(|| mmplan::planning::plan(&job, PlanControl::default()))
-                .map_err(|e| format!("case {case}: {e}"))?;
-            let wall = t0.elapsed().as_secs_f64();
+        let pools = args
+            .threads
+            .iter()
+            .map(|&threads| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| e.to_string())
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        // The fastest of `repeat` runs per thread count, the thread counts taking turns.
+        let mut fastest: Vec<Option<(f64, PlanResult)>> =
+            args.threads.iter().map(|_| None).collect();
+        for _ in 0..args.repeat.max(1) {
+            for (pool, best) in pools.iter().zip(&mut fastest) {
+                let t0 = Instant::now();
+                let out = pool
+                    .install(|| mmplan::planning::plan(&job, PlanControl::default()))
+                    .map_err(|e| format!("case {case}: {e}"))?;
+                let wall = t0.elapsed().as_secs_f64();
+                if let Some((first_wall, first)) = best.as_ref() {
+                    if out.plan.energy.total_j().to_bits() != first.plan.energy.total_j().to_bits()
+                    {
+                        return Err(format!("case {case}: a rerun planned another energy"));
+                    }
+                    if wall >= *first_wall {
+                        continue;
+                    }
+                }
+                *best = Some((wall, out));
+            }
+        }
+        // The same plan on any thread count, bit for bit.
+        let energies: Vec<u64> = fastest
+            .iter()
+            .flatten()
+            .map(|(_, out)| out.plan.energy.total_j().to_bits())
+            .collect();
+        if energies.windows(2).any(|w| w[0] != w[1]) {
+            return Err(format!(
+                "case {case}: the thread counts planned other energies"
+            ));
+        }
+        for (&threads, best) in args.threads.iter().zip(fastest) {
+            let Some((wall, out)) = best else { continue };
             let r = out
                 .plan
                 .optimization

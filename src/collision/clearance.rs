@@ -9,7 +9,7 @@ use super::primitives::{
 use super::world::{CollisionWorld, platform_box};
 use crate::math::Pose;
 use crate::robot::{RobotData, RobotModel};
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
 
 impl CollisionWorld {
     /// Clearance of the platform box (footprint × height, on the floor at
@@ -78,8 +78,39 @@ impl CollisionWorld {
         platform.min(self.arm_world_clearance(model, data, cap_m))
     }
 
+    /// [`Self::arm_clearances`] of the link end points `ends` (one pair per link of
+    /// `model.links`, in the world) with the platform at `world_from_platform`: for a caller
+    /// that has placed the points already ([`crate::kinematics::place_link_ends`]).
+    pub fn arm_clearances_of_link_ends(
+        &self,
+        model: &RobotModel,
+        ends: &[[Point3<f64>; 2]],
+        world_from_platform: &Pose,
+        cap_m: f64,
+    ) -> (Clearance, Clearance) {
+        self.link_clearances_with(model, world_from_platform, cap_m, true, |k| {
+            (ends[k][0], ends[k][1])
+        })
+    }
+
+    /// [`Self::robot_world_clearance`] of the link end points `ends` (in the world) with the
+    /// platform at `world_from_platform`.
+    pub fn robot_world_clearance_of_link_ends(
+        &self,
+        model: &RobotModel,
+        ends: &[[Point3<f64>; 2]],
+        world_from_platform: &Pose,
+        cap_m: f64,
+    ) -> Clearance {
+        let platform = self.platform_clearance(model, world_from_platform, cap_m);
+        let (arm, _) = self.link_clearances_with(model, world_from_platform, cap_m, false, |k| {
+            (ends[k][0], ends[k][1])
+        });
+        platform.min(arm)
+    }
+
     /// The arm links from the world and, with `own`, from the platform (else the second
-    /// part stays at `cap_m`).
+    /// part stays at `cap_m`), the links' end points from their bodies' world poses.
     fn link_clearances(
         &self,
         model: &RobotModel,
@@ -87,19 +118,31 @@ impl CollisionWorld {
         cap_m: f64,
         own_platform: bool,
     ) -> (Clearance, Clearance) {
-        let (world_from_platform_box, platform_half) =
-            platform_box(model, &data.world_from_platform);
+        self.link_clearances_with(model, &data.world_from_platform, cap_m, own_platform, |k| {
+            let link = &model.links[k];
+            let pose = &data.world_from_frame[link.body];
+            (pose * link.start_in_body, pose * link.end_in_body)
+        })
+    }
+
+    /// The core of the link queries: link `k`'s capsule axis runs between the points
+    /// `ends(k)` in the world.
+    fn link_clearances_with(
+        &self,
+        model: &RobotModel,
+        world_from_platform: &Pose,
+        cap_m: f64,
+        own_platform: bool,
+        ends: impl Fn(usize) -> (Point3<f64>, Point3<f64>),
+    ) -> (Clearance, Clearance) {
+        let (world_from_platform_box, platform_half) = platform_box(model, world_from_platform);
         let platform_box_from_world = world_from_platform_box.inverse();
         let mut result = Clearance::beyond(cap_m);
         let mut own = Clearance::beyond(cap_m);
         for (k, link) in model.links.iter().enumerate() {
             let part = RobotPart::Link(k);
-            let pose = &data.world_from_frame[link.body];
-            let (a, b, r) = (
-                pose * link.start_in_body,
-                pose * link.end_in_body,
-                link.radius_m,
-            );
+            let (a, b) = ends(k);
+            let r = link.radius_m;
             result.record(capsule_floor_distance_m(&a, &b, r), part, Object::Floor);
             let grow = Vector3::repeat(r);
             let aabb = (a.inf(&b) - grow, a.sup(&b) + grow);

@@ -275,6 +275,17 @@ impl EnergyAccumulator {
         for (x, (t, _)) in nodes.iter_mut().zip(&window[..n]) {
             *x = (t - t0) / dt;
         }
+        if n == 4 {
+            let uniform = &UNIFORM[interval];
+            if nodes
+                .iter()
+                .zip(&uniform.nodes)
+                .all(|(x, u)| (x - u).abs() <= UNIFORM_TOLERANCE)
+            {
+                self.integrate_uniform(window, uniform, dt);
+                return;
+            }
+        }
         let basis = lagrange_basis(&nodes[..n]);
         let term = |i: usize| {
             let mut c = [0.0; 4];
@@ -290,4 +301,94 @@ impl EnergyAccumulator {
             self.energy.arm_j += term(i);
         }
     }
+
+    /// [`Self::integrate`] on four uniformly spaced samples: the Bernstein coefficients of
+    /// each term's cubic on the interval are fixed combinations of its four values, and where
+    /// none is of the other sign than the rest the cubic keeps its sign on the interval
+    /// (convex hull), so `∫₀¹ |p| = |mean of the coefficients|`; only a term that may change
+    /// sign is integrated piece by piece ([`abs_cubic_integral`]).
+    #[inline]
+    fn integrate_uniform(
+        &mut self,
+        window: [(f64, PowerTerms); 4],
+        uniform: &UniformInterval,
+        dt: f64,
+    ) {
+        // b[k][i]: the k-th Bernstein coefficient of term i, all terms at once.
+        let mut b = [[0.0; 8]; 4];
+        for (bk, row) in b.iter_mut().zip(&uniform.bernstein) {
+            for (weight, (_, values)) in row.iter().zip(&window) {
+                for (x, v) in bk.iter_mut().zip(values) {
+                    *x += weight * v;
+                }
+            }
+        }
+        let term = |i: usize| {
+            let coefficients = [b[0][i], b[1][i], b[2][i], b[3][i]];
+            if coefficients.iter().all(|&x| x >= 0.0) || coefficients.iter().all(|&x| x <= 0.0) {
+                return 0.25 * coefficients.iter().sum::<f64>().abs() * dt;
+            }
+            let mut c = [0.0; 4];
+            for (row, (_, values)) in uniform.basis.iter().zip(&window) {
+                for (ck, bk) in c.iter_mut().zip(row) {
+                    *ck += values[i] * bk;
+                }
+            }
+            abs_cubic_integral(c) * dt
+        };
+        self.energy.platform_j += term(0) + term(1);
+        for i in 2..8 {
+            self.energy.arm_j += term(i);
+        }
+    }
 }
+
+/// Largest deviation of a sample's relative abscissa from the uniform pattern for which
+/// [`UNIFORM`] stands in for the exact Lagrange basis (samples at `dt · k` deviate by
+/// rounding only, ~1e-15; the cubic through the values moves by that relative amount).
+const UNIFORM_TOLERANCE: f64 = 1e-9;
+
+/// The cubic through four uniformly spaced samples, for one of the three intervals of the
+/// window: the samples' abscissae relative to the interval (`[0, 1, 2, 3]`, `[−1, 0, 1, 2]`,
+/// `[−2, −1, 0, 1]` for intervals 0, 1, 2), its Lagrange basis in monomial form, and the
+/// Bernstein coefficients on the interval of each basis polynomial (row k: the weights of
+/// the four values in the k-th coefficient).
+struct UniformInterval {
+    nodes: [f64; 4],
+    basis: [[f64; 4]; 4],
+    bernstein: [[f64; 4]; 4],
+}
+
+impl UniformInterval {
+    fn new(first: f64) -> Self {
+        let nodes = [first, first + 1.0, first + 2.0, first + 3.0];
+        let basis = lagrange_basis(&nodes);
+        // Monomial to Bernstein of degree 3 on [0, 1]: b0 = c0, b1 = c0 + c1/3,
+        // b2 = c0 + (2c1 + c2)/3, b3 = c0 + c1 + c2 + c3.
+        let mut bernstein = [[0.0; 4]; 4];
+        for (j, c) in basis.iter().enumerate() {
+            let b = [
+                c[0],
+                c[0] + c[1] / 3.0,
+                c[0] + (2.0 * c[1] + c[2]) / 3.0,
+                c[0] + c[1] + c[2] + c[3],
+            ];
+            for (k, bk) in b.into_iter().enumerate() {
+                bernstein[k][j] = bk;
+            }
+        }
+        UniformInterval {
+            nodes,
+            basis,
+            bernstein,
+        }
+    }
+}
+
+static UNIFORM: std::sync::LazyLock<[UniformInterval; 3]> = std::sync::LazyLock::new(|| {
+    [
+        UniformInterval::new(0.0),
+        UniformInterval::new(-1.0),
+        UniformInterval::new(-2.0),
+    ]
+});

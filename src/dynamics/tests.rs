@@ -234,6 +234,23 @@ proptest::proptest! {
             (e.arm_j - expected).abs() <= 1e-9 * (1.0 + scale.abs()),
             "{} vs {}", e.arm_j, expected
         );
+        // The rule is exact for a cubic at any count of samples, uniform (the fixed
+        // coefficients of uniform spacing) or not (the Lagrange basis of the abscissae).
+        for (n, jitter) in [(7, 0.0), (12, 0.0), (7, 0.3), (12, 0.3)] {
+            let mut acc = EnergyAccumulator::new();
+            for k in 0..n {
+                let wobble = if k == 0 || k == n - 1 { 0.0 } else { jitter * ((k * 7) % 5) as f64 / 5.0 };
+                let t = (k as f64 + wobble) / (n - 1) as f64;
+                let mut terms = [0.0; 8];
+                terms[4] = p(t);
+                acc.push(t, &terms);
+            }
+            let e = acc.finish();
+            proptest::prop_assert!(
+                (e.arm_j - expected).abs() <= 1e-9 * (1.0 + scale.abs()),
+                "n = {}, jitter {}: {} vs {}", n, jitter, e.arm_j, expected
+            );
+        }
     }
 }
 
@@ -360,4 +377,13 @@ fn the_poses_from_the_newton_euler_joint_transforms_are_those_of_forward_kinemat
     assert_eq!(fk.world_from_frame, ne.world_from_frame);
     assert_eq!(fk.base_from_frame, ne.base_from_frame);
     assert_eq!(fk.world_from_platform, ne.world_from_platform);
+    // The world poses alone, each frame from its parent in the world: the same up to the
+    // rounding of the other order of the products.
+    let mut world = model.create_data();
+    world.parent_from_child = ne.parent_from_child;
+    crate::kinematics::world_frames_from_joints(&model, &mut world, &platform);
+    assert_eq!(fk.world_from_platform, world.world_from_platform);
+    for (a, b) in fk.world_from_frame.iter().zip(&world.world_from_frame) {
+        assert!((a.to_homogeneous() - b.to_homogeneous()).abs().max() < 1e-14);
+    }
 }

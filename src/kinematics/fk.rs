@@ -51,6 +51,54 @@ pub fn forward_kinematics_from_joints(
     place_frames_in_world(model, data, platform);
 }
 
+/// The world poses (3.6)–(3.9) alone, `data.world_from_platform` and `data.world_from_frame`,
+/// from the joint transforms already in `data.parent_from_child` (those of the Newton–Euler
+/// pass): each frame from its parent in the world, without the poses in frame 0
+/// (`data.base_from_frame` is left as it was). For the collision checks of a sample.
+pub fn world_frames_from_joints(model: &RobotModel, data: &mut RobotData, platform: &Vector3<f64>) {
+    data.world_from_platform = world_from_platform(platform);
+    data.world_from_frame[0] =
+        data.world_from_platform * Translation3::from(model.platform.arm_base_in_platform);
+    for i in 0..N_JOINTS {
+        data.world_from_frame[i + 1] = data.world_from_frame[i] * data.parent_from_child[i];
+    }
+}
+
+/// The end points of every link capsule's axis in the world, `data.link_ends_in_world`, from
+/// the world poses `data.world_from_frame` of the links' bodies.
+pub fn place_link_ends(model: &RobotModel, data: &mut RobotData) {
+    for (ends, link) in data.link_ends_in_world.iter_mut().zip(&model.links) {
+        let pose = &data.world_from_frame[link.body];
+        *ends = [pose * link.start_in_body, pose * link.end_in_body];
+    }
+}
+
+/// The end points of every link capsule's axis in the platform frame with the arm at `q`
+/// [rad], `data.link_ends_in_platform` (and the frames of `q` in frame 0).
+pub fn place_link_ends_on_platform(model: &RobotModel, data: &mut RobotData, q: &Vector6<f64>) {
+    forward_kinematics_base(model, data, q);
+    let platform_from_base = Translation3::from(model.platform.arm_base_in_platform);
+    for (ends, link) in data.link_ends_in_platform.iter_mut().zip(&model.links) {
+        let pose = platform_from_base * data.base_from_frame[link.body];
+        *ends = [pose * link.start_in_body, pose * link.end_in_body];
+    }
+}
+
+/// The link end points in the world, `data.link_ends_in_world`, of the arm at rest on the
+/// platform ([`place_link_ends_on_platform`]) with the platform at `[x m, y m, θ rad]`; sets
+/// `data.world_from_platform`. A rigid motion of the points alone: the frames are not moved.
+pub fn carry_link_ends(data: &mut RobotData, platform: &Vector3<f64>) {
+    data.world_from_platform = world_from_platform(platform);
+    let pose = data.world_from_platform;
+    for (world, on_platform) in data
+        .link_ends_in_world
+        .iter_mut()
+        .zip(&data.link_ends_in_platform)
+    {
+        *world = [pose * on_platform[0], pose * on_platform[1]];
+    }
+}
+
 /// The world poses (3.6)–(3.9) of the frames `data.base_from_frame` already holds, with the
 /// platform at `[x m, y m, θ rad]`: what moving the platform alone changes.
 pub fn place_frames_in_world(model: &RobotModel, data: &mut RobotData, platform: &Vector3<f64>) {

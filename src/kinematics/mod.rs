@@ -7,8 +7,9 @@ mod ik;
 mod jacobian;
 
 pub use fk::{
-    forward_kinematics, forward_kinematics_base, forward_kinematics_from_joints,
-    place_frames_in_world, world_from_base,
+    carry_link_ends, forward_kinematics, forward_kinematics_base, forward_kinematics_from_joints,
+    place_frames_in_world, place_link_ends, place_link_ends_on_platform, world_frames_from_joints,
+    world_from_base,
 };
 pub use ik::{
     IkBranch, IkError, IkSolution, IkSolutions, inverse_kinematics, inverse_kinematics_on_branch,

@@ -10,6 +10,7 @@ use crate::job::Job;
 use crate::robot::{N_JOINTS, RobotData};
 use crate::trajectory::{Segment, SegmentMotion, TaskLineError, segment_state};
 use nalgebra::Vector6;
+use rayon::prelude::*;
 
 /// Fraction of each limit that scaling aims at, so that the peaks between the states it sees
 /// stay within the limit the feasibility pass certifies.
@@ -177,17 +178,28 @@ pub fn q_hints(job: &Job, segments: &[Segment]) -> Result<Vec<Vector6<f64>>, Pla
     Ok(hints)
 }
 
-/// Every segment stretched as [`stretch_to_limits`] requires, in place.
+/// Every segment stretched as [`stretch_to_limits`] requires, in place: the segments in
+/// parallel (each on its own), the first error in segment order.
 pub fn stretch_all(job: &Job, segments: &mut [Segment]) -> Result<(), PlanError> {
     let hints = q_hints(job, segments)?;
-    let mut data = job.robot().create_data();
-    for (k, (seg, hint)) in segments.iter_mut().zip(&hints).enumerate() {
-        *seg = stretch_to_limits(job, &mut data, seg, hint).map_err(|e| PlanError::Segment {
-            segment: k,
-            task: seg.task,
-            kind: seg.kind,
-            reason: format!("no duration keeps the robot's limits: {e}"),
-        })?;
+    let stretched: Vec<Result<Segment, PlanError>> = segments
+        .par_iter()
+        .zip(hints.par_iter())
+        .enumerate()
+        .map_init(
+            || job.robot().create_data(),
+            |data, (k, (seg, hint))| {
+                stretch_to_limits(job, data, seg, hint).map_err(|e| PlanError::Segment {
+                    segment: k,
+                    task: seg.task,
+                    kind: seg.kind,
+                    reason: format!("no duration keeps the robot's limits: {e}"),
+                })
+            },
+        )
+        .collect();
+    for (seg, result) in segments.iter_mut().zip(stretched) {
+        *seg = result?;
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 use super::{N_DOF, N_JOINTS, RobotModel};
 use crate::math::Pose;
-use nalgebra::{Matrix6, SVector, Vector3};
+use nalgebra::{Matrix6, Point3, SVector, Vector3};
 
 /// Scratch buffers and results of the kinematics and dynamics algorithms.
 #[derive(Debug, Clone)]
@@ -36,12 +36,20 @@ pub struct RobotData {
     pub ground_force_in_platform: Vector3<f64>,
     /// Total moment the floor must exert on the platform about its floor centre, platform axes.
     pub ground_moment_in_platform: Vector3<f64>,
+    /// The end points of each link capsule's axis (`model.links`, in order) in the world [m]
+    /// ([`crate::kinematics::place_link_ends`], [`crate::kinematics::carry_link_ends`]).
+    pub link_ends_in_world: Vec<[Point3<f64>; 2]>,
+    /// The same in the platform frame, for motions of the platform that carry the arm at rest
+    /// ([`crate::kinematics::place_link_ends_on_platform`]).
+    pub link_ends_in_platform: Vec<[Point3<f64>; 2]>,
 }
 
 impl RobotData {
-    /// Buffers for `model` (the arm is fixed at six joints, so the size does not vary).
-    pub fn new(_model: &RobotModel) -> Self {
+    /// Buffers for `model` (the arm is fixed at six joints; the link buffers hold one entry
+    /// per link of the model).
+    pub fn new(model: &RobotModel) -> Self {
         let z = Vector3::zeros();
+        let ends = vec![[Point3::origin(); 2]; model.links.len()];
         RobotData {
             parent_from_child: [Pose::identity(); N_JOINTS],
             base_from_frame: [Pose::identity(); N_JOINTS + 1],
@@ -56,6 +64,8 @@ impl RobotData {
             generalized_forces: SVector::zeros(),
             ground_force_in_platform: z,
             ground_moment_in_platform: z,
+            link_ends_in_world: ends.clone(),
+            link_ends_in_platform: ends,
         }
     }
 }

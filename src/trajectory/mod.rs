@@ -2,6 +2,7 @@
 //! task (4.4.1), and the sampled trajectory with its power and energy.
 
 mod duration;
+mod line_table;
 mod path;
 mod sample;
 mod segment;
@@ -12,11 +13,12 @@ pub use duration::{
     MIN_MOVE_DURATION_S, arm_move_duration_s, platform_move_duration_s, rest_to_rest_duration_s,
     task_line_duration_s,
 };
+pub use line_table::{LINE_TABLE_INTERVALS, LineTable};
 pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};
 pub use segment::{
     SampleState, Segment, SegmentKind, SegmentMotion, SegmentStart, sample_segment, segment_energy,
-    segment_state, walk_segment,
+    segment_state, segment_state_with, walk_segment, walk_segment_with,
 };
 pub use task_line::{JointMotion, TaskLine, TaskLineError};
 pub use time_law::{PROFILE_INTERVALS, RateRanges, SpeedProfile, TimeLaw};

@@ -98,6 +98,21 @@ impl<const N: usize> QuarticPath<N> {
         bernstein_range(&self.monomials(), s_a, s_b)
     }
 
+    /// Bounds `(lo, hi)` per coordinate that contain [`Self::range_on`] of every interval
+    /// within `[0, 1]`: the Bernstein coefficients of a sub-interval are convex combinations
+    /// of those on `[0, 1]` (de Casteljau), so only the rounding widening can differ; it is
+    /// covered by `1e-12 Σ_j 2^j |c_j|`, ten times the largest widening of any sub-interval
+    /// (`1e-13 Σ_j |c_j| Σ_k C(j, k) s_a^(j−k) h^k ≤ 1e-13 Σ_j 2^j |c_j|`).
+    pub fn range_bound(&self) -> (SVector<f64, N>, SVector<f64, N>) {
+        let c = self.monomials();
+        let (lo, hi) = bernstein_range(&c, 0.0, 1.0);
+        let mut scale = SVector::<f64, N>::repeat(1e-14);
+        for (j, cj) in c.iter().enumerate() {
+            scale += cj.abs() * (1e-12 * f64::from(1u32 << j));
+        }
+        (lo - scale, hi + scale)
+    }
+
     /// Certified ranges `((lo, hi) of dq/ds, (lo, hi) of d²q/ds²)` per coordinate over
     /// `s ∈ [s_a, s_b]` (Bernstein enclosures of the derivative polynomials, as
     /// [`Self::range_on`]).
@@ -231,6 +246,31 @@ mod tests {
             // dq/ds at s = ½ is (1.5 + c/8) Δ.
             let (_, dm, _) = path.eval(0.5);
             prop_assert!((dm - (b - a) * (1.5 + c / 8.0)).abs().max() < 1e-10);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_range_bound_contains_the_enclosure_of_every_sub_interval(
+            q0 in proptest::array::uniform3(-5.0f64..5.0),
+            qf in proptest::array::uniform3(-5.0f64..5.0),
+            p5 in proptest::array::uniform3(-40.0f64..40.0),
+            c in -3.0f64..3.0,
+            a in 0.0f64..1.0,
+            h in 0.0f64..1.0,
+        ) {
+            let path = QuarticPath::with_shape(
+                Vector3::from(q0), Vector3::from(qf), Vector3::from(p5), c,
+            );
+            let (lo, hi) = path.range_bound();
+            let b = (a + h).min(1.0);
+            let (sub_lo, sub_hi) = path.range_on(a, b);
+            for i in 0..3 {
+                prop_assert!(lo[i] <= sub_lo[i] && sub_hi[i] <= hi[i]);
+            }
+            // And it is an enclosure of the path itself, close to the range on [0, 1].
+            let (whole_lo, whole_hi) = path.range_on(0.0, 1.0);
+            prop_assert!((whole_lo - lo).max() < 1e-6 && (hi - whole_hi).max() < 1e-6);
         }
     }
 

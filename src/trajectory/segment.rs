@@ -1,7 +1,7 @@
 //! The five segments of a task (4.4.1): platform move, arm to the task start, task in, task
 //! out, arm back to rest — each a path with a time law — and their sampling and energy.
 
-use super::{QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
+use super::{LineTable, QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
 use crate::dynamics::{
     Coords, Energy, EnergyAccumulator, PowerTerms, arm_power, platform_power, power_terms, rnea,
 };
@@ -62,6 +62,20 @@ pub fn segment_state(
     t_s: f64,
     q_prev: &Vector6<f64>,
 ) -> Result<(Coords, Coords, Coords), TaskLineError> {
+    segment_state_with(model, data, segment, t_s, q_prev, None)
+}
+
+/// [`segment_state`], a task line's joints from `table` (its tabulated joint path, see
+/// [`LineTable`]) instead of inverse kinematics where one is given. With a table `data`
+/// is left as it was.
+pub fn segment_state_with(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    t_s: f64,
+    q_prev: &Vector6<f64>,
+    table: Option<&LineTable>,
+) -> Result<(Coords, Coords, Coords), TaskLineError> {
     let (s, sd, sdd) = segment.time_law.eval(t_s);
     let mut q = Coords::zeros();
     let mut qd = Coords::zeros();
@@ -92,7 +106,10 @@ pub fn segment_state(
             } else {
                 (sig, sig_d, sig_dd)
             };
-            let m = line.joint_state(model, data, sig, sig_d, sig_dd, q_prev)?;
+            let m = match table {
+                Some(table) => table.joint_state(sig, sig_d, sig_dd),
+                None => line.joint_state(model, data, sig, sig_d, sig_dd, q_prev)?,
+            };
             let (qa, qda, qdda) = (m.q, m.qd, m.qdd);
             q.fixed_rows_mut::<3>(0).copy_from(&line.platform);
             q.fixed_rows_mut::<6>(3).copy_from(&qa);
@@ -142,6 +159,20 @@ pub fn walk_segment(
     segment: &Segment,
     n: usize,
     q_hint: &Vector6<f64>,
+    visit: impl FnMut(&mut RobotData, &SampleState<'_>),
+) -> Result<Energy, TaskLineError> {
+    walk_segment_with(model, data, segment, n, q_hint, None, visit)
+}
+
+/// [`walk_segment`] with a task line's joints from its tabulated joint path where `table`
+/// is given ([`segment_state_with`]).
+pub fn walk_segment_with(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    n: usize,
+    q_hint: &Vector6<f64>,
+    table: Option<&LineTable>,
     mut visit: impl FnMut(&mut RobotData, &SampleState<'_>),
 ) -> Result<Energy, TaskLineError> {
     let tf = segment.time_law.duration_s();
@@ -150,7 +181,7 @@ pub fn walk_segment(
     let mut q_prev = *q_hint;
     for k in 0..n {
         let t = dt * k as f64;
-        let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
+        let (q, qd, qdd) = segment_state_with(model, data, segment, t, &q_prev, table)?;
         let tau = *rnea(model, data, &q, &qd, &qdd);
         let terms = power_terms(&tau, &qd);
         acc.push(t, &terms);

@@ -9,11 +9,16 @@
 use crate::collision::CollisionWorld;
 use crate::dynamics::{edge_normal_forces, tipping_deficit};
 use crate::job::Job;
-use crate::kinematics::forward_kinematics_from_joints;
+use crate::kinematics::{
+    carry_link_ends, place_link_ends, place_link_ends_on_platform, world_frames_from_joints,
+};
 use crate::optimize::{Evaluation, Problem, VariableSpec};
 use crate::planning::state_excess;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
-use crate::trajectory::{QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw, walk_segment};
+use crate::trajectory::{
+    LINE_TABLE_INTERVALS, LineTable, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
+    walk_segment_with,
+};
 use nalgebra::Point3;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
@@ -85,14 +90,15 @@ impl Default for RobotPoints {
 }
 
 impl RobotPoints {
-    /// Record the points of the configuration whose forward kinematics `data` holds and
-    /// return the largest distance any of them moved since the last call (0 on the first).
+    /// Record the points of the configuration whose link end points and platform pose `data`
+    /// holds and return the largest distance any of them moved since the last call (0 on
+    /// the first).
     fn advance(&mut self, model: &RobotModel, data: &RobotData) -> f64 {
         let p = &model.platform;
         let corners = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].map(|(sx, sy)| {
             data.world_from_platform * Point3::new(sx * p.half_x_m, sy * p.half_y_m, 0.0)
         });
-        let n = 2 * model.links.len() + corners.len();
+        let n = 2 * data.link_ends_in_world.len() + corners.len();
         if n > MAX_POINTS {
             return 0.0;
         }
@@ -105,10 +111,9 @@ impl RobotPoints {
             self.points[*k] = x;
             *k += 1;
         };
-        for l in &model.links {
-            let pose = data.world_from_frame[l.body];
-            push(pose * l.start_in_body, &mut k);
-            push(pose * l.end_in_body, &mut k);
+        for ends in &data.link_ends_in_world {
+            push(ends[0], &mut k);
+            push(ends[1], &mut k);
         }
         for c in corners {
             push(c, &mut k);
@@ -124,11 +129,17 @@ const SWEEP_ALLOWANCE_CAP_M: f64 = 0.1;
 
 /// The joint-limit penalty (4.40) of an arm move between its `n` samples: the Bernstein
 /// enclosure of each joint over each interval whose end samples are within the limits
-/// ([`QuarticPath::range_on`]); 0 for other segments.
+/// ([`QuarticPath::range_on`]); 0 for other segments, and 0 without looking at the intervals
+/// when the bound of every interval's enclosure ([`QuarticPath::range_bound`]) keeps the
+/// limits.
 fn limits_between_samples(model: &RobotModel, segment: &Segment, n: usize) -> f64 {
     let SegmentMotion::Arm { path, .. } = &segment.motion else {
         return 0.0;
     };
+    let (lo, hi) = path.range_bound();
+    if (0..N_JOINTS).all(|i| lo[i] >= model.q_lower[i] && hi[i] <= model.q_upper[i]) {
+        return 0.0;
+    }
     let tf = segment.time_law.duration_s();
     let dt = tf / (n - 1) as f64;
     let mut penalty = 0.0;
@@ -160,24 +171,31 @@ const PLATFORM_REFINEMENTS: u32 = 3;
 /// The arm's frames at rest in the platform frame and the displacement bounds of the robot
 /// carrying it, for refining the clearance between a platform move's samples.
 struct PlatformSweep {
-    rest: RobotData,
+    parent_from_child: [crate::math::Pose; N_JOINTS],
+    base_from_frame: [crate::math::Pose; N_JOINTS + 1],
     bounds: crate::planning::SweepBounds,
 }
 
 impl PlatformSweep {
-    fn new(model: &RobotModel, segment: &Segment, q_hint: &Vector6<f64>) -> Self {
+    /// The frames of the arm at rest and the sweep bounds, computed in the scratch `data`.
+    fn new(
+        model: &RobotModel,
+        data: &mut RobotData,
+        segment: &Segment,
+        q_hint: &Vector6<f64>,
+    ) -> Self {
         let q = match &segment.motion {
             SegmentMotion::Platform { q, .. } => *q,
             _ => *q_hint,
         };
-        let mut rest = model.create_data();
-        crate::kinematics::forward_kinematics_base(model, &mut rest, &q);
-        let bounds = crate::planning::SweepBounds::new(model).with_arm_at(
-            model,
-            &mut model.create_data(),
-            &q,
-        );
-        PlatformSweep { rest, bounds }
+        crate::kinematics::forward_kinematics_base(model, data, &q);
+        let (parent_from_child, base_from_frame) = (data.parent_from_child, data.base_from_frame);
+        let bounds = crate::planning::SweepBounds::new(model).with_arm_at(model, data, &q);
+        PlatformSweep {
+            parent_from_child,
+            base_from_frame,
+            bounds,
+        }
     }
 
     /// Distance of the robot from the world at path coordinate `s` of `path` [m].
@@ -190,8 +208,8 @@ impl PlatformSweep {
         s: f64,
         cap_m: f64,
     ) -> f64 {
-        data.parent_from_child = self.rest.parent_from_child;
-        data.base_from_frame = self.rest.base_from_frame;
+        data.parent_from_child = self.parent_from_child;
+        data.base_from_frame = self.base_from_frame;
         crate::kinematics::place_frames_in_world(model, data, &path.eval(s).0);
         world.robot_world_clearance(model, data, cap_m).distance_m
     }
@@ -284,6 +302,20 @@ pub fn check_segment(
     n: usize,
     q_hint: &Vector6<f64>,
 ) -> SegmentCheck {
+    check_segment_with(job, world, data, segment, n, q_hint, None)
+}
+
+/// [`check_segment`] with a task line's joints from its tabulated joint path where `table`
+/// is given ([`LineTable`]).
+pub fn check_segment_with(
+    job: &Job,
+    world: &CollisionWorld,
+    data: &mut RobotData,
+    segment: &Segment,
+    n: usize,
+    q_hint: &Vector6<f64>,
+    table: Option<&LineTable>,
+) -> SegmentCheck {
     let model = job.robot().as_ref();
     let tipping_margin = job.planner().tipping_margin_n();
     let collisions = !matches!(segment.kind, SegmentKind::TaskIn | SegmentKind::TaskOut);
@@ -301,7 +333,14 @@ pub fn check_segment(
     let mut previous: Option<(f64, f64)> = None;
     let mut rest_frames: Option<PlatformSweep> = None;
     let limits = model.limits.scaled(crate::planning::LIMIT_USE);
-    let walked = walk_segment(model, data, segment, n, q_hint, |data, s| {
+    let carried = match &segment.motion {
+        SegmentMotion::Platform { q, .. } if collisions => {
+            place_link_ends_on_platform(model, data, q);
+            true
+        }
+        _ => false,
+    };
+    let walked = walk_segment_with(model, data, segment, n, q_hint, table, |data, s| {
         let q = s.q;
         if limits.any() {
             let tau_arm = data.generalized_forces.fixed_rows::<6>(3).into_owned();
@@ -326,15 +365,28 @@ pub fn check_segment(
             }
         }
         if collisions {
-            // The sample's Newton–Euler pass has just evaluated its joint transforms.
             let platform = Vector3::new(q[0], q[1], q[2]);
-            forward_kinematics_from_joints(model, data, &platform);
-            // A platform move carries the arm at rest: only its distance from the world
-            // changes (the distance from its own platform is that of the stop).
-            let clearance = if segment.kind == SegmentKind::PlatformMove {
-                world.robot_world_clearance(model, data, cap_m)
+            let clearance = if carried {
+                // A platform move carries the arm at rest: its link end points move rigidly
+                // with the platform, and only the distance from the world changes (the
+                // distance from its own platform is that of the stop).
+                carry_link_ends(data, &platform);
+                world.robot_world_clearance_of_link_ends(
+                    model,
+                    &data.link_ends_in_world,
+                    &data.world_from_platform,
+                    cap_m,
+                )
             } else {
-                let (clearance, own) = world.arm_clearances(model, data, cap_m);
+                // The sample's Newton–Euler pass has just evaluated its joint transforms.
+                world_frames_from_joints(model, data, &platform);
+                place_link_ends(model, data);
+                let (clearance, own) = world.arm_clearances_of_link_ends(
+                    model,
+                    &data.link_ends_in_world,
+                    &data.world_from_platform,
+                    cap_m,
+                );
                 clearance.min(own)
             };
             // At the sample, and over the interval from the previous one by the midpoint rule:
@@ -350,8 +402,9 @@ pub fn check_segment(
                 // on the interval (the samples themselves keep the clearance).
                 let refined = match &segment.motion {
                     SegmentMotion::Platform { path, .. } if between > 0.0 && depth <= 0.0 => {
-                        let rest = rest_frames
-                            .get_or_insert_with(|| PlatformSweep::new(model, segment, q_hint));
+                        let rest = rest_frames.get_or_insert_with(|| {
+                            PlatformSweep::new(model, data, segment, q_hint)
+                        });
                         rest.shortfall_m(
                             model,
                             world,
@@ -391,6 +444,10 @@ pub struct SegmentProblem<'a> {
     q_hint: Vector6<f64>,
     variables: Vec<VariableSpec>,
     samples: usize,
+    /// A task line's joint path, tabulated once for the evaluations (only the time law
+    /// varies); `None` for other segments and for a line that cannot be followed, whose
+    /// evaluations then walk it exactly and fail as it does.
+    line_table: Option<LineTable>,
 }
 
 impl<'a> SegmentProblem<'a> {
@@ -428,6 +485,18 @@ impl<'a> SegmentProblem<'a> {
             }
             SegmentMotion::Line { .. } => vec![b3],
         };
+        let line_table = match &template.motion {
+            SegmentMotion::Line { line, outward } => LineTable::new(
+                model,
+                &mut model.create_data(),
+                line,
+                *outward,
+                &q_hint,
+                LINE_TABLE_INTERVALS,
+            )
+            .ok(),
+            _ => None,
+        };
         SegmentProblem {
             job,
             world,
@@ -435,6 +504,7 @@ impl<'a> SegmentProblem<'a> {
             q_hint,
             variables,
             samples: job.planner().samples_per_segment(),
+            line_table,
         }
     }
 
@@ -496,7 +566,7 @@ impl<'a> SegmentProblem<'a> {
         self.job.robot().as_ref()
     }
 
-    /// Check a decoded segment.
+    /// Check a decoded segment exactly (a task line by inverse kinematics at every sample).
     pub fn check(&self, segment: &Segment, data: &mut RobotData) -> SegmentCheck {
         check_segment(
             self.job,
@@ -505,6 +575,20 @@ impl<'a> SegmentProblem<'a> {
             segment,
             self.samples,
             &self.q_hint,
+        )
+    }
+
+    /// Check a decoded segment as the search does: [`Self::check`], a task line's joints
+    /// from its tabulated joint path ([`LineTable`]).
+    pub fn evaluate_segment(&self, segment: &Segment, data: &mut RobotData) -> SegmentCheck {
+        check_segment_with(
+            self.job,
+            self.world,
+            data,
+            segment,
+            self.samples,
+            &self.q_hint,
+            self.line_table.as_ref(),
         )
     }
 }
@@ -522,7 +606,7 @@ impl Problem for SegmentProblem<'_> {
 
     fn evaluate(&self, x: &[f64], data: &mut RobotData) -> Evaluation {
         let seg = self.decode(x);
-        let check = self.check(&seg, data);
+        let check = self.evaluate_segment(&seg, data);
         let penalty = check.penalty();
         if penalty > 0.0 {
             Evaluation::penalized(penalty)
@@ -623,5 +707,61 @@ mod tests {
         let mut data = model.create_data();
         let check = check_segment(&job, &world, &mut data, &turn, 3, &model.q_rest);
         assert!(check.collision_depth_m > 0.0, "{check:?}");
+    }
+
+    #[test]
+    fn a_tabulated_task_line_gives_the_joints_and_the_energy_of_the_exact_walk() {
+        // Case 1's task lines under the thesis' time law and under both extremes of b3.
+        let job = case1(0.02);
+        let world = job.collision_world();
+        let model = job.robot().as_ref();
+        let mut data = model.create_data();
+        let segments = crate::planning::benchmark_segments(
+            &job,
+            &crate::planning::BenchmarkRules::default(),
+            &world,
+        )
+        .unwrap();
+        let hints = crate::planning::q_hints(&job, &segments).unwrap();
+        let mut lines = 0;
+        for (segment, hint) in segments.iter().zip(&hints) {
+            let SegmentMotion::Line { line, outward } = &segment.motion else {
+                continue;
+            };
+            lines += 1;
+            let table =
+                LineTable::new(model, &mut data, line, *outward, hint, LINE_TABLE_INTERVALS)
+                    .unwrap();
+            // Joints at fractions between the knots, against inverse kinematics.
+            let mut q_prev = *hint;
+            for k in 0..=997 {
+                let step = if *outward { 997 - k } else { k };
+                let sigma = step as f64 / 997.0;
+                let exact = line
+                    .joint_state(model, &mut data, sigma, 0.7, -1.3, &q_prev)
+                    .unwrap();
+                let tabulated = table.joint_state(sigma, 0.7, -1.3);
+                assert!((exact.q - tabulated.q).abs().max() < 1e-9, "σ {sigma}");
+                let rel = |a: Vector6<f64>, b: Vector6<f64>| (a - b).norm() / a.norm().max(1e-3);
+                assert!(rel(exact.qd, tabulated.qd) < 1e-7, "σ {sigma}");
+                assert!(rel(exact.qdd, tabulated.qdd) < 1e-6, "σ {sigma}");
+                q_prev = exact.q;
+            }
+            for b3 in [-1.0, 0.0, 1.0] {
+                let mut timed = *segment;
+                timed.time_law = TimeLaw::new(timed.time_law.duration_s(), b3);
+                let exact = check_segment(&job, &world, &mut data, &timed, 101, hint);
+                let fast =
+                    check_segment_with(&job, &world, &mut data, &timed, 101, hint, Some(&table));
+                assert!(
+                    (exact.energy_j - fast.energy_j).abs() < 1e-7 * exact.energy_j,
+                    "b3 {b3}: {} vs {} J",
+                    exact.energy_j,
+                    fast.energy_j
+                );
+                assert_eq!(exact.penalty(), fast.penalty(), "b3 {b3}");
+            }
+        }
+        assert_eq!(lines, 2 * job.tasks().len());
     }
 }
