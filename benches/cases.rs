@@ -8,11 +8,13 @@
 
 use clap::Parser;
 use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
+use mmplan::dynamics::Coords;
 use mmplan::dynamics::rnea;
 use mmplan::job::{Job, PlannerKind};
 use mmplan::kinematics::forward_kinematics;
 use mmplan::planning::optimized::SegmentProblem;
 use mmplan::planning::{BenchmarkRules, PlanControl, PlanResult, benchmark_segments, q_hints};
+use mmplan::robot::{RobotData, RobotModel};
 use mmplan::trajectory::{Segment, segment_state};
 use nalgebra::{Vector3, Vector6};
 use std::fmt::Write as _;
@@ -42,6 +44,19 @@ struct BenchArgs {
     /// shows the fastest run of each (the least disturbed by the rest of the machine).
     #[arg(long, default_value_t = 3)]
     repeat: usize,
+    /// Instead of the table: run `--rounds` rounds of only the stage-2 evaluation (`eval`)
+    /// or only FK + Newton–Euler (`model`) of each job's benchmark segments, `--kind` of them,
+    /// and print the count of samples — for instruction counts under
+    /// `valgrind --tool=callgrind` (the difference to `--rounds 0`, per sample and round).
+    #[arg(long, value_parser = ["eval", "model"])]
+    only: Option<String>,
+    /// Rounds of `--only`.
+    #[arg(long, default_value_t = 5)]
+    rounds: usize,
+    /// Segment kind for `--only` (`platform_move`, `arm_to_task`, `task_in`, `task_out`,
+    /// `arm_to_rest`); all kinds without it.
+    #[arg(long)]
+    kind: Option<String>,
     /// Passed by `cargo bench`; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -74,24 +89,35 @@ fn seconds_per_call_of_both(reps: usize, mut f: impl FnMut(), mut g: impl FnMut(
     (best_f, best_g)
 }
 
-/// Per sample: a stage-2 evaluation of the job's benchmark segments (every check, as the
-/// optimizer runs it: [`SegmentProblem::evaluate_segment`], a task line from the joint path
-/// its problem tabulated once) and forward kinematics plus Newton–Euler at the same samples
-/// [µs].
-fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
+/// The job's benchmark segments of `kind` (all without one), the arm configuration before
+/// each and the generalized states at their samples.
+#[allow(clippy::type_complexity)]
+fn benchmark_samples(
+    job: &Job,
+    world: &mmplan::collision::CollisionWorld,
+    kind: Option<&str>,
+) -> Result<
+    (
+        Vec<Segment>,
+        Vec<Vector6<f64>>,
+        Vec<(Coords, Coords, Coords)>,
+    ),
+    String,
+> {
     let model = job.robot().as_ref();
-    let world = job.collision_world();
-    let segments: Vec<Segment> =
-        benchmark_segments(job, &BenchmarkRules::default(), &world).map_err(|e| e.to_string())?;
+    let all: Vec<Segment> =
+        benchmark_segments(job, &BenchmarkRules::default(), world).map_err(|e| e.to_string())?;
+    let all_hints = q_hints(job, &all).map_err(|e| e.to_string())?;
+    let (mut segments, mut hints) = (Vec::new(), Vec::new());
+    for (seg, hint) in all.iter().zip(&all_hints) {
+        let name = serde_json::to_value(seg.kind).map_err(|e| e.to_string())?;
+        if kind.is_none_or(|k| name.as_str() == Some(k)) {
+            segments.push(*seg);
+            hints.push(*hint);
+        }
+    }
     let n = job.planner().samples_per_segment();
-    let hints = q_hints(job, &segments).map_err(|e| e.to_string())?;
     let mut data = model.create_data();
-    let mut data_eval = model.create_data();
-    let problems: Vec<SegmentProblem<'_>> = segments
-        .iter()
-        .zip(&hints)
-        .map(|(seg, hint)| SegmentProblem::new(job, &world, *seg, *hint))
-        .collect();
     let mut states = Vec::new();
     for (seg, hint) in segments.iter().zip(&hints) {
         let tf = seg.time_law.duration_s();
@@ -104,21 +130,87 @@ fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
             states.push(state);
         }
     }
+    Ok((segments, hints, states))
+}
+
+/// One round of stage-2 evaluations of `segments`.
+fn evaluate_all(segments: &[Segment], problems: &[SegmentProblem<'_>], data: &mut RobotData) {
+    for (seg, problem) in segments.iter().zip(problems) {
+        black_box(problem.evaluate_segment(seg, data));
+    }
+}
+
+/// One round of FK + Newton–Euler at `states`.
+fn model_all(model: &RobotModel, states: &[(Coords, Coords, Coords)], data: &mut RobotData) {
+    for (q, qd, qdd) in states {
+        let platform = Vector3::new(q[0], q[1], q[2]);
+        let arm = q.fixed_rows::<6>(3).into_owned();
+        forward_kinematics(model, data, &platform, &arm);
+        black_box(rnea(model, data, q, qd, qdd)[0]);
+    }
+}
+
+/// `--only`: rounds of one of the two parts of the per-sample comparison.
+fn only(args: &BenchArgs, what: &str) -> Result<String, String> {
+    let mut s = String::new();
+    for case in &args.case {
+        let job = load(args, case)?;
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let (segments, hints, states) = benchmark_samples(&job, &world, args.kind.as_deref())?;
+        let problems: Vec<SegmentProblem<'_>> = segments
+            .iter()
+            .zip(&hints)
+            .map(|(seg, hint)| SegmentProblem::new(&job, &world, *seg, *hint))
+            .collect();
+        let mut data = model.create_data();
+        for _ in 0..args.rounds {
+            if what == "eval" {
+                evaluate_all(&segments, &problems, &mut data);
+            } else {
+                model_all(model, &states, &mut data);
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{case}: {} samples, {} rounds of {what}",
+            states.len(),
+            args.rounds
+        );
+    }
+    Ok(s)
+}
+
+/// The job of a case name, with the optimized planner from the fixed initial solution.
+fn load(args: &BenchArgs, case: &str) -> Result<Job, String> {
+    let path = job_file(args, case)?;
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let overrides = Overrides {
+        planner: Some(PlannerKind::Optimized),
+        seed: None,
+        initial: Some(InitialChoice::Fixed),
+    };
+    parse_job_with(&text, &overrides)
+}
+
+/// Per sample: a stage-2 evaluation of the job's benchmark segments (every check, as the
+/// optimizer runs it: [`SegmentProblem::evaluate_segment`], a task line from the joint path
+/// its problem tabulated once) and forward kinematics plus Newton–Euler at the same samples
+/// [µs].
+fn per_sample_cost(job: &Job) -> Result<(f64, f64), String> {
+    let model = job.robot().as_ref();
+    let world = job.collision_world();
+    let (segments, hints, states) = benchmark_samples(job, &world, None)?;
+    let problems: Vec<SegmentProblem<'_>> = segments
+        .iter()
+        .zip(&hints)
+        .map(|(seg, hint)| SegmentProblem::new(job, &world, *seg, *hint))
+        .collect();
+    let (mut data, mut data_eval) = (model.create_data(), model.create_data());
     let (eval, model_cost) = seconds_per_call_of_both(
         20,
-        || {
-            for (seg, problem) in segments.iter().zip(&problems) {
-                black_box(problem.evaluate_segment(seg, &mut data_eval));
-            }
-        },
-        || {
-            for (q, qd, qdd) in &states {
-                let platform = Vector3::new(q[0], q[1], q[2]);
-                let arm = q.fixed_rows::<6>(3).into_owned();
-                forward_kinematics(model, &mut data, &platform, &arm);
-                black_box(rnea(model, &mut data, q, qd, qdd)[0]);
-            }
-        },
+        || evaluate_all(&segments, &problems, &mut data_eval),
+        || model_all(model, &states, &mut data),
     );
     let samples = states.len() as f64;
     Ok((1e6 * eval / samples, 1e6 * model_cost / samples))
@@ -135,15 +227,7 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
     let mut walls: Vec<(String, usize, f64)> = Vec::new();
     let mut costs = Vec::new();
     for case in &args.case {
-        let path = job_file(args, case)?;
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let overrides = Overrides {
-            planner: Some(PlannerKind::Optimized),
-            seed: None,
-            initial: Some(InitialChoice::Fixed),
-        };
-        let job = parse_job_with(&text, &overrides)?;
+        let job = load(args, case)?;
         costs.push((case.clone(), per_sample_cost(&job)?));
         let pools = args
             .threads
@@ -233,7 +317,12 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
 }
 
 fn main() -> ExitCode {
-    match bench(&BenchArgs::parse()) {
+    let args = BenchArgs::parse();
+    let run = match args.only.as_deref() {
+        Some(what) => only(&args, what),
+        None => bench(&args),
+    };
+    match run {
         Ok(table) => {
             print!("{table}");
             ExitCode::SUCCESS
