@@ -36,11 +36,11 @@ pub struct RobotData {
     pub ground_force_in_platform: Vector3<f64>,
     /// Total moment the floor must exert on the platform about its floor centre, platform axes.
     pub ground_moment_in_platform: Vector3<f64>,
-    /// The end points of each link capsule's axis (`model.links`, in order) in the world [m]
-    /// ([`crate::kinematics::place_link_ends`], [`crate::kinematics::carry_link_ends`]).
+    /// The end points of each link capsule's axis (`model.links`, in order) in the world [m],
+    /// as the kinematics' `place_link_ends` and `carry_link_ends` leave them.
     pub link_ends_in_world: Vec<[Point3<f64>; 2]>,
     /// The same in the platform frame, for motions of the platform that carry the arm at rest
-    /// ([`crate::kinematics::place_link_ends_on_platform`]).
+    /// (`place_link_ends_on_platform`).
     pub link_ends_in_platform: Vec<[Point3<f64>; 2]>,
 }
 
