@@ -296,6 +296,13 @@ impl EnergyAccumulator {
             }
             abs_cubic_integral(c) * dt
         };
+        self.add_terms(term);
+    }
+
+    /// Add the interval's energy of every power term, `term(i)` of term i: terms 0 and 1 to
+    /// the platform, 2–7 to the arm.
+    #[inline]
+    fn add_terms(&mut self, term: impl Fn(usize) -> f64) {
         self.energy.platform_j += term(0) + term(1);
         for i in 2..8 {
             self.energy.arm_j += term(i);
@@ -336,10 +343,7 @@ impl EnergyAccumulator {
             }
             abs_cubic_integral(c) * dt
         };
-        self.energy.platform_j += term(0) + term(1);
-        for i in 2..8 {
-            self.energy.arm_j += term(i);
-        }
+        self.add_terms(term);
     }
 }
 
