@@ -21,8 +21,8 @@ use crate::trajectory::{
     MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
     arm_move_duration_s, platform_move_duration_s, segment_energy,
 };
-use moka::sync::Cache;
 use nalgebra::{Vector3, Vector6};
+use quick_cache::sync::Cache;
 
 /// Variables per task: o1 (θ_m), o2 (radius), o3 (θ_mrp), then p5 of x, y, θ of the path
 /// leading to the stop (4.4), (4.7), (4.12).
@@ -36,7 +36,7 @@ const ESTIMATE_SAMPLES: usize = 41;
 const PATH_SWEEP_CAP_M: f64 = 0.3;
 
 /// Most (task, stop) outcomes kept by the arm-check cache of one stage-1 run.
-const ARM_CACHE_CAPACITY: u64 = 16_384;
+const ARM_CACHE_CAPACITY: usize = 16_384;
 
 /// A task index and the bit patterns of a stop `[x, y, θ]`.
 type StopKey = (usize, [u64; 3]);
@@ -46,7 +46,7 @@ type StopKey = (usize, [u64; 3]);
 type TaskKey = (usize, [u64; 9]);
 
 /// Most task scores kept per stage-1 problem.
-const TASK_CACHE_CAPACITY: u64 = 65_536;
+const TASK_CACHE_CAPACITY: usize = 65_536;
 
 /// The stage-1 problem for one job.
 pub struct Stage1<'a> {
@@ -66,7 +66,9 @@ pub struct Stage1<'a> {
     rest: RobotData,
     /// Per (task, stop): the arm-position penalty, or the estimated arm energy when feasible.
     /// It memoizes a pure function, so results do not depend on the thread schedule or on
-    /// what the bounded cache has evicted; lookups take no lock shared by the workers.
+    /// what the bounded cache has evicted. The cache is sharded: a lookup or an insert locks
+    /// one shard only, and an insert costs about as much as a hash-map insert (stage 1 stores
+    /// two or three task scores per evaluation).
     arm_cache: Cache<StopKey, Result<f64, (f64, Stage1Block)>>,
     /// Per task, previous stop, stop and path coefficients: the task's score. Children of a
     /// generation often keep some tasks of a parent unchanged; their scores are taken from
