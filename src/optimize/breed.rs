@@ -3,6 +3,7 @@
 //! generation, so children can be built and evaluated on any thread in any order; results
 //! land in slot `k`.
 
+use super::crew::Crew;
 use super::evaluation::Evaluation;
 use super::generation::Operator;
 use super::memo::EvaluationMemo;
@@ -14,7 +15,7 @@ use super::variables::{SearchBounds, fill_values};
 use super::variation::{VariationContext, vary};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use std::sync::{Mutex, TryLockError};
+use std::sync::{Mutex, PoisonError, TryLockError};
 
 /// One scratch per rayon worker, created on first need and reused across iterations.
 pub(crate) struct ScratchPool<S> {
@@ -70,11 +71,16 @@ pub(crate) struct BreedContext<'a, P: Problem> {
     pub memo: &'a EvaluationMemo,
 }
 
-/// Fill the first `ops.len()` slots of `cur` with the children of `ctx.prev`, evaluated.
-/// Elite copies, children identical to a parent and children evaluated in an earlier
-/// generation ([`EvaluationMemo`]) take that evaluation and are not evaluated again
+/// Fill the first `ops.len()` slots of `cur` with the children of `ctx.prev`, evaluated —
+/// by the run's [`Crew`] if it has one, else by rayon's work stealing. Elite copies, children
+/// identical to a parent and children evaluated in an earlier generation
+/// ([`EvaluationMemo`]) take that evaluation and are not evaluated again
 /// (`evaluated[k] == false`).
-pub(crate) fn breed_generation<P: Problem>(ctx: &BreedContext<'_, P>, cur: &mut Population) {
+pub(crate) fn breed_generation<P: Problem>(
+    ctx: &BreedContext<'_, P>,
+    cur: &mut Population,
+    crew: Option<&Crew>,
+) {
     let n = ctx.ops.len();
     let dim = cur.dim;
     cur.set_len(n);
@@ -85,42 +91,91 @@ pub(crate) fn breed_generation<P: Problem>(ctx: &BreedContext<'_, P>, cur: &mut 
         evaluated,
         ..
     } = cur;
-    indices[..n * dim]
-        .par_chunks_mut(dim)
-        .zip(x[..n * dim].par_chunks_mut(dim))
-        .zip(evals[..n].par_iter_mut())
-        .zip(evaluated[..n].par_iter_mut())
-        .enumerate()
-        .for_each(|(k, (((child, xs), eval), done))| {
-            *done = false;
-            if let Operator::Elite { rank } = ctx.ops[k] {
-                let parent = ctx.prev.parent(rank);
-                child.copy_from_slice(parent.indices);
-                xs.copy_from_slice(parent.x);
-                eval.clone_from(parent.eval);
-                return;
-            }
-            let mut rng = ctx.key.stream(ctx.iteration, k as u32);
-            make_child(ctx, k, &mut rng, child);
-            if let Some(p) = (0..ctx.prev.parent_count())
-                .map(|r| ctx.prev.parent(r))
-                .find(|p| p.indices == &*child)
-            {
-                xs.copy_from_slice(p.x);
-                eval.clone_from(p.eval);
-                return;
-            }
-            fill_values(ctx.problem.variables(), child, xs);
-            if let Some(seen) = ctx.memo.get(child) {
-                eval.clone_from(seen);
-                return;
-            }
-            *eval = ctx
-                .scratch
-                .with(ctx.problem, |s| ctx.problem.evaluate(xs, s))
-                .sanitized();
-            *done = true;
-        });
+    let (indices, x) = (&mut indices[..n * dim], &mut x[..n * dim]);
+    let (evals, evaluated) = (&mut evals[..n], &mut evaluated[..n]);
+    match crew {
+        Some(crew) => {
+            let slots: Vec<Mutex<ChildSlot<'_>>> = indices
+                .chunks_mut(dim)
+                .zip(x.chunks_mut(dim))
+                .zip(evals.iter_mut())
+                .zip(evaluated.iter_mut())
+                .map(|(((indices, x), eval), evaluated)| {
+                    Mutex::new(ChildSlot {
+                        indices,
+                        x,
+                        eval,
+                        evaluated,
+                    })
+                })
+                .collect();
+            crew.for_each(n, &|k| {
+                let mut slot = slots[k].lock().unwrap_or_else(PoisonError::into_inner);
+                breed_child(ctx, k, &mut slot);
+            });
+        }
+        None => indices
+            .par_chunks_mut(dim)
+            .zip(x.par_chunks_mut(dim))
+            .zip(evals.par_iter_mut())
+            .zip(evaluated.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, (((indices, x), eval), evaluated))| {
+                let mut slot = ChildSlot {
+                    indices,
+                    x,
+                    eval,
+                    evaluated,
+                };
+                breed_child(ctx, k, &mut slot);
+            }),
+    }
+}
+
+/// Slot `k` of the generation being bred.
+struct ChildSlot<'a> {
+    indices: &'a mut [u32],
+    x: &'a mut [f64],
+    eval: &'a mut Evaluation,
+    evaluated: &'a mut bool,
+}
+
+/// Make child `k` and evaluate it, unless its evaluation is known.
+fn breed_child<P: Problem>(ctx: &BreedContext<'_, P>, k: usize, slot: &mut ChildSlot<'_>) {
+    let ChildSlot {
+        indices: child,
+        x: xs,
+        eval,
+        evaluated: done,
+    } = slot;
+    **done = false;
+    if let Operator::Elite { rank } = ctx.ops[k] {
+        let parent = ctx.prev.parent(rank);
+        child.copy_from_slice(parent.indices);
+        xs.copy_from_slice(parent.x);
+        eval.clone_from(parent.eval);
+        return;
+    }
+    let mut rng = ctx.key.stream(ctx.iteration, k as u32);
+    make_child(ctx, k, &mut rng, child);
+    if let Some(p) = (0..ctx.prev.parent_count())
+        .map(|r| ctx.prev.parent(r))
+        .find(|p| p.indices == &**child)
+    {
+        xs.copy_from_slice(p.x);
+        eval.clone_from(p.eval);
+        return;
+    }
+    fill_values(ctx.problem.variables(), child, xs);
+    if let Some(seen) = ctx.memo.get(child) {
+        eval.clone_from(seen);
+        return;
+    }
+    **eval = ctx
+        .scratch
+        .with(ctx.problem, |s| ctx.problem.evaluate(xs, s))
+        .sanitized();
+    **done = true;
 }
 
 /// Evaluate one candidate on the calling thread (the initial solution).

@@ -9,6 +9,7 @@
 
 use super::cancel::CancelToken;
 use super::config::InitialSolution;
+use super::crew::Crew;
 use super::error::OptimizeError;
 use super::evaluation::Evaluation;
 use super::observer::{HistoryEntry, HistoryRecorder, Observer};
@@ -54,6 +55,7 @@ pub struct Executor<'a, P: Problem> {
     deadline: Option<Instant>,
     cancel: Option<CancelToken>,
     observers: Vec<Box<dyn Observer + 'a>>,
+    crew: bool,
 }
 
 impl<'a, P: Problem> Executor<'a, P> {
@@ -67,6 +69,7 @@ impl<'a, P: Problem> Executor<'a, P> {
             deadline: None,
             cancel: None,
             observers: Vec::new(),
+            crew: false,
         }
     }
 
@@ -103,9 +106,27 @@ impl<'a, P: Problem> Executor<'a, P> {
         self
     }
 
+    /// Evaluate the generations with a [`Crew`] of the pool's workers that stays with the
+    /// run instead of handing each generation to rayon afresh: for a run of short
+    /// generations at the top of the pool (stage 1). A run nested in a parallel loop (a
+    /// stage-2 segment) keeps rayon's work stealing, which shares the workers among the
+    /// loop's runs. The result is the same either way, bit for bit.
+    pub fn crew(mut self, crew: bool) -> Self {
+        self.crew = crew;
+        self
+    }
+
     /// Run to termination. Errors only for invalid input (variables, plan, configuration,
     /// initial solution); every field error is reported.
-    pub fn run(mut self) -> Result<OptimizationResult, OptimizeError> {
+    pub fn run(self) -> Result<OptimizationResult, OptimizeError> {
+        if self.crew {
+            Crew::with(|crew| self.run_on(Some(crew)))
+        } else {
+            self.run_on(None)
+        }
+    }
+
+    fn run_on(mut self, crew: Option<&Crew>) -> Result<OptimizationResult, OptimizeError> {
         let start = Instant::now();
         let budget_end = self.config.time_budget.and_then(|b| start.checked_add(b));
         let deadline = match (self.deadline, budget_end) {
@@ -133,7 +154,7 @@ impl<'a, P: Problem> Executor<'a, P> {
             if self.cancel.as_ref().is_some_and(CancelToken::is_cancelled) {
                 break TerminationReason::Cancelled;
             }
-            let report = self.solver.next_iter(self.problem)?;
+            let report = self.solver.next_iter_on(self.problem, crew)?;
             self.publish(&report, start, &mut history);
             let feasible = report.best_penalty == 0.0;
             if feasible && report.unchanged_iterations >= n_stop {

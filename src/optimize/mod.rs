@@ -10,10 +10,12 @@
 //! * A generation is data ([`GenerationPlan`], presets [`GenerationPlan::stage1`] and
 //!   [`GenerationPlan::stage2`]); problem-specific children come from a
 //!   [`SegmentCombiner`].
-//! * Each generation is built and evaluated in parallel with rayon; child `k` of iteration
-//!   `n` draws from [`seed_stream`]`(seed, stage, segment, n, k)` and results are ranked with
-//!   ties broken by `k`, so the same problem and seed give a bit-identical result on any
-//!   number of threads.
+//! * Each generation is built and evaluated in parallel, by rayon's work stealing or, for a
+//!   run of short generations ([`Executor::crew`]), by a crew of the pool's workers that
+//!   stays with the run; child `k` of iteration `n` draws from
+//!   [`seed_stream`]`(seed, stage, segment, n, k)` and results are ranked with ties broken
+//!   by `k`, so the same problem and seed give a bit-identical result on any number of
+//!   threads.
 //!
 //! # Example
 //!
@@ -41,6 +43,7 @@
 mod breed;
 mod cancel;
 mod config;
+mod crew;
 mod error;
 mod evaluation;
 mod executor;

@@ -5,6 +5,7 @@
 
 use super::breed::{BreedContext, ScratchPool, breed_generation, evaluate_one};
 use super::config::{InitialSolution, SolverConfig};
+use super::crew::Crew;
 use super::error::OptimizeError;
 use super::evaluation::Evaluation;
 use super::generation::Operator;
@@ -119,6 +120,15 @@ impl<P: Problem> GeneticSolver<P> {
 
     /// Breed, evaluate and rank one generation.
     pub fn next_iter(&mut self, problem: &P) -> Result<IterationReport, OptimizeError> {
+        self.next_iter_on(problem, None)
+    }
+
+    /// [`Self::next_iter`], the children evaluated by `crew` if given.
+    pub(crate) fn next_iter_on(
+        &mut self,
+        problem: &P,
+        crew: Option<&Crew>,
+    ) -> Result<IterationReport, OptimizeError> {
         let state = self.state.as_mut().ok_or(OptimizeError::NotInitialized)?;
         let found = problem.variables().len();
         if found != state.dim {
@@ -148,7 +158,7 @@ impl<P: Problem> GeneticSolver<P> {
             scratch: &self.scratch,
             memo: &state.memo,
         };
-        breed_generation(&ctx, &mut state.cur);
+        breed_generation(&ctx, &mut state.cur, crew);
         std::mem::swap(&mut state.prev, &mut state.cur);
         state.memo.record(&state.prev);
         let evaluations = state.prev.evaluated[..state.prev.len]

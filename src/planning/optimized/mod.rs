@@ -115,20 +115,13 @@ fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
 /// optimized, not the search for one, which the time budget still bounds.
 pub const FEASIBILITY_ITERATIONS: u64 = 400;
 
-fn run_executor<P: crate::optimize::Problem>(
-    problem: &P,
-    solver: SolverConfig,
-    key: StreamKey,
-    initial: InitialSolution,
-    config: ExecutorConfig,
+/// Run `exec` with `control`'s cancellation token, reporting every iteration.
+fn run_executor<'a, P: crate::optimize::Problem>(
+    exec: Executor<'a, P>,
     control: PlanControl<'_>,
-    report: impl Fn(&HistoryEntry) + Sync,
+    report: impl Fn(&HistoryEntry) + Sync + 'a,
 ) -> Result<OptimizationResult, PlanError> {
-    let mut exec = Executor::new(problem, GeneticSolver::new(solver))
-        .config(config)
-        .initial(initial)
-        .stream(key)
-        .observer(move |e: &HistoryEntry| report(e));
+    let mut exec = exec.observer(move |e: &HistoryEntry| report(e));
     if let Some(c) = control.cancel {
         exec = exec.cancel_token(c.clone());
     }
@@ -155,15 +148,15 @@ fn run_stage1(
     let seed = seed::stage1_seed(job, world, &mut problem);
     let initial = seed.initial;
     let key = StreamKey::new(job.planner().seed(), 1, 0);
-    let result = run_executor(
-        &problem,
-        SolverConfig::stage1(),
-        key,
-        initial,
-        executor_config(job, budget),
-        control,
-        |e| control.report(&Progress::stop_optimization(e)),
-    )?;
+    // A stage-1 generation is a dozen short evaluations: a crew evaluates them.
+    let exec = Executor::new(&problem, GeneticSolver::new(SolverConfig::stage1()))
+        .config(executor_config(job, budget))
+        .initial(initial)
+        .stream(key)
+        .crew(true);
+    let result = run_executor(exec, control, |e| {
+        control.report(&Progress::stop_optimization(e))
+    })?;
     let routed = require_feasible_stage1(&problem, &result, &seed.no_stop)?;
     Ok((problem.decode(&result.best_x), result, routed))
 }
@@ -405,18 +398,16 @@ fn optimize_segment(
     let started = Instant::now();
     // The refining search gets what the first one left of the budget.
     let search = |problem: &SegmentProblem<'_>, initial: InitialSolution, key: StreamKey| {
-        run_executor(
-            problem,
-            SolverConfig::stage2(),
-            key,
-            initial,
-            ExecutorConfig {
+        let exec = Executor::new(problem, GeneticSolver::new(SolverConfig::stage2()))
+            .config(ExecutorConfig {
                 stall: Some(STAGE2_STALL),
                 ..executor_config(job, input.budget.saturating_sub(started.elapsed()))
-            },
-            control,
-            |e| control.report(&Progress::segment_optimization(e, k, n)),
-        )
+            })
+            .initial(initial)
+            .stream(key);
+        run_executor(exec, control, |e| {
+            control.report(&Progress::segment_optimization(e, k, n))
+        })
     };
     let coarse = SegmentProblem::new(job, input.world, *template, input.hints[k])
         .with_samples(search_samples(template.kind, problem.samples()));

@@ -1,0 +1,290 @@
+//! A crew of rayon workers that stays with one optimization run and evaluates its
+//! generations, for runs whose generations are short (stage 1: a dozen children of about
+//! 60 µs each). Rayon hands every generation out afresh: a worker that found nothing to do
+//! for a few dozen µs parks, and waking it and the waiting caller costs about as much as a
+//! child. Crew members instead wait for the next generation spinning, for at most
+//! [`SPIN_LIMIT`], and park only after that.
+//!
+//! [`Crew::with`] spawns one member per other worker of the current pool into a rayon scope;
+//! a worker that is busy elsewhere joins when it is free, and the caller evaluates whatever
+//! the members have not claimed, so a generation never waits for a member to arrive. Each
+//! [`Crew::for_each`] hands out its indices one at a time and returns when every index has
+//! been processed; which thread processes which index is left to the schedule, so the work
+//! must write its results by index (as the engine's children do).
+
+use std::any::Any;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use std::time::{Duration, Instant};
+
+/// How long a member waits for the next generation spinning before it parks.
+pub(crate) const SPIN_LIMIT: Duration = Duration::from_millis(1);
+
+/// The work of one [`Crew::for_each`], borrowed for the duration of that call.
+type Work = &'static (dyn Fn(usize) + Sync);
+
+/// What the members read under the lock.
+struct Shift {
+    /// Incremented for every `for_each` and for the dismissal.
+    epoch: u64,
+    work: Option<Work>,
+    next: usize,
+    len: usize,
+    dismissed: bool,
+    sleepers: usize,
+    panic: Option<Box<dyn Any + Send>>,
+}
+
+/// See the module documentation.
+pub(crate) struct Crew {
+    shift: Mutex<Shift>,
+    wake: Condvar,
+    /// `Shift::epoch`, readable without the lock while spinning.
+    epoch: AtomicU64,
+    /// Indices of the current `for_each` not yet processed.
+    pending: AtomicUsize,
+    members: usize,
+}
+
+impl Crew {
+    fn new(members: usize) -> Self {
+        Self {
+            shift: Mutex::new(Shift {
+                epoch: 0,
+                work: None,
+                next: 0,
+                len: 0,
+                dismissed: false,
+                sleepers: 0,
+                panic: None,
+            }),
+            wake: Condvar::new(),
+            epoch: AtomicU64::new(0),
+            pending: AtomicUsize::new(0),
+            members,
+        }
+    }
+
+    /// Run `body` with a crew of the current pool's other workers. With one thread the crew
+    /// has no members and [`Crew::for_each`] runs on the caller.
+    pub fn with<R>(body: impl FnOnce(&Crew) -> R) -> R {
+        let members = rayon::current_num_threads().saturating_sub(1);
+        let crew = Crew::new(members);
+        if members == 0 {
+            return body(&crew);
+        }
+        rayon::in_place_scope(|scope| {
+            for _ in 0..members {
+                scope.spawn(|_| crew.serve());
+            }
+            // The members leave when the body returns or unwinds, so the scope can end.
+            let _dismiss = Dismiss(&crew);
+            body(&crew)
+        })
+    }
+
+    /// Call `work(k)` for every `k` in `0..len`, each exactly once, on the caller and the
+    /// members; returns when all calls have returned. A panic in any call is resumed here
+    /// after all calls have finished.
+    pub fn for_each(&self, len: usize, work: &(dyn Fn(usize) + Sync)) {
+        if self.members == 0 || len <= 1 {
+            (0..len).for_each(work);
+            return;
+        }
+        // SAFETY: only the lifetime is extended. The reference is stored in `Shift::work`,
+        // where members read it under the lock together with a claimed index, and each call
+        // they make through it is counted in `pending` until it has returned. This function
+        // clears `Shift::work` and returns only after `pending` has reached 0, i.e. after
+        // every call through the reference has returned and no further one can be claimed,
+        // so the reference is never used after the borrow ends — also when a call panics,
+        // since every call runs under `catch_unwind`.
+        let work: Work = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Work>(work) };
+        self.pending.store(len, Ordering::SeqCst);
+        {
+            let mut shift = self.lock();
+            shift.work = Some(work);
+            shift.next = 0;
+            shift.len = len;
+            shift.epoch += 1;
+            self.epoch.store(shift.epoch, Ordering::SeqCst);
+            if shift.sleepers > 0 {
+                self.wake.notify_all();
+            }
+        }
+        self.work_off();
+        let mut spins = 0u32;
+        while self.pending.load(Ordering::Acquire) > 0 {
+            spins = spins.saturating_add(1);
+            if spins < 1 << 12 {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        let panic = {
+            let mut shift = self.lock();
+            shift.work = None;
+            shift.panic.take()
+        };
+        if let Some(payload) = panic {
+            resume_unwind(payload);
+        }
+    }
+
+    /// Claim and process indices of the current `for_each` until none is left.
+    fn work_off(&self) {
+        loop {
+            let (k, work) = {
+                let mut shift = self.lock();
+                match shift.work {
+                    Some(work) if shift.next < shift.len => {
+                        shift.next += 1;
+                        (shift.next - 1, work)
+                    }
+                    _ => return,
+                }
+            };
+            if let Err(payload) = catch_unwind(AssertUnwindSafe(|| work(k))) {
+                self.lock().panic.get_or_insert(payload);
+            }
+            self.pending.fetch_sub(1, Ordering::Release);
+        }
+    }
+
+    /// A member's loop: process each `for_each`, wait for the next, leave when dismissed.
+    fn serve(&self) {
+        let mut seen = 0;
+        loop {
+            self.work_off();
+            let started = Instant::now();
+            let mut spins = 0u32;
+            while self.epoch.load(Ordering::Acquire) == seen {
+                std::hint::spin_loop();
+                spins = spins.wrapping_add(1);
+                if spins.is_multiple_of(64) && started.elapsed() >= SPIN_LIMIT {
+                    break;
+                }
+            }
+            let mut shift = self.lock();
+            if shift.epoch == seen {
+                shift.sleepers += 1;
+                shift = self
+                    .wake
+                    .wait_while(shift, |s| s.epoch == seen)
+                    .unwrap_or_else(PoisonError::into_inner);
+                shift.sleepers -= 1;
+            }
+            if shift.dismissed {
+                return;
+            }
+            seen = shift.epoch;
+        }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, Shift> {
+        self.shift.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+/// Dismisses the crew's members when dropped.
+struct Dismiss<'a>(&'a Crew);
+
+impl Drop for Dismiss<'_> {
+    fn drop(&mut self) {
+        let mut shift = self.0.lock();
+        shift.dismissed = true;
+        shift.epoch += 1;
+        self.0.epoch.store(shift.epoch, Ordering::SeqCst);
+        self.0.wake.notify_all();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU32;
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    }
+
+    #[test]
+    fn every_index_is_processed_exactly_once_in_every_round() {
+        for threads in [1, 2, 3] {
+            pool(threads).install(|| {
+                let counts: Vec<AtomicU32> = (0..37).map(|_| AtomicU32::new(0)).collect();
+                Crew::with(|crew| {
+                    for round in 0..200 {
+                        let len = round % 37 + 1;
+                        crew.for_each(len, &|k| {
+                            counts[k].fetch_add(1, Ordering::Relaxed);
+                        });
+                    }
+                });
+                let mut expected = [0u32; 37];
+                for round in 0..200 {
+                    expected[..round % 37 + 1].iter_mut().for_each(|e| *e += 1);
+                }
+                let got: Vec<u32> = counts.iter().map(|c| c.load(Ordering::Relaxed)).collect();
+                assert_eq!(got, expected, "{threads} threads");
+            });
+        }
+    }
+
+    #[test]
+    fn the_members_take_part_when_the_pool_has_free_workers() {
+        pool(2).install(|| {
+            let threads = Mutex::new(std::collections::BTreeSet::new());
+            Crew::with(|crew| {
+                for _ in 0..200 {
+                    crew.for_each(8, &|_| {
+                        threads
+                            .lock()
+                            .unwrap()
+                            .insert(rayon::current_thread_index());
+                        std::thread::sleep(Duration::from_micros(50));
+                    });
+                }
+            });
+            assert_eq!(threads.into_inner().unwrap().len(), 2);
+        });
+    }
+
+    #[test]
+    fn a_panic_in_the_work_reaches_the_caller_after_every_call_returned() {
+        pool(2).install(|| {
+            let finished = AtomicU32::new(0);
+            let result = catch_unwind(AssertUnwindSafe(|| {
+                Crew::with(|crew| {
+                    crew.for_each(16, &|k| {
+                        std::thread::sleep(Duration::from_micros(200));
+                        assert_ne!(k, 3, "child 3 fails");
+                        finished.fetch_add(1, Ordering::SeqCst);
+                    });
+                })
+            }));
+            assert!(result.is_err());
+            assert_eq!(finished.load(Ordering::SeqCst), 15);
+        });
+    }
+
+    #[test]
+    fn members_that_parked_between_rounds_wake_for_the_next() {
+        pool(2).install(|| {
+            let sum = AtomicU32::new(0);
+            Crew::with(|crew| {
+                for _ in 0..3 {
+                    crew.for_each(4, &|k| {
+                        sum.fetch_add(k as u32, Ordering::SeqCst);
+                    });
+                    std::thread::sleep(SPIN_LIMIT * 3);
+                }
+            });
+            assert_eq!(sum.load(Ordering::SeqCst), 18);
+        });
+    }
+}
