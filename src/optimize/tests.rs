@@ -452,3 +452,40 @@ fn a_run_that_never_finds_a_feasible_candidate_stops_at_the_higher_cap() {
     assert!(feasible.is_feasible());
     assert_eq!(feasible.iterations, 3);
 }
+
+#[test]
+fn a_run_with_a_crew_is_bit_identical_to_one_without_on_any_number_of_threads() {
+    let run = |threads: usize, crew: bool| {
+        let p = Segmented::new(true);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let result = pool.install(|| {
+            Executor::new(&p, GeneticSolver::new(SolverConfig::stage1()))
+                .initial(InitialSolution::Random)
+                .stream(StreamKey::new(5, 1, 0))
+                .crew(crew)
+                .run()
+                .unwrap()
+        });
+        let mut result = result;
+        // Wall-clock times are the only part that may differ.
+        result.history.iter_mut().for_each(|e| e.elapsed_s = 0.0);
+        (result, p.evaluations.load(Ordering::Relaxed))
+    };
+    let (reference, evaluations) = run(1, false);
+    assert!(reference.iterations > 10);
+    for (threads, crew) in [(1, true), (2, true), (3, true), (2, false)] {
+        let (result, n) = run(threads, crew);
+        assert_eq!(result, reference, "{threads} threads, crew {crew}");
+        assert_eq!(n, evaluations, "{threads} threads, crew {crew}");
+        let bits = |r: &OptimizationResult| {
+            r.history
+                .iter()
+                .map(|e| e.best_cost.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&result), bits(&reference));
+    }
+}
