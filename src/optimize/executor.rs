@@ -110,7 +110,9 @@ impl<'a, P: Problem> Executor<'a, P> {
     /// run instead of handing each generation to rayon afresh: for a run of short
     /// generations at the top of the pool (stage 1). A run nested in a parallel loop (a
     /// stage-2 segment) keeps rayon's work stealing, which shares the workers among the
-    /// loop's runs. The result is the same either way, bit for bit.
+    /// loop's runs. The result is the same either way, bit for bit. A run started outside a
+    /// rayon pool uses work stealing too (a crew's caller evaluates children itself, and
+    /// only pool workers own a scratch).
     pub fn crew(mut self, crew: bool) -> Self {
         self.crew = crew;
         self
@@ -119,7 +121,7 @@ impl<'a, P: Problem> Executor<'a, P> {
     /// Run to termination. Errors only for invalid input (variables, plan, configuration,
     /// initial solution); every field error is reported.
     pub fn run(self) -> Result<OptimizationResult, OptimizeError> {
-        if self.crew {
+        if self.crew && rayon::current_thread_index().is_some() {
             Crew::with(|crew| self.run_on(Some(crew)))
         } else {
             self.run_on(None)
