@@ -13,6 +13,7 @@
 //! must write its results by index (as the engine's children do).
 
 use std::any::Any;
+use std::cell::Cell;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
@@ -20,6 +21,28 @@ use std::time::{Duration, Instant};
 
 /// How long a member waits for the next generation spinning before it parks.
 pub(crate) const SPIN_LIMIT: Duration = Duration::from_millis(1);
+
+thread_local! {
+    /// Whether this thread leads or serves a crew. Such a thread waiting inside rayon may run
+    /// a member job of a crew (its own, not yet started, or another); joining it there would
+    /// block the round or the body it is called from, so it declines.
+    static ON_DUTY: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Sets [`ON_DUTY`] for the current thread while alive and restores it afterwards.
+struct Duty(bool);
+
+impl Duty {
+    fn take() -> Self {
+        Duty(ON_DUTY.with(|d| d.replace(true)))
+    }
+}
+
+impl Drop for Duty {
+    fn drop(&mut self) {
+        ON_DUTY.with(|d| d.set(self.0));
+    }
+}
 
 /// The work of one [`Crew::for_each`], borrowed for the duration of that call.
 type Work = &'static (dyn Fn(usize) + Sync);
@@ -31,6 +54,8 @@ struct Shift {
     work: Option<Work>,
     next: usize,
     len: usize,
+    /// A `for_each` is running (a second one at the same time is refused).
+    busy: bool,
     dismissed: bool,
     sleepers: usize,
     panic: Option<Box<dyn Any + Send>>,
@@ -55,6 +80,7 @@ impl Crew {
                 work: None,
                 next: 0,
                 len: 0,
+                busy: false,
                 dismissed: false,
                 sleepers: 0,
                 panic: None,
@@ -67,10 +93,12 @@ impl Crew {
     }
 
     /// Run `body` with a crew of the current pool's other workers. With one thread the crew
-    /// has no members and [`Crew::for_each`] runs on the caller.
+    /// has no members and [`Crew::for_each`] runs on the caller. A worker that leads or
+    /// serves a crew already does not join (see [`ON_DUTY`]); the caller then does more.
     pub fn with<R>(body: impl FnOnce(&Crew) -> R) -> R {
         let members = rayon::current_num_threads().saturating_sub(1);
         let crew = Crew::new(members);
+        let _duty = Duty::take();
         if members == 0 {
             return body(&crew);
         }
@@ -86,11 +114,18 @@ impl Crew {
 
     /// Call `work(k)` for every `k` in `0..len`, each exactly once, on the caller and the
     /// members; returns when all calls have returned. A panic in any call is resumed here
-    /// after all calls have finished.
+    /// after all calls have finished (without members: at once). One `for_each` at a time:
+    /// a second call while one runs (from `work`, or from another thread) panics.
     pub fn for_each(&self, len: usize, work: &(dyn Fn(usize) + Sync)) {
         if self.members == 0 || len <= 1 {
             (0..len).for_each(work);
             return;
+        }
+        {
+            let mut shift = self.lock();
+            let busy = std::mem::replace(&mut shift.busy, true);
+            drop(shift);
+            assert!(!busy, "Crew::for_each called while another for_each runs");
         }
         // SAFETY: only the lifetime is extended. The reference is stored in `Shift::work`,
         // where members read it under the lock together with a claimed index, and each call
@@ -100,9 +135,9 @@ impl Crew {
         // so the reference is never used after the borrow ends — also when a call panics,
         // since every call runs under `catch_unwind`.
         let work: Work = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Work>(work) };
-        self.pending.store(len, Ordering::SeqCst);
         {
             let mut shift = self.lock();
+            self.pending.store(len, Ordering::SeqCst);
             shift.work = Some(work);
             shift.next = 0;
             shift.len = len;
@@ -125,6 +160,7 @@ impl Crew {
         let panic = {
             let mut shift = self.lock();
             shift.work = None;
+            shift.busy = false;
             shift.panic.take()
         };
         if let Some(payload) = panic {
@@ -146,7 +182,15 @@ impl Crew {
                 }
             };
             if let Err(payload) = catch_unwind(AssertUnwindSafe(|| work(k))) {
-                self.lock().panic.get_or_insert(payload);
+                let mut shift = self.lock();
+                if shift.panic.is_none() {
+                    shift.panic = Some(payload);
+                } else {
+                    // Only the first payload is resumed; dropping a later one could panic
+                    // again, outside any `catch_unwind`.
+                    drop(shift);
+                    std::mem::forget(payload);
+                }
             }
             self.pending.fetch_sub(1, Ordering::Release);
         }
@@ -154,6 +198,10 @@ impl Crew {
 
     /// A member's loop: process each `for_each`, wait for the next, leave when dismissed.
     fn serve(&self) {
+        if ON_DUTY.with(Cell::get) {
+            return;
+        }
+        let _duty = Duty::take();
         let mut seen = 0;
         loop {
             self.work_off();
@@ -239,8 +287,10 @@ mod tests {
     fn the_members_take_part_when_the_pool_has_free_workers() {
         pool(2).install(|| {
             let threads = Mutex::new(std::collections::BTreeSet::new());
+            let started = Instant::now();
             Crew::with(|crew| {
-                for _ in 0..200 {
+                // Until the member has taken part (it joins once its worker runs), or 10 s.
+                while threads.lock().unwrap().len() < 2 && started.elapsed().as_secs() < 10 {
                     crew.for_each(8, &|_| {
                         threads
                             .lock()
@@ -251,6 +301,44 @@ mod tests {
                 }
             });
             assert_eq!(threads.into_inner().unwrap().len(), 2);
+        });
+    }
+
+    #[test]
+    fn a_for_each_from_inside_the_work_is_refused_and_the_round_still_completes() {
+        pool(2).install(|| {
+            let finished = AtomicU32::new(0);
+            let result = catch_unwind(AssertUnwindSafe(|| {
+                Crew::with(|crew| {
+                    crew.for_each(6, &|k| {
+                        if k == 2 {
+                            crew.for_each(3, &|_| {});
+                        }
+                        finished.fetch_add(1, Ordering::SeqCst);
+                    });
+                })
+            }));
+            let message = result.unwrap_err();
+            let text = message.downcast_ref::<&str>().copied().unwrap_or_default();
+            assert!(text.contains("another for_each runs"), "{text}");
+            assert_eq!(finished.load(Ordering::SeqCst), 5);
+        });
+    }
+
+    #[test]
+    fn a_crew_inside_a_crew_runs_its_rounds_without_waiting_for_busy_members() {
+        pool(3).install(|| {
+            let sum = AtomicU32::new(0);
+            Crew::with(|outer| {
+                outer.for_each(4, &|_| {
+                    Crew::with(|inner| {
+                        inner.for_each(5, &|k| {
+                            sum.fetch_add(k as u32, Ordering::SeqCst);
+                        });
+                    });
+                });
+            });
+            assert_eq!(sum.load(Ordering::SeqCst), 4 * 10);
         });
     }
 
