@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Compare mmplan binaries on one job in alternating runs with 1 and 2 threads (the host's speed
+# Compare mmplan binaries on one job (optimized planner) in alternating runs with 1 and 2 threads (the host's speed
 # drifts; alternating and taking the fastest of N cancels most of it).
 # Usage: benches/ab-plan.sh JOB N BINARY...   e.g. benches/ab-plan.sh examples/thesis-case6.json 5 /tmp/a /tmp/b
 # Prints per binary: the plan's optimization.wall_time_s and stage1_wall_time_s (fastest of N)
@@ -12,7 +12,7 @@ trap 'rm -rf "$out"' EXIT
 for _ in $(seq "$n"); do
   for bin in "$@"; do
     for t in 1 2; do
-      RAYON_NUM_THREADS=$t "$bin" plan "$job" -o "$out/plan.json" >/dev/null 2>&1 || true
+      RAYON_NUM_THREADS=$t "$bin" plan "$job" --planner optimized -o "$out/plan.json" >/dev/null 2>&1 || true
       python3 - "$out/plan.json" "$bin" "$t" >>"$out/runs.txt" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1])); o = d["optimization"]; e = d["energy"]
