@@ -304,25 +304,38 @@ mod tests {
         });
     }
 
-    #[test]
-    fn a_for_each_from_inside_the_work_is_refused_and_the_round_still_completes() {
+    /// One round of `len` calls of `work` on a two-thread crew that is expected to panic:
+    /// the panic's message and how many calls returned.
+    fn failing_round(len: usize, work: impl Fn(&Crew, usize) + Sync) -> (String, u32) {
         pool(2).install(|| {
             let finished = AtomicU32::new(0);
             let result = catch_unwind(AssertUnwindSafe(|| {
                 Crew::with(|crew| {
-                    crew.for_each(6, &|k| {
-                        if k == 2 {
-                            crew.for_each(3, &|_| {});
-                        }
+                    crew.for_each(len, &|k| {
+                        work(crew, k);
                         finished.fetch_add(1, Ordering::SeqCst);
                     });
                 })
             }));
-            let message = result.unwrap_err();
-            let text = message.downcast_ref::<&str>().copied().unwrap_or_default();
-            assert!(text.contains("another for_each runs"), "{text}");
-            assert_eq!(finished.load(Ordering::SeqCst), 5);
+            let payload = result.expect_err("the round panics");
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            (message, finished.load(Ordering::SeqCst))
+        })
+    }
+
+    #[test]
+    fn a_for_each_from_inside_the_work_is_refused_and_the_round_still_completes() {
+        let (message, finished) = failing_round(6, |crew, k| {
+            if k == 2 {
+                crew.for_each(3, &|_| {});
+            }
         });
+        assert!(message.contains("another for_each runs"), "{message}");
+        assert_eq!(finished, 5);
     }
 
     #[test]
@@ -344,20 +357,12 @@ mod tests {
 
     #[test]
     fn a_panic_in_the_work_reaches_the_caller_after_every_call_returned() {
-        pool(2).install(|| {
-            let finished = AtomicU32::new(0);
-            let result = catch_unwind(AssertUnwindSafe(|| {
-                Crew::with(|crew| {
-                    crew.for_each(16, &|k| {
-                        std::thread::sleep(Duration::from_micros(200));
-                        assert_ne!(k, 3, "child 3 fails");
-                        finished.fetch_add(1, Ordering::SeqCst);
-                    });
-                })
-            }));
-            assert!(result.is_err());
-            assert_eq!(finished.load(Ordering::SeqCst), 15);
+        let (message, finished) = failing_round(16, |_, k| {
+            std::thread::sleep(Duration::from_micros(200));
+            assert_ne!(k, 3, "child 3 fails");
         });
+        assert!(message.contains("child 3 fails"), "{message}");
+        assert_eq!(finished, 15);
     }
 
     #[test]
