@@ -2,8 +2,9 @@
 //! the task lines, tipping, collisions of the platform and the arm, and straightness of the
 //! task lines. Each check reports how far it is violated (thesis 6.2), not only a flag.
 
-use super::continuous::{CLEARANCE_REPORT_CAP_M, SegmentSweep, SweepBounds};
+use super::continuous::{SegmentCertificate, SegmentSweep, SweepBounds};
 use super::motion_limits::{certify_rates, state_excess};
+use super::tally::Tally;
 use crate::collision::CollisionWorld;
 use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
 use crate::job::{Job, PlannerOptions};
@@ -13,6 +14,7 @@ use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{
     Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine, segment_state,
 };
+use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -179,6 +181,9 @@ pub struct BoundaryStart {
 /// boundary are checked. A violation on the starting side names the starting segment.
 /// Then certify every segment's clearance and joint limits between its samples
 /// ([`SegmentSweep`]); the per-segment certified clearances are returned beside the report.
+///
+/// Stretches of samples and the segments' certificates are checked in parallel; their
+/// [`Tally`]s are merged in plan order, so the report is that of one pass in plan order.
 pub fn check_samples(
     job: &Job,
     samples: &[Sample],
@@ -187,99 +192,103 @@ pub fn check_samples(
     summaries: &[SegmentSummary],
     world: &CollisionWorld,
 ) -> (FeasibilityReport, Vec<Option<f64>>) {
-    let mut pass = FeasibilityPass::new(job, summaries, world);
-    let mut starts = boundary_starts.iter().peekable();
-    for (k, s) in samples.iter().enumerate() {
-        pass.check_joint_limits(k, s);
-        pass.check_dynamics(k, s);
-        pass.check_collisions(k, s);
-        if let SegmentMotion::Line { line, .. } = &segments[s.segment].motion {
-            pass.check_task_line(k, s, line);
-        }
-        while let Some(b) = starts.next_if(|b| b.sample == k) {
-            pass.check_joint_limits(k, &b.state);
-            pass.check_dynamics(k, &b.state);
-            pass.check_collisions(k, &b.state);
-        }
-    }
-    let clearances = pass.certify_segments(samples, segments);
+    let checks = Checks {
+        model: job.robot().as_ref(),
+        segments,
+        options: job.planner(),
+        summaries,
+        world,
+    };
+    let mut tally = checks.check_states(samples, boundary_starts);
+    let (certified, clearances) = checks.certify_segments(samples, job.required_clearance_m());
+    tally.merge(certified);
     (
-        pass.finish(samples.len() + boundary_starts.len()),
+        tally.into_report(
+            samples.len() + boundary_starts.len(),
+            job.required_clearance_m(),
+        ),
         clearances,
     )
 }
 
-/// The state of the feasibility pass: the worst violation per check and the margins so far.
-struct FeasibilityPass<'a> {
+/// Samples checked together by one worker: a few hundred µs of work.
+const SAMPLES_PER_STRETCH: usize = 32;
+
+/// What the checks read: the robot, the planner's margins, the plan's segments and the world.
+#[derive(Clone, Copy)]
+struct Checks<'a> {
     model: &'a RobotModel,
+    segments: &'a [Segment],
     options: &'a PlannerOptions,
     summaries: &'a [SegmentSummary],
     world: &'a CollisionWorld,
-    data: RobotData,
-    worst: Vec<Violation>,
-    min_sigma: f64,
-    min_edge: f64,
-    max_dev: f64,
-    min_clearance: f64,
-    required_clearance_m: f64,
 }
 
-impl<'a> FeasibilityPass<'a> {
-    fn new(job: &'a Job, summaries: &'a [SegmentSummary], world: &'a CollisionWorld) -> Self {
-        let model = job.robot().as_ref();
-        FeasibilityPass {
-            model,
-            options: job.planner(),
-            summaries,
-            world,
-            data: model.create_data(),
-            worst: Vec::new(),
-            min_sigma: f64::INFINITY,
-            min_edge: f64::INFINITY,
-            max_dev: 0.0,
-            min_clearance: CLEARANCE_REPORT_CAP_M,
-            required_clearance_m: job.required_clearance_m(),
+impl Checks<'_> {
+    /// The checks at the stored `samples` and the `boundary_starts` (sorted by sample), in
+    /// stretches of [`SAMPLES_PER_STRETCH`] in parallel, merged in sample order.
+    fn check_states(&self, samples: &[Sample], boundary_starts: &[BoundaryStart]) -> Tally {
+        let stretches: Vec<Tally> = samples
+            .par_chunks(SAMPLES_PER_STRETCH)
+            .enumerate()
+            .map_init(
+                || self.model.create_data(),
+                |data, (c, stretch)| {
+                    let first = c * SAMPLES_PER_STRETCH;
+                    let from = boundary_starts.partition_point(|b| b.sample < first);
+                    self.check_stretch(data, first, stretch, &boundary_starts[from..])
+                },
+            )
+            .collect();
+        let mut tally = Tally::default();
+        for stretch in stretches {
+            tally.merge(stretch);
         }
+        tally
     }
 
-    /// Count a violation of `check` by `amount` at sample `sample`; keep it if it is the
-    /// worst of its check.
-    fn record(&mut self, check: Check, amount: f64, sample: usize, s: &Sample, detail: String) {
-        let seg = &self.summaries[s.segment];
-        match self.worst.iter_mut().find(|v| v.check == check) {
-            Some(v) => {
-                v.samples_violating += 1;
-                if amount > v.amount {
-                    *v = Violation {
-                        amount,
-                        sample,
-                        t_s: s.t_s,
-                        task: seg.task,
-                        segment: s.segment,
-                        kind: seg.kind,
-                        detail,
-                        samples_violating: v.samples_violating,
-                        ..v.clone()
-                    };
-                }
+    /// The stored samples `first..first + stretch.len()` and the boundary starts among
+    /// `starts` (sorted by sample, none before `first`) that fall on them.
+    fn check_stretch(
+        &self,
+        data: &mut RobotData,
+        first: usize,
+        stretch: &[Sample],
+        starts: &[BoundaryStart],
+    ) -> Tally {
+        let mut tally = Tally::default();
+        let mut starts = starts.iter().peekable();
+        for (j, s) in stretch.iter().enumerate() {
+            let k = first + j;
+            self.check_joint_limits(&mut tally, k, s);
+            self.check_dynamics(data, &mut tally, k, s);
+            self.check_collisions(data, &mut tally, k, s);
+            if let SegmentMotion::Line { line, .. } = &self.segments[s.segment].motion {
+                self.check_task_line(data, &mut tally, k, s, line);
             }
-            None => self.worst.push(Violation {
-                check,
-                amount,
-                unit: check.unit().into(),
-                task: seg.task,
-                segment: s.segment,
-                kind: seg.kind,
-                sample,
-                t_s: s.t_s,
-                detail,
-                samples_violating: 1,
-            }),
+            while let Some(b) = starts.next_if(|b| b.sample == k) {
+                self.check_joint_limits(&mut tally, k, &b.state);
+                self.check_dynamics(data, &mut tally, k, &b.state);
+                self.check_collisions(data, &mut tally, k, &b.state);
+            }
         }
+        tally
+    }
+
+    fn record(
+        &self,
+        t: &mut Tally,
+        check: Check,
+        amount: f64,
+        k: usize,
+        s: &Sample,
+        detail: String,
+    ) {
+        t.record(self.summaries, check, amount, k, s, detail);
     }
 
     /// Joint limits of Table B.3, naming the joint furthest beyond its limit.
-    fn check_joint_limits(&mut self, k: usize, s: &Sample) {
+    fn check_joint_limits(&self, t: &mut Tally, k: usize, s: &Sample) {
         let model = self.model;
         let excess = model.limit_excess(&s.q);
         if excess > 0.0 {
@@ -290,13 +299,13 @@ impl<'a> FeasibilityPass<'a> {
                 })
                 .unwrap_or(0);
             let detail = format!("joint {}", joint + 1);
-            self.record(Check::JointLimits, excess, k, s, detail);
+            self.record(t, Check::JointLimits, excess, k, s, detail);
         }
     }
 
     /// Wheel normal forces from the Newton–Euler model against the tipping margin
     /// (Appendix A), and the robot's velocity, acceleration and torque limits.
-    fn check_dynamics(&mut self, k: usize, s: &Sample) {
+    fn check_dynamics(&self, data: &mut RobotData, t: &mut Tally, k: usize, s: &Sample) {
         let mut q = Coords::zeros();
         let mut qd = Coords::zeros();
         let mut qdd = Coords::zeros();
@@ -307,19 +316,19 @@ impl<'a> FeasibilityPass<'a> {
         qdd.fixed_rows_mut::<3>(0)
             .copy_from(&s.platform_acceleration);
         qdd.fixed_rows_mut::<6>(3).copy_from(&s.qdd);
-        let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
-        self.check_motion_limits(k, s, &tau);
-        let edges = edge_normal_forces(self.model, &self.data);
-        self.min_edge = edges.iter().cloned().fold(self.min_edge, f64::min);
+        let tau = *rnea(self.model, data, &q, &qd, &qdd);
+        self.check_motion_limits(t, k, s, &tau);
+        let edges = edge_normal_forces(self.model, data);
+        t.min_edge = edges.iter().cloned().fold(t.min_edge, f64::min);
         let deficit = tipping_deficit(&edges, self.options.tipping_margin_n());
         if deficit > 0.0 {
             let detail = format!("edge forces {edges:.1?} N");
-            self.record(Check::Tipping, deficit, k, s, detail);
+            self.record(t, Check::Tipping, deficit, k, s, detail);
         }
     }
 
     /// The robot's motion limits at a state whose generalized forces are `tau`.
-    fn check_motion_limits(&mut self, k: usize, s: &Sample, tau: &Coords) {
+    fn check_motion_limits(&self, t: &mut Tally, k: usize, s: &Sample, tau: &Coords) {
         let limits = self.model.limits;
         if !limits.any() {
             return;
@@ -335,19 +344,20 @@ impl<'a> FeasibilityPass<'a> {
             |check, amount, detail| found.push((check, amount, detail)),
         );
         for (check, amount, detail) in found {
-            self.record(check, amount, k, s, detail);
+            self.record(t, check, amount, k, s, detail);
         }
     }
 
     /// Platform and arm against the walls, the obstacles and the floor; leaves the forward
     /// kinematics of the sample in `self.data`.
-    fn check_collisions(&mut self, k: usize, s: &Sample) {
-        forward_kinematics(self.model, &mut self.data, &s.platform, &s.q);
+    fn check_collisions(&self, data: &mut RobotData, t: &mut Tally, k: usize, s: &Sample) {
+        forward_kinematics(self.model, data, &s.platform, &s.q);
         let pp = self
             .world
-            .platform_penetration(self.model, &self.data.world_from_platform);
+            .platform_penetration(self.model, &data.world_from_platform);
         if pp.depth_m > 0.0 {
             self.record(
+                t,
                 Check::PlatformCollision,
                 pp.depth_m,
                 k,
@@ -355,9 +365,10 @@ impl<'a> FeasibilityPass<'a> {
                 format!("{:?}", pp.hit),
             );
         }
-        let ap = self.world.arm_penetration(self.model, &self.data);
+        let ap = self.world.arm_penetration(self.model, data);
         if ap.depth_m > 0.0 {
             self.record(
+                t,
                 Check::ArmCollision,
                 ap.depth_m,
                 k,
@@ -370,44 +381,50 @@ impl<'a> FeasibilityPass<'a> {
     /// On a task line: the singularity margin, and the tool's distance from the straight
     /// segment and orientation error in frame 0 (4.1)–(4.2). Needs the forward kinematics of
     /// the sample in `self.data`.
-    fn check_task_line(&mut self, k: usize, s: &Sample, line: &TaskLine) {
-        compute_jacobian(self.model, &mut self.data);
-        let sigma = min_singular_value(&self.data.jacobian);
-        self.min_sigma = self.min_sigma.min(sigma);
+    fn check_task_line(
+        &self,
+        data: &mut RobotData,
+        tally: &mut Tally,
+        k: usize,
+        s: &Sample,
+        line: &TaskLine,
+    ) {
+        compute_jacobian(self.model, data);
+        let sigma = min_singular_value(&data.jacobian);
+        tally.min_sigma = tally.min_sigma.min(sigma);
         let margin = self.options.singularity_margin();
         if sigma < margin {
             let detail = format!("σ_min = {sigma:.4}");
-            self.record(Check::Singularity, margin - sigma, k, s, detail);
+            self.record(tally, Check::Singularity, margin - sigma, k, s, detail);
         }
-        let tool = self.data.base_from_frame[6];
+        let tool = data.base_from_frame[6];
         let a = line.base_from_start.translation.vector;
         let ab = line.end_in_base - a;
         let t = ((tool.translation.vector - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
         let dist = (tool.translation.vector - (a + ab * t)).norm();
         let rot = rotation_log(&(line.base_from_start.rotation.inverse() * tool.rotation)).norm();
-        self.max_dev = self.max_dev.max(dist);
+        tally.max_dev = tally.max_dev.max(dist);
         if dist > TASK_LINE_TOLERANCE || rot > TASK_LINE_TOLERANCE {
             let detail = format!("{dist:.2e} m, {rot:.2e} rad");
-            self.record(Check::TaskLine, dist.max(rot), k, s, detail);
+            self.record(tally, Check::TaskLine, dist.max(rot), k, s, detail);
         }
     }
 
-    /// Certify each segment over continuous time; a shortfall below `planner.clearance_m` is
-    /// a [`Check::Clearance`] violation, a joint beyond its limits between samples a
-    /// [`Check::JointLimits`] one. Returns each segment's certified clearance (`None` where
-    /// the motion cannot be evaluated between samples, which the sample checks report).
-    fn certify_segments(&mut self, samples: &[Sample], segments: &[Segment]) -> Vec<Option<f64>> {
-        let (model, world) = (self.model, self.world);
+    /// Certify each segment over continuous time, in parallel; a shortfall below
+    /// `required_m` is a [`Check::Clearance`] violation, a joint beyond its limits between
+    /// samples a [`Check::JointLimits`] one. Returns the segments' tally in segment order and
+    /// each segment's certified clearance (`None` where the motion cannot be evaluated between
+    /// samples, which the sample checks report).
+    fn certify_segments(&self, samples: &[Sample], required_m: f64) -> (Tally, Vec<Option<f64>>) {
+        let (model, world, segments) = (self.model, self.world, self.segments);
         let bounds = SweepBounds::new(model);
-        let required = self.required_clearance_m;
-        // The segments' certificates are independent: computed in parallel, recorded in
-        // segment order.
-        let certificates: Vec<_> = segments
+        let certified: Vec<(Tally, Option<f64>)> = segments
             .par_iter()
             .zip(self.summaries.par_iter())
+            .enumerate()
             .map_init(
                 || (model.create_data(), Vec::new()),
-                |(data, states), (segment, summary)| {
+                |(data, states), (k, (segment, summary))| {
                     let [first, last] = summary.samples;
                     let n = last - first;
                     let tf = segment.time_law.duration_s();
@@ -430,93 +447,111 @@ impl<'a> FeasibilityPass<'a> {
                         world,
                         bounds: &segment_bounds,
                         segment,
-                        required_m: required,
+                        required_m,
                     };
                     let certificate = sweep.certify(data, states);
-                    (
-                        certificate,
-                        states.iter().map(|x| x.0).collect::<Vec<f64>>(),
-                    )
+                    let mut tally = Tally::default();
+                    self.certify_limits_between(data, &mut tally, samples, k);
+                    let clearance = certificate.ok().map(|cert| {
+                        self.record_certificate(&mut tally, samples, states, k, &cert, required_m);
+                        cert.min_clearance_m
+                    });
+                    (tally, clearance)
                 },
             )
             .collect();
-        let mut out = Vec::with_capacity(segments.len());
-        for (k, ((segment, summary), (cert, path_s))) in segments
-            .iter()
-            .zip(self.summaries)
-            .zip(certificates)
-            .enumerate()
-        {
-            let [first, last] = summary.samples;
-            self.certify_limits_between(samples, segment, k, first, last);
-            let Ok(cert) = cert else {
-                out.push(None);
-                continue;
-            };
-            // Violations name this segment at the sample where its interval starts.
-            let at = |s_local: f64| {
-                let i = path_s.iter().rposition(|&s| s <= s_local).unwrap_or(0);
-                let mut state = samples[first + i];
-                state.segment = k;
-                (first + i, state)
-            };
-            if cert.uncertified_intervals > 0 {
-                let (i, state) = at(0.0);
-                let detail = format!(
-                    "{} sample intervals without a motion bound (σ_min too small)",
-                    cert.uncertified_intervals
-                );
-                self.record(
-                    Check::Clearance,
-                    required.max(f64::MIN_POSITIVE),
-                    i,
-                    &state,
-                    detail,
-                );
-            }
-            if cert.min_clearance_m < required {
-                let (i, state) = at(cert.nearest_at_s);
-                let detail = cert.nearest.map_or_else(
-                    || format!("certified clearance {:.4} m", cert.min_clearance_m),
-                    |h| {
-                        format!(
-                            "{}: certified clearance {:.4} m",
-                            h.describe(self.model),
-                            cert.min_clearance_m
-                        )
-                    },
-                );
-                self.record(
-                    Check::Clearance,
-                    required - cert.min_clearance_m,
-                    i,
-                    &state,
-                    detail,
-                );
-            }
-            if cert.limit_excess_rad > 0.0 {
-                let (i, state) = at(0.0);
-                let detail = format!("joint {} between samples", cert.limit_joint + 1);
-                self.record(Check::JointLimits, cert.limit_excess_rad, i, &state, detail);
-            }
-            self.min_clearance = self.min_clearance.min(cert.min_clearance_m);
-            out.push(Some(cert.min_clearance_m));
+        let mut tally = Tally::default();
+        let mut clearances = Vec::with_capacity(certified.len());
+        for (segment_tally, clearance) in certified {
+            tally.merge(segment_tally);
+            clearances.push(clearance);
         }
-        out
+        (tally, clearances)
     }
 
-    /// The motion limits between the samples `first..=last` of segment `k`: certified for the
+    /// Record segment `k`'s certificate `cert` over its path parameters `states` (the
+    /// segment's samples).
+    fn record_certificate(
+        &self,
+        t: &mut Tally,
+        samples: &[Sample],
+        states: &[(f64, Vector3<f64>, Vector6<f64>)],
+        k: usize,
+        cert: &SegmentCertificate,
+        required: f64,
+    ) {
+        let first = self.summaries[k].samples[0];
+        // Violations name this segment at the sample where its interval starts.
+        let at = |s_local: f64| {
+            let i = states.iter().rposition(|x| x.0 <= s_local).unwrap_or(0);
+            let mut state = samples[first + i];
+            state.segment = k;
+            (first + i, state)
+        };
+        if cert.uncertified_intervals > 0 {
+            let (i, state) = at(0.0);
+            let detail = format!(
+                "{} sample intervals without a motion bound (σ_min too small)",
+                cert.uncertified_intervals
+            );
+            self.record(
+                t,
+                Check::Clearance,
+                required.max(f64::MIN_POSITIVE),
+                i,
+                &state,
+                detail,
+            );
+        }
+        if cert.min_clearance_m < required {
+            let (i, state) = at(cert.nearest_at_s);
+            let detail = cert.nearest.map_or_else(
+                || format!("certified clearance {:.4} m", cert.min_clearance_m),
+                |h| {
+                    format!(
+                        "{}: certified clearance {:.4} m",
+                        h.describe(self.model),
+                        cert.min_clearance_m
+                    )
+                },
+            );
+            self.record(
+                t,
+                Check::Clearance,
+                required - cert.min_clearance_m,
+                i,
+                &state,
+                detail,
+            );
+        }
+        if cert.limit_excess_rad > 0.0 {
+            let (i, state) = at(0.0);
+            let detail = format!("joint {} between samples", cert.limit_joint + 1);
+            self.record(
+                t,
+                Check::JointLimits,
+                cert.limit_excess_rad,
+                i,
+                &state,
+                detail,
+            );
+        }
+        t.min_clearance = t.min_clearance.min(cert.min_clearance_m);
+    }
+
+    /// The motion limits between the samples of segment `k`: certified for the
     /// kinematic limits of platform and arm moves ([`certify_rates`]); torques, and every
     /// limit on task lines, checked at the middle of each sample interval (and, for a speed
     /// profile, at its knots and the middles between them).
     fn certify_limits_between(
-        &mut self,
+        &self,
+        data: &mut RobotData,
+        tally: &mut Tally,
         samples: &[Sample],
-        segment: &Segment,
         k: usize,
-        first: usize,
-        last: usize,
     ) {
+        let segment = &self.segments[k];
+        let [first, last] = self.summaries[k].samples;
         let limits = self.model.limits;
         if !limits.any() || last <= first {
             return;
@@ -531,59 +566,38 @@ impl<'a> FeasibilityPass<'a> {
             let mut state = *sample;
             state.segment = k;
             for (check, amount, detail) in found.drain(..) {
-                self.record(check, amount, i, &state, detail);
+                self.record(tally, check, amount, i, &state, detail);
             }
             // The middle of the interval, for the torques and the task lines.
-            let Ok((q, qd, qdd)) = segment_state(
-                self.model,
-                &mut self.data,
-                segment,
-                0.5 * (t_a + t_b),
-                &sample.q,
-            ) else {
+            let Ok((q, qd, qdd)) =
+                segment_state(self.model, data, segment, 0.5 * (t_a + t_b), &sample.q)
+            else {
                 continue;
             };
-            let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
+            let tau = *rnea(self.model, data, &q, &qd, &qdd);
             let mut mid = state;
             mid.platform_velocity = qd.fixed_rows::<3>(0).into_owned();
             mid.platform_acceleration = qdd.fixed_rows::<3>(0).into_owned();
             mid.qd = qd.fixed_rows::<6>(3).into_owned();
             mid.t_s = state.t_s + 0.5 * (t_b - t_a);
-            self.check_motion_limits(i, &mid, &tau);
+            self.check_motion_limits(tally, i, &mid, &tau);
         }
         // A speed profile also at its knots and the middles between them.
         let mut q_prev = samples[first].q;
         for t in segment.time_law.knot_times() {
             let i = (first + ((t / tf) * n).floor() as usize).min(last);
-            let Ok((q, qd, qdd)) = segment_state(self.model, &mut self.data, segment, t, &q_prev)
-            else {
+            let Ok((q, qd, qdd)) = segment_state(self.model, data, segment, t, &q_prev) else {
                 continue;
             };
             q_prev = q.fixed_rows::<6>(3).into_owned();
-            let tau = *rnea(self.model, &mut self.data, &q, &qd, &qdd);
+            let tau = *rnea(self.model, data, &q, &qd, &qdd);
             let mut state = samples[i];
             state.segment = k;
             state.platform_velocity = qd.fixed_rows::<3>(0).into_owned();
             state.platform_acceleration = qdd.fixed_rows::<3>(0).into_owned();
             state.qd = qd.fixed_rows::<6>(3).into_owned();
             state.t_s = samples[first].t_s + t;
-            self.check_motion_limits(i, &state, &tau);
-        }
-    }
-
-    /// The report over `samples_checked` samples, violations in the order of [`Check`].
-    fn finish(mut self, samples_checked: usize) -> FeasibilityReport {
-        self.worst.sort_by_key(|v| v.check as u8);
-        let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
-        FeasibilityReport {
-            feasible: self.worst.is_empty(),
-            samples_checked,
-            violations: self.worst,
-            min_sigma_on_task_lines: finite_or_zero(self.min_sigma),
-            min_edge_force_n: finite_or_zero(self.min_edge),
-            max_task_line_deviation_m: self.max_dev,
-            min_clearance_m: Some(self.min_clearance),
-            required_clearance_m: self.required_clearance_m,
+            self.check_motion_limits(tally, i, &state, &tau);
         }
     }
 }
@@ -673,5 +687,68 @@ mod tests {
             plan.feasibility.describe()
         );
         assert_eq!(plan.feasibility.samples_checked, plan.samples.len() + 1);
+    }
+
+    #[test]
+    fn the_stretches_checked_apart_give_the_tally_of_one_pass_over_all_samples() {
+        // Three hard platform moves of 41 samples each: tipping is violated over several
+        // stretches, with a boundary start between each pair of segments.
+        let mut doc: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(format!(
+                "{}/examples/thesis-case1.json",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        doc["planner"]["samples_per_segment"] = 41.into();
+        doc["planner"]["tipping_margin_n"] = 150.0.into();
+        let job = Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap();
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let poses = [
+            Vector3::new(-0.5, 1.5, 0.0),
+            Vector3::new(0.3, 1.5, 0.0),
+            Vector3::new(0.3, 2.2, 0.5),
+            Vector3::new(-0.4, 2.0, 0.0),
+        ];
+        let segments: Vec<Segment> = poses
+            .windows(2)
+            .map(|w| {
+                let tf = platform_move_duration_s(model, &w[0], &w[1], 3.0);
+                platform_move(model, w[0], w[1], TimeLaw::new(0.8 * tf, -0.5 / tf.powi(2)))
+            })
+            .collect();
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &segments, &world).unwrap();
+        assert!(plan.samples.len() > 3 * SAMPLES_PER_STRETCH);
+        let boundary_starts: Vec<BoundaryStart> = plan.segments[1..]
+            .iter()
+            .enumerate()
+            .map(|(j, summary)| BoundaryStart {
+                sample: summary.samples[0],
+                state: Sample {
+                    segment: j + 1,
+                    ..plan.samples[summary.samples[0]]
+                },
+            })
+            .collect();
+        let checks = Checks {
+            model,
+            segments: &segments,
+            options: job.planner(),
+            summaries: &plan.segments,
+            world: &world,
+        };
+        let split = checks.check_states(&plan.samples, &boundary_starts);
+        let mut data = model.create_data();
+        let whole = checks.check_stretch(&mut data, 0, &plan.samples, &boundary_starts);
+        let tipping = whole.clone().into_report(0, 0.0);
+        let v = tipping
+            .violations
+            .iter()
+            .find(|v| v.check == Check::Tipping)
+            .expect("the premise: the moves tip");
+        assert!(v.samples_violating > SAMPLES_PER_STRETCH, "{v:?}");
+        assert_eq!(split, whole);
     }
 }

@@ -17,6 +17,7 @@ mod route;
 mod stop_search;
 mod stops;
 mod takt;
+mod tally;
 mod time_scaling;
 mod topp;
 
