@@ -15,10 +15,11 @@ use super::stops::{LINE_LIMIT_MARGIN_RAD, check_task_line};
 use crate::job::Task;
 use crate::kinematics::{IkBranch, inverse_kinematics_world};
 use crate::math::rot_z;
-use crate::robot::RobotModel;
+use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::TaskLine;
 use moka::sync::Cache;
 use nalgebra::{Vector2, Vector3};
+use rayon::prelude::*;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, LazyLock};
 use std::time::Instant;
@@ -84,68 +85,80 @@ pub struct ReachSlice {
 }
 
 impl ReachSlice {
-    /// Build the slice for a task at `height_m` with approach `approach_m`.
+    /// Build the slice for a task at `height_m` with approach `approach_m`: the grid's
+    /// directions in parallel, the cells in grid order.
     pub fn build(model: &RobotModel, height_m: f64, approach_m: f64) -> Self {
         let started = Instant::now();
         let task = Task::reference(height_m, approach_m);
-        let start = task.world_from_tool_start();
-        let end = task.position_m();
-        let wrist = task.wrist_center_at_m(&end, model.tool_length_m());
-        let d_m = horizontal_reach_m(model, wrist.z);
-        let mut data = model.create_data();
-        let mut cells = Vec::new();
-        let mut examined = 0;
-        for i in 0..BASE_DIRECTIONS {
-            let alpha = std::f64::consts::TAU * i as f64 / BASE_DIRECTIONS as f64;
-            for r in 0..BASE_RADII {
-                let fraction = (r + 1) as f64 / BASE_RADII as f64;
-                let rho = d_m * fraction;
-                let base = wrist.xy() + Vector2::new(alpha.cos(), alpha.sin()) * rho;
-                for h in 0..HEADINGS {
-                    examined += 1;
-                    let psi =
-                        std::f64::consts::TAU * h as f64 / HEADINGS as f64 - std::f64::consts::PI;
-                    let offset = rot_z(psi) * model.platform.arm_base_in_platform;
-                    let platform = Vector3::new(base.x - offset.x, base.y - offset.y, psi);
-                    let Ok(sols) = inverse_kinematics_world(model, &platform, &start) else {
-                        continue;
-                    };
-                    let mut best: Option<(f64, IkBranch)> = None;
-                    for s in sols.iter() {
-                        if model.limit_excess(&s.q) > 0.0 {
-                            continue;
-                        }
-                        let line = TaskLine::new(model, platform, &start, &end, s.q, s.branch);
-                        let Ok(check) = check_task_line(model, &mut data, &line, LINE_POINTS, None)
-                        else {
-                            continue;
-                        };
-                        if check.limit_gap_rad >= LINE_LIMIT_MARGIN_RAD
-                            && best.is_none_or(|(sigma, _)| check.sigma_min > sigma)
-                        {
-                            best = Some((check.sigma_min, s.branch));
-                        }
-                    }
-                    if let Some((sigma_min, branch)) = best {
-                        cells.push(ReachCell {
-                            direction_rad: alpha,
-                            radius_fraction: fraction,
-                            heading_in_task_rad: psi,
-                            branch,
-                            sigma_min,
-                        });
-                    }
-                }
-            }
-        }
+        let per_direction: Vec<Vec<ReachCell>> = (0..BASE_DIRECTIONS)
+            .into_par_iter()
+            .map_init(
+                || model.create_data(),
+                |data, i| direction_cells(model, data, &task, i),
+            )
+            .collect();
         ReachSlice {
             height_m,
             approach_m,
-            cells,
-            examined,
+            cells: per_direction.into_iter().flatten().collect(),
+            examined: BASE_DIRECTIONS * BASE_RADII * HEADINGS,
             build_time_s: started.elapsed().as_secs_f64(),
         }
     }
+}
+
+/// The cells of direction `i` of the grid for the reference `task`, radii and headings in
+/// grid order.
+fn direction_cells(
+    model: &RobotModel,
+    data: &mut RobotData,
+    task: &Task,
+    i: usize,
+) -> Vec<ReachCell> {
+    let start = task.world_from_tool_start();
+    let end = task.position_m();
+    let wrist = task.wrist_center_at_m(&end, model.tool_length_m());
+    let d_m = horizontal_reach_m(model, wrist.z);
+    let alpha = std::f64::consts::TAU * i as f64 / BASE_DIRECTIONS as f64;
+    let mut cells = Vec::new();
+    for r in 0..BASE_RADII {
+        let fraction = (r + 1) as f64 / BASE_RADII as f64;
+        let rho = d_m * fraction;
+        let base = wrist.xy() + Vector2::new(alpha.cos(), alpha.sin()) * rho;
+        for h in 0..HEADINGS {
+            let psi = std::f64::consts::TAU * h as f64 / HEADINGS as f64 - std::f64::consts::PI;
+            let offset = rot_z(psi) * model.platform.arm_base_in_platform;
+            let platform = Vector3::new(base.x - offset.x, base.y - offset.y, psi);
+            let Ok(sols) = inverse_kinematics_world(model, &platform, &start) else {
+                continue;
+            };
+            let mut best: Option<(f64, IkBranch)> = None;
+            for s in sols.iter() {
+                if model.limit_excess(&s.q) > 0.0 {
+                    continue;
+                }
+                let line = TaskLine::new(model, platform, &start, &end, s.q, s.branch);
+                let Ok(check) = check_task_line(model, data, &line, LINE_POINTS, None) else {
+                    continue;
+                };
+                if check.limit_gap_rad >= LINE_LIMIT_MARGIN_RAD
+                    && best.is_none_or(|(sigma, _)| check.sigma_min > sigma)
+                {
+                    best = Some((check.sigma_min, s.branch));
+                }
+            }
+            if let Some((sigma_min, branch)) = best {
+                cells.push(ReachCell {
+                    direction_rad: alpha,
+                    radius_fraction: fraction,
+                    heading_in_task_rad: psi,
+                    branch,
+                    sigma_min,
+                });
+            }
+        }
+    }
+    cells
 }
 
 /// The horizontal reach d_m (4.3) of the shoulder for a wrist centre at height `wrist_z_m`
@@ -189,13 +202,44 @@ pub fn reach_slices(model: &RobotModel, task: &Task) -> Vec<Arc<ReachSlice>> {
     let bins = if lo == hi { vec![lo] } else { vec![lo, hi] };
     bins.into_iter()
         .map(|z_bin| {
-            SLICES.get_with((hash, z_bin, a_bin), || {
-                Arc::new(ReachSlice::build(
+            let key = (hash, z_bin, a_bin);
+            // Built without making other callers wait for it: the build runs in parallel,
+            // and a worker waiting inside it may take on a job that needs the same slice,
+            // which would then wait for a build that cannot finish. Callers that miss the
+            // same slice at once each build it, to the same cells.
+            SLICES.get(&key).unwrap_or_else(|| {
+                let slice = Arc::new(ReachSlice::build(
                     model,
                     z_bin as f64 * HEIGHT_BIN_M,
                     a_bin as f64 * APPROACH_BIN_M,
-                ))
+                ));
+                SLICES.insert(key, slice.clone());
+                slice
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_slice_built_in_parallel_holds_the_cells_of_a_build_in_grid_order() {
+        let model = RobotModel::vincitech();
+        let (height_m, approach_m) = (0.75, 0.1);
+        let task = Task::reference(height_m, approach_m);
+        let mut data = model.create_data();
+        let serial: Vec<ReachCell> = (0..BASE_DIRECTIONS)
+            .flat_map(|i| direction_cells(&model, &mut data, &task, i))
+            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let slice = pool.install(|| ReachSlice::build(&model, height_m, approach_m));
+        assert!(!serial.is_empty());
+        assert_eq!(slice.cells, serial);
+        assert_eq!(slice.examined, BASE_DIRECTIONS * BASE_RADII * HEADINGS);
+    }
 }
