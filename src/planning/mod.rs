@@ -12,6 +12,7 @@ pub mod optimized;
 mod plan;
 mod planner;
 mod pose_check;
+mod reach_cache;
 mod reach_map;
 mod route;
 mod stop_search;

@@ -11,17 +11,17 @@
 //! use and kept per model for the life of the process. The map is an index: every stop taken
 //! from it is verified exactly for the real task, with the job's margins and world.
 
+use super::reach_cache::cached_slice;
 use super::stops::{LINE_LIMIT_MARGIN_RAD, check_task_line};
 use crate::job::Task;
 use crate::kinematics::{IkBranch, inverse_kinematics_world};
 use crate::math::rot_z;
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::TaskLine;
-use moka::sync::Cache;
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 use std::hash::{Hash, Hasher};
-use std::sync::{Arc, LazyLock};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Height bin of the map [m].
@@ -36,8 +36,6 @@ pub const BASE_RADII: usize = 10;
 pub const HEADINGS: usize = 36;
 /// Points at which a cell's task line is followed when the map is built.
 const LINE_POINTS: usize = 7;
-/// Most slices kept in the process.
-const SLICE_CAPACITY: u64 = 4096;
 
 /// One cell of a slice in which some IK branch follows the whole task line within the limits.
 /// The arm base lies at `radius_fraction · d_m` from the wrist centre in the direction
@@ -170,12 +168,6 @@ pub fn horizontal_reach_m(model: &RobotModel, wrist_z_m: f64) -> f64 {
     (reach * reach - dz * dz).max(0.0).sqrt()
 }
 
-/// Key of a slice: the model's hash and the bins.
-type SliceKey = (u64, i64, i64);
-
-static SLICES: LazyLock<Cache<SliceKey, Arc<ReachSlice>>> =
-    LazyLock::new(|| Cache::new(SLICE_CAPACITY));
-
 /// A hash of everything the map depends on: the robot document of the model.
 pub fn model_hash(model: &RobotModel) -> u64 {
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
@@ -202,19 +194,12 @@ pub fn reach_slices(model: &RobotModel, task: &Task) -> Vec<Arc<ReachSlice>> {
     let bins = if lo == hi { vec![lo] } else { vec![lo, hi] };
     bins.into_iter()
         .map(|z_bin| {
-            let key = (hash, z_bin, a_bin);
-            // Built without making other callers wait for it: the build runs in parallel,
-            // and a worker waiting inside it may take on a job that needs the same slice,
-            // which would then wait for a build that cannot finish. Callers that miss the
-            // same slice at once each build it, to the same cells.
-            SLICES.get(&key).unwrap_or_else(|| {
-                let slice = Arc::new(ReachSlice::build(
+            cached_slice((hash, z_bin, a_bin), || {
+                ReachSlice::build(
                     model,
                     z_bin as f64 * HEIGHT_BIN_M,
                     a_bin as f64 * APPROACH_BIN_M,
-                ));
-                SLICES.insert(key, slice.clone());
-                slice
+                )
             })
         })
         .collect()
