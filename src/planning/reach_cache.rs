@@ -1,20 +1,22 @@
 //! The process-wide store of reachability-map slices ([`super::ReachSlice`]): each slice is
 //! built once, on first use, and shared by every job after.
 //!
-//! A slice's build runs on the rayon pool. A caller that finds the slice being built by
-//! another waits for it, taking on the pool's pending work meanwhile (which includes the
-//! pieces of that build), so that two plans needing the same slice at once neither build it
-//! twice nor leave a worker idle. A thread that is itself inside a build never waits for
-//! another one — it builds the slice it needs itself: waits then only ever point from a
-//! thread outside any build to a build, and a build waits for no one, so no cycle of waits
-//! can form (a worker waiting inside a build may run any pending job, one needing a slice
-//! among them).
+//! A slice is built on a pool of its own ([`build_pool`], as many threads as the pool of the
+//! caller), never on the pool of the plans. A caller that finds the slice being built by
+//! another waits for it, taking on its own pool's pending work meanwhile, so that two plans
+//! needing the same slice at once neither build it twice nor leave a worker idle. This is
+//! free of deadlock because a build depends on nothing but the threads of the build pool:
+//! those run only pieces of builds, and a build that asks for a slice builds it itself
+//! without waiting. A wait therefore ends when that build ends, whatever the waiting thread
+//! ran meanwhile — which a build on the plans' pool could not promise: a worker running a
+//! piece of a build may take on, while it waits for the rest of its piece, a job that waits
+//! for that same build, and the build could never finish.
 
 use super::reach_map::ReachSlice;
 use moka::sync::Cache;
 use std::cell::Cell;
-use std::collections::HashSet;
-use std::sync::{Arc, LazyLock, Mutex, PoisonError};
+use std::collections::{HashMap, HashSet};
+use std::sync::{Arc, Condvar, LazyLock, Mutex, MutexGuard, PoisonError};
 use std::time::Duration;
 
 /// Key of a slice: the model's hash and the height and approach-distance bins.
@@ -23,72 +25,105 @@ pub(crate) type SliceKey = (u64, i64, i64);
 /// Most slices kept in the process.
 const SLICE_CAPACITY: u64 = 4096;
 
-/// How long a caller outside the rayon pool sleeps between looks at a slice being built.
-const OUTSIDE_POOL_POLL: Duration = Duration::from_millis(1);
+/// Longest a waiting caller sleeps before it looks again for pending work of its pool.
+const WAIT_POLL: Duration = Duration::from_millis(1);
 
 static SLICES: LazyLock<Cache<SliceKey, Arc<ReachSlice>>> =
     LazyLock::new(|| Cache::new(SLICE_CAPACITY));
 
-/// The slices being built.
-static BUILDING: LazyLock<Mutex<HashSet<SliceKey>>> = LazyLock::new(Default::default);
+/// The slices being built, and the signal that one of them is done.
+static BUILDING: LazyLock<(Mutex<HashSet<SliceKey>>, Condvar)> = LazyLock::new(Default::default);
+
+/// The build pools, by number of threads.
+static BUILD_POOLS: LazyLock<Mutex<HashMap<usize, Option<Arc<rayon::ThreadPool>>>>> =
+    LazyLock::new(Default::default);
 
 thread_local! {
-    /// Slice builds under way on this thread.
-    static BUILDS_HERE: Cell<usize> = const { Cell::new(0) };
+    /// Whether this thread belongs to a build pool.
+    static IN_BUILD_POOL: Cell<bool> = const { Cell::new(false) };
 }
 
-/// Marks a build under way on this thread (and, if `claimed`, `key` as being built) until
-/// dropped, also when the build panics.
-struct Build {
-    key: SliceKey,
-    claimed: bool,
+fn building() -> MutexGuard<'static, HashSet<SliceKey>> {
+    BUILDING.0.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-impl Build {
-    fn start(key: SliceKey, claimed: bool) -> Self {
-        BUILDS_HERE.with(|n| n.set(n.get() + 1));
-        Self { key, claimed }
-    }
-}
+/// Holds `key` as being built until dropped, also when the build panics, and then wakes
+/// the callers waiting for it.
+struct Claim(SliceKey);
 
-impl Drop for Build {
+impl Drop for Claim {
     fn drop(&mut self) {
-        BUILDS_HERE.with(|n| n.set(n.get() - 1));
-        if self.claimed {
-            building().remove(&self.key);
-        }
+        building().remove(&self.0);
+        BUILDING.1.notify_all();
     }
 }
 
-fn building() -> std::sync::MutexGuard<'static, HashSet<SliceKey>> {
-    BUILDING.lock().unwrap_or_else(PoisonError::into_inner)
+/// The pool that builds slices for callers on a pool of `threads` threads; `None` when no
+/// such pool can be started.
+fn build_pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
+    let mut pools = BUILD_POOLS.lock().unwrap_or_else(PoisonError::into_inner);
+    pools
+        .entry(threads)
+        .or_insert_with(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("mmplan-reach-{i}"))
+                .start_handler(|_| IN_BUILD_POOL.with(|b| b.set(true)))
+                .build()
+                .ok()
+                .map(Arc::new)
+        })
+        .clone()
+}
+
+fn build_and_store(key: SliceKey, build: impl FnOnce() -> ReachSlice) -> Arc<ReachSlice> {
+    let slice = Arc::new(build());
+    SLICES.insert(key, slice.clone());
+    slice
 }
 
 /// The slice for `key`, from the store or else built by `build` and stored (see the module
-/// documentation for who builds and who waits).
-pub(crate) fn cached_slice(key: SliceKey, build: impl Fn() -> ReachSlice) -> Arc<ReachSlice> {
+/// documentation for who builds and who waits). `build` must not wait for other threads.
+pub(crate) fn cached_slice(
+    key: SliceKey,
+    build: impl FnOnce() -> ReachSlice + Send,
+) -> Arc<ReachSlice> {
+    if let Some(slice) = SLICES.get(&key) {
+        return slice;
+    }
+    if IN_BUILD_POOL.with(Cell::get) {
+        return build_and_store(key, build);
+    }
+    let Some(pool) = build_pool(rayon::current_num_threads()) else {
+        // Without a pool of its own a build must not make anyone wait for it.
+        return build_and_store(key, build);
+    };
     loop {
-        if let Some(slice) = SLICES.get(&key) {
-            return slice;
-        }
-        let claimed = {
+        {
             let mut building = building();
-            // A build stores its slice before it leaves `BUILDING`: look again under the lock.
+            // A build stores its slice before it gives up its claim: look again under the lock.
             if let Some(slice) = SLICES.get(&key) {
                 return slice;
             }
-            building.insert(key)
-        };
-        if claimed || BUILDS_HERE.with(Cell::get) > 0 {
-            let _build = Build::start(key, claimed);
-            let slice = Arc::new(build());
-            SLICES.insert(key, slice.clone());
-            return slice;
+            if building.insert(key) {
+                drop(building);
+                return pool.install(move || {
+                    let _claim = Claim(key);
+                    build_and_store(key, build)
+                });
+            }
         }
-        match rayon::yield_now() {
-            Some(rayon::Yield::Executed) => {}
-            Some(rayon::Yield::Idle) => std::thread::yield_now(),
-            None => std::thread::sleep(OUTSIDE_POOL_POLL),
+        if let Some(rayon::Yield::Executed) = rayon::yield_now() {
+            continue;
+        }
+        let building = building();
+        if building.contains(&key) {
+            drop(
+                BUILDING
+                    .1
+                    .wait_timeout(building, WAIT_POLL)
+                    .unwrap_or_else(PoisonError::into_inner),
+            );
         }
     }
 }
@@ -96,7 +131,9 @@ pub(crate) fn cached_slice(key: SliceKey, build: impl Fn() -> ReachSlice) -> Arc
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::time::Instant;
 
     fn small_slice() -> ReachSlice {
         ReachSlice {
@@ -106,6 +143,32 @@ mod tests {
             examined: 0,
             build_time_s: 0.0,
         }
+    }
+
+    fn spin(duration: Duration) {
+        let start = Instant::now();
+        while start.elapsed() < duration {}
+    }
+
+    /// A build that, like a real one, splits into parallel pieces.
+    fn slice_built_in_parallel() -> ReachSlice {
+        (0..36)
+            .into_par_iter()
+            .for_each(|_| spin(Duration::from_micros(100)));
+        small_slice()
+    }
+
+    /// Runs `work` on a thread of its own and fails when it has not finished in `limit`.
+    fn finishes_within(limit: Duration, work: impl FnOnce() + Send + 'static) {
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            work();
+            let _ = done_tx.send(());
+        });
+        assert!(
+            done_rx.recv_timeout(limit).is_ok(),
+            "not finished within {limit:?}: the callers deadlocked"
+        );
     }
 
     #[test]
@@ -132,31 +195,72 @@ mod tests {
     }
 
     #[test]
-    fn a_thread_inside_a_build_builds_a_slice_being_built_elsewhere_itself() {
+    fn plans_on_a_busy_pool_asking_for_slices_built_in_parallel_all_finish() {
+        // Plans arriving from many threads onto a two-thread pool, each asking for the same
+        // slice from parallel jobs while it is built: a worker that runs a piece of the
+        // build must never end up waiting for that build.
+        finishes_within(Duration::from_secs(60), || {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .unwrap();
+            for round in 0..200 {
+                let key = (u64::MAX, -3000, round);
+                std::thread::scope(|s| {
+                    for _ in 0..6 {
+                        s.spawn(|| {
+                            pool.install(|| {
+                                rayon::join(
+                                    || {
+                                        spin(Duration::from_micros(50));
+                                        cached_slice(key, slice_built_in_parallel)
+                                    },
+                                    || {
+                                        (0..8).into_par_iter().for_each(|_| {
+                                            spin(Duration::from_micros(30));
+                                            cached_slice(key, slice_built_in_parallel);
+                                        })
+                                    },
+                                )
+                            });
+                        });
+                    }
+                });
+            }
+        });
+    }
+
+    #[test]
+    fn a_build_that_asks_for_another_slice_builds_it_itself() {
         let (outer, inner) = ((u64::MAX, -2000, 1), (u64::MAX, -2000, 2));
-        // Another thread claims `inner` and holds it until this thread's nested build of it
-        // has finished: waiting for it there would never end.
-        let (claimed_tx, claimed_rx) = std::sync::mpsc::channel();
-        let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
-        std::thread::scope(|s| {
-            s.spawn(move || {
+        let built_inside = Arc::new(AtomicUsize::new(0));
+        let counter = built_inside.clone();
+        finishes_within(Duration::from_secs(60), move || {
+            cached_slice(outer, move || {
                 cached_slice(inner, || {
-                    claimed_tx.send(()).unwrap();
-                    done_rx.recv().unwrap();
-                    small_slice()
-                })
-            });
-            claimed_rx.recv().unwrap();
-            let built_inside = AtomicUsize::new(0);
-            cached_slice(outer, || {
-                cached_slice(inner, || {
-                    built_inside.fetch_add(1, Ordering::SeqCst);
+                    counter.fetch_add(1, Ordering::SeqCst);
                     small_slice()
                 });
                 small_slice()
             });
-            assert_eq!(built_inside.load(Ordering::SeqCst), 1);
-            done_tx.send(()).unwrap();
         });
+        assert_eq!(built_inside.load(Ordering::SeqCst), 1);
+        assert!(SLICES.get(&inner).is_some());
+    }
+
+    #[test]
+    fn a_build_that_panics_gives_up_its_claim_and_the_next_caller_builds_the_slice() {
+        let key = (u64::MAX, -4000, 0);
+        let failed = std::panic::catch_unwind(|| {
+            cached_slice(key, || panic!("the build fails"));
+        });
+        assert!(failed.is_err());
+        assert!(!building().contains(&key));
+        let built = AtomicUsize::new(0);
+        cached_slice(key, || {
+            built.fetch_add(1, Ordering::SeqCst);
+            small_slice()
+        });
+        assert_eq!(built.load(Ordering::SeqCst), 1);
     }
 }
