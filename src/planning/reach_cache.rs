@@ -107,8 +107,10 @@ pub(crate) fn cached_slice(
             }
             if building.insert(key) {
                 drop(building);
+                // Given up when the build ends, or when it never starts.
+                let claim = Claim(key);
                 return pool.install(move || {
-                    let _claim = Claim(key);
+                    let _claim = claim;
                     build_and_store(key, build)
                 });
             }
@@ -196,36 +198,38 @@ mod tests {
 
     #[test]
     fn plans_on_a_busy_pool_asking_for_slices_built_in_parallel_all_finish() {
-        // Plans arriving from many threads onto a two-thread pool, each asking for the same
-        // slice from parallel jobs while it is built: a worker that runs a piece of the
-        // build must never end up waiting for that build.
+        // Plans arriving from many threads onto a pool of two and one of three threads,
+        // each asking for the same slice from parallel jobs while it is built: a worker that
+        // runs a piece of the build must never end up waiting for that build.
         finishes_within(Duration::from_secs(60), || {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(2)
-                .build()
-                .unwrap();
-            for round in 0..200 {
-                let key = (u64::MAX, -3000, round);
-                std::thread::scope(|s| {
-                    for _ in 0..6 {
-                        s.spawn(|| {
-                            pool.install(|| {
-                                rayon::join(
-                                    || {
-                                        spin(Duration::from_micros(50));
-                                        cached_slice(key, slice_built_in_parallel)
-                                    },
-                                    || {
-                                        (0..8).into_par_iter().for_each(|_| {
-                                            spin(Duration::from_micros(30));
-                                            cached_slice(key, slice_built_in_parallel);
-                                        })
-                                    },
-                                )
+            for threads in [2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                for round in 0..100 {
+                    let key = (u64::MAX, -3000 - threads as i64, round);
+                    std::thread::scope(|s| {
+                        for _ in 0..6 {
+                            s.spawn(|| {
+                                pool.install(|| {
+                                    rayon::join(
+                                        || {
+                                            spin(Duration::from_micros(50));
+                                            cached_slice(key, slice_built_in_parallel)
+                                        },
+                                        || {
+                                            (0..8).into_par_iter().for_each(|_| {
+                                                spin(Duration::from_micros(30));
+                                                cached_slice(key, slice_built_in_parallel);
+                                            })
+                                        },
+                                    )
+                                });
                             });
-                        });
-                    }
-                });
+                        }
+                    });
+                }
             }
         });
     }
