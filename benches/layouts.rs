@@ -222,6 +222,26 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
             "%"
         )
     );
+    let above: Vec<String> = rows
+        .iter()
+        .filter_map(|r| {
+            let c = r.result.as_ref().ok()?.benchmark_comparison()?;
+            (c.saving < 0.0).then(|| {
+                format!(
+                    "seed {} {:.2} J against {:.2} J",
+                    r.seed, c.plan_j, c.benchmark_j
+                )
+            })
+        })
+        .collect();
+    if !above.is_empty() {
+        let _ = writeln!(
+            s,
+            "  more energy than the benchmark plan ({}): {}",
+            above.len(),
+            above.join(", ")
+        );
+    }
     let mut walls: Vec<f64> = rows.iter().map(|r| r.wall_s).collect();
     walls.sort_by(f64::total_cmp);
     let _ = writeln!(
