@@ -8,9 +8,10 @@ use crate::job::{Job, PlannerKind};
 use crate::kinematics::inverse_kinematics;
 use crate::robot::N_JOINTS;
 use crate::trajectory::{
-    Sample, SegmentKind, SegmentMotion, SegmentStart, SegmentSummary, sample_segment,
+    Sample, SegmentKind, SegmentMotion, SegmentStart, SegmentSummary, sample_segment, segment_state,
 };
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 /// Why a planner could not produce a plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -126,6 +127,85 @@ pub fn segment_lower_bound(
     }
 }
 
+/// A segment sampled on its own: its energy lower bound, energy and `n` samples.
+type Sampled = (f64, Energy, Vec<Sample>);
+
+/// Every segment sampled (`n` samples each, times from the plan start), in segment order.
+/// A task line's joints follow on from the last sample before it (branch continuity), so a
+/// run of segments is sampled in order up to its last task line; the runs, each starting
+/// after a platform or arm move whose last sample does not depend on what came before it,
+/// are sampled in parallel. The first failing segment in plan order is the error.
+fn sample_runs(
+    model: &crate::robot::RobotModel,
+    segments: &[crate::trajectory::Segment],
+    n: usize,
+) -> Result<Vec<Sampled>, PlanError> {
+    let mut t0_s = Vec::with_capacity(segments.len());
+    let mut t = 0.0;
+    for seg in segments {
+        t0_s.push(t);
+        t += seg.time_law.duration_s();
+    }
+    let run_starts: Vec<usize> = (0..segments.len())
+        .filter(|&k| k == 0 || !matches!(segments[k - 1].motion, SegmentMotion::Line { .. }))
+        .collect();
+    let runs: Vec<Vec<Result<Sampled, PlanError>>> =
+        run_starts
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || model.create_data(),
+                |data, (r, &first)| {
+                    let end = run_starts.get(r + 1).copied().unwrap_or(segments.len());
+                    let mut q_hint = model.q_rest;
+                    if first > 0 {
+                        // The arm joints of the previous (platform or arm) move's last sample.
+                        let prev = &segments[first - 1];
+                        let tf = prev.time_law.duration_s();
+                        let t_last = tf / (n - 1) as f64 * (n - 1) as f64;
+                        if let Ok((q, _, _)) = segment_state(model, data, prev, t_last, &q_hint) {
+                            q_hint = q.fixed_rows::<N_JOINTS>(3).into_owned();
+                        }
+                    }
+                    let mut run = Vec::with_capacity(end - first);
+                    for index in first..end {
+                        let seg = &segments[index];
+                        let start = SegmentStart {
+                            t0_s: t0_s[index],
+                            index,
+                            q_hint,
+                        };
+                        let lower_bound_j = segment_lower_bound(model, data, seg);
+                        let mut out = Vec::with_capacity(n);
+                        let sampled = sample_segment(model, data, seg, n, &start, &mut out)
+                            .map_err(|err| PlanError::Segment {
+                                segment: index,
+                                task: seg.task,
+                                kind: seg.kind,
+                                reason: err.to_string(),
+                            });
+                        let failed = sampled.is_err();
+                        run.push(sampled.map(|e| (lower_bound_j, e, out)));
+                        if failed {
+                            break;
+                        }
+                        q_hint = run_last_q(&run).unwrap_or(q_hint);
+                    }
+                    run
+                },
+            )
+            .collect();
+    runs.into_iter().flatten().collect()
+}
+
+/// The arm joints of the last sample of the last segment sampled in `run`.
+fn run_last_q(run: &[Result<Sampled, PlanError>]) -> Option<nalgebra::Vector6<f64>> {
+    match run.last() {
+        Some(Ok((_, _, samples))) => samples.last().map(|s| s.q),
+        _ => None,
+    }
+}
+
 /// Sample every segment (`samples_per_segment` each; consecutive segments share their
 /// boundary sample, which stores the ending segment's state), integrate the energies, run
 /// the feasibility pass on the stored samples and on the starting segment's own state at
@@ -139,29 +219,13 @@ pub fn assemble_plan(
     let model = job.robot().as_ref();
     let mut data = model.create_data();
     let n = job.planner().samples_per_segment();
+    let sampled = sample_runs(model, segments, n)?;
     let mut samples: Vec<Sample> = Vec::with_capacity(segments.len() * n);
     let mut summaries = Vec::with_capacity(segments.len());
-    let mut scratch = Vec::with_capacity(n);
     let mut t0 = 0.0;
     let mut energy = Energy::default();
-    let mut q_hint = model.q_rest;
     let mut boundary_starts = Vec::with_capacity(segments.len().saturating_sub(1));
-    for (index, seg) in segments.iter().enumerate() {
-        scratch.clear();
-        let start = SegmentStart {
-            t0_s: t0,
-            index,
-            q_hint,
-        };
-        let lower_bound_j = segment_lower_bound(model, &mut data, seg);
-        let e = sample_segment(model, &mut data, seg, n, &start, &mut scratch).map_err(|err| {
-            PlanError::Segment {
-                segment: index,
-                task: seg.task,
-                kind: seg.kind,
-                reason: err.to_string(),
-            }
-        })?;
+    for (seg, (lower_bound_j, e, scratch)) in segments.iter().zip(sampled) {
         let first = samples.len().saturating_sub(1);
         let skip = usize::from(!samples.is_empty());
         if skip == 1 {
@@ -171,7 +235,6 @@ pub fn assemble_plan(
             });
         }
         samples.extend_from_slice(&scratch[skip..]);
-        q_hint = samples.last().map(|s| s.q).unwrap_or(q_hint);
         summaries.push(SegmentSummary {
             task: seg.task,
             kind: seg.kind,
@@ -236,4 +299,101 @@ pub fn assemble_plan(
         pareto: None,
         samples,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::Segment;
+
+    fn case(n: u32) -> Job {
+        let path = format!(
+            "{}/examples/thesis-case{n}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        Job::from_json_str(&std::fs::read_to_string(path).unwrap(), &Default::default()).unwrap()
+    }
+
+    fn benchmark_segments_of(job: &Job) -> Vec<Segment> {
+        let rules = crate::planning::BenchmarkRules {
+            clearance_m: job.required_clearance_m() + crate::planning::TIGHTNESS_M,
+            ..Default::default()
+        };
+        let mut s =
+            crate::planning::benchmark_segments(job, &rules, &job.collision_world()).unwrap();
+        crate::planning::stretch_all(job, &mut s).unwrap();
+        s
+    }
+
+    /// Every segment sampled in plan order, each task line's hint the last sample before it.
+    fn sampled_in_order(job: &Job, segments: &[Segment], n: usize) -> Vec<Sampled> {
+        let model = job.robot().as_ref();
+        let mut data = model.create_data();
+        let (mut t0, mut q_hint) = (0.0, model.q_rest);
+        let mut all = Vec::new();
+        for (index, seg) in segments.iter().enumerate() {
+            let start = SegmentStart {
+                t0_s: t0,
+                index,
+                q_hint,
+            };
+            let lower_bound_j = segment_lower_bound(model, &mut data, seg);
+            let mut out = Vec::new();
+            let e = sample_segment(model, &mut data, seg, n, &start, &mut out).unwrap();
+            q_hint = out.last().unwrap().q;
+            t0 += seg.time_law.duration_s();
+            all.push((lower_bound_j, e, out));
+        }
+        all
+    }
+
+    #[test]
+    fn segments_sampled_in_parallel_runs_are_the_segments_sampled_in_order_bit_for_bit() {
+        let job = case(3);
+        let segments = benchmark_segments_of(&job);
+        assert!(
+            segments
+                .iter()
+                .any(|s| matches!(s.motion, SegmentMotion::Line { .. }))
+        );
+        let n = job.planner().samples_per_segment();
+        let expected = sampled_in_order(&job, &segments, n);
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let got = pool.install(|| sample_runs(job.robot().as_ref(), &segments, n).unwrap());
+            assert_eq!(got.len(), expected.len());
+            for (k, (a, b)) in got.iter().zip(&expected).enumerate() {
+                assert_eq!(a.0.to_bits(), b.0.to_bits(), "segment {k} lower bound");
+                assert_eq!(a.1, b.1, "segment {k} energy");
+                assert_eq!(a.2, b.2, "segment {k} samples");
+            }
+        }
+    }
+
+    #[test]
+    fn the_first_segment_that_cannot_be_followed_is_the_error() {
+        let job = case(3);
+        let mut segments = benchmark_segments_of(&job);
+        // Two task lines moved out of reach: the earlier one is reported.
+        let lines: Vec<usize> = (0..segments.len())
+            .filter(|&k| matches!(segments[k].motion, SegmentMotion::Line { .. }))
+            .collect();
+        let (early, late) = (lines[0], lines[lines.len() - 1]);
+        for k in [late, early] {
+            if let SegmentMotion::Line { line, .. } = &mut segments[k].motion {
+                line.end_in_base.x += 10.0;
+            }
+        }
+        let n = job.planner().samples_per_segment();
+        match sample_runs(job.robot().as_ref(), &segments, n) {
+            Err(PlanError::Segment { segment, .. }) => assert_eq!(segment, early),
+            other => panic!(
+                "expected segments[{early}] to fail, got {:?}",
+                other.map(|_| ())
+            ),
+        }
+    }
 }
