@@ -304,26 +304,8 @@ pub fn assemble_plan(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::test_jobs::{benchmark_segments_of, case};
     use crate::trajectory::Segment;
-
-    fn case(n: u32) -> Job {
-        let path = format!(
-            "{}/examples/thesis-case{n}.json",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        Job::from_json_str(&std::fs::read_to_string(path).unwrap(), &Default::default()).unwrap()
-    }
-
-    fn benchmark_segments_of(job: &Job) -> Vec<Segment> {
-        let rules = crate::planning::BenchmarkRules {
-            clearance_m: job.required_clearance_m() + crate::planning::TIGHTNESS_M,
-            ..Default::default()
-        };
-        let mut s =
-            crate::planning::benchmark_segments(job, &rules, &job.collision_world()).unwrap();
-        crate::planning::stretch_all(job, &mut s).unwrap();
-        s
-    }
 
     /// Every segment sampled in plan order, each task line's hint the last sample before it.
     fn sampled_in_order(job: &Job, segments: &[Segment], n: usize) -> Vec<Sampled> {

@@ -19,6 +19,8 @@ mod stop_search;
 mod stops;
 mod takt;
 mod tally;
+#[cfg(test)]
+mod test_jobs;
 mod time_scaling;
 mod topp;
 
