@@ -11,10 +11,12 @@ use super::operators::{crossover, mutate, randomize};
 use super::population::{GenerationView, Population};
 use super::problem::{CombineTools, Problem, SegmentCombiner};
 use super::rng::StreamKey;
+use super::speculate::Lookahead;
 use super::variables::{SearchBounds, fill_values};
 use super::variation::{VariationContext, vary};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, PoisonError, TryLockError};
 
 /// One scratch per rayon worker, created on first need and reused across iterations.
@@ -69,6 +71,8 @@ pub(crate) struct BreedContext<'a, P: Problem> {
     pub scratch: &'a ScratchPool<P::Scratch>,
     /// The evaluations of earlier generations.
     pub memo: &'a EvaluationMemo,
+    /// With a crew: the guesses at the next generation and what the solver knows for them.
+    pub lookahead: Option<Lookahead<'a, P>>,
 }
 
 /// Fill the first `ops.len()` slots of `cur` with the children of `ctx.prev`, evaluated —
@@ -109,10 +113,39 @@ pub(crate) fn breed_generation<P: Problem>(
                     })
                 })
                 .collect();
-            crew.for_each(n, &|k| {
+            let finished: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+            if let Some(look) = &ctx.lookahead {
+                look.speculation.begin(ctx.iteration);
+            }
+            let guess = || {
+                let Some(look) = &ctx.lookahead else { return };
+                look.speculation.guess(ctx, look, |pop| {
+                    pop.set_len(n);
+                    let mut len = 0;
+                    for (slot, done) in slots.iter().zip(&finished) {
+                        if !done.load(Ordering::Acquire) {
+                            continue;
+                        }
+                        let slot = slot.lock().unwrap_or_else(PoisonError::into_inner);
+                        let at = len * dim..(len + 1) * dim;
+                        pop.indices[at.clone()].copy_from_slice(slot.indices);
+                        pop.x[at].copy_from_slice(slot.x);
+                        pop.evals[len].clone_from(slot.eval);
+                        pop.evaluated[len] = *slot.evaluated;
+                        len += 1;
+                    }
+                    pop.len = len;
+                });
+            };
+            let work = |k: usize| {
                 let mut slot = slots[k].lock().unwrap_or_else(PoisonError::into_inner);
                 breed_child(ctx, k, &mut slot);
-            });
+                finished[k].store(true, Ordering::Release);
+            };
+            match ctx.lookahead {
+                Some(_) => crew.for_each_guessing(n, &work, Some(&guess)),
+                None => crew.for_each(n, &work),
+            }
         }
         None => indices
             .par_chunks_mut(dim)
@@ -171,11 +204,19 @@ fn breed_child<P: Problem>(ctx: &BreedContext<'_, P>, k: usize, slot: &mut Child
         eval.clone_from(seen);
         return;
     }
+    **done = true;
+    if let Some(guessed) = ctx
+        .lookahead
+        .as_ref()
+        .and_then(|look| look.speculation.take(ctx.iteration, child))
+    {
+        **eval = guessed;
+        return;
+    }
     **eval = ctx
         .scratch
         .with(ctx.problem, |s| ctx.problem.evaluate(xs, s))
         .sanitized();
-    **done = true;
 }
 
 /// Evaluate one candidate on the calling thread (the initial solution).
@@ -189,7 +230,7 @@ pub(crate) fn evaluate_one<P: Problem>(
         .sanitized()
 }
 
-fn make_child<P: Problem>(
+pub(crate) fn make_child<P: Problem>(
     ctx: &BreedContext<'_, P>,
     k: usize,
     rng: &mut ChaCha8Rng,

@@ -11,6 +11,13 @@
 //! [`Crew::for_each`] hands out its indices one at a time and returns when every index has
 //! been processed; which thread processes which index is left to the schedule, so the work
 //! must write its results by index (as the engine's children do).
+//!
+//! A member that finds no index left while another is still being processed is idle until
+//! the next generation. [`Crew::for_each_guessing`] lets it first call a `guess` once per
+//! round, before the round ends (so the guess may read the round's finished results), and
+//! [`Crew::with`] can give it work of the run's own to do until the next round begins
+//! (stage 1: evaluating its guesses at the next generation's children). Neither delays a
+//! round: the caller does not wait for idle work.
 
 use std::any::Any;
 use std::cell::Cell;
@@ -46,6 +53,10 @@ impl Drop for Duty {
 
 /// The work of one [`Crew::for_each`], borrowed for the duration of that call.
 type Work = &'static (dyn Fn(usize) + Sync);
+/// The guess of one [`Crew::for_each_guessing`], borrowed for the duration of that call.
+type Work0 = &'static (dyn Fn() + Sync);
+/// Work a member does while it waits for the next round: returns whether it did any.
+pub(crate) type Idle<'a> = &'a (dyn Fn() -> bool + Sync);
 
 /// What the members read under the lock.
 struct Shift {
@@ -56,6 +67,8 @@ struct Shift {
     len: usize,
     /// A `for_each` is running (a second one at the same time is refused).
     busy: bool,
+    /// The current round's guess, until a member has taken it.
+    guess: Option<Work0>,
     dismissed: bool,
     sleepers: usize,
     panic: Option<Box<dyn Any + Send>>,
@@ -81,6 +94,7 @@ impl Crew {
                 next: 0,
                 len: 0,
                 busy: false,
+                guess: None,
                 dismissed: false,
                 sleepers: 0,
                 panic: None,
@@ -95,7 +109,12 @@ impl Crew {
     /// Run `body` with a crew of the current pool's other workers. With one thread the crew
     /// has no members and [`Crew::for_each`] runs on the caller. A worker that leads or
     /// serves a crew already does not join (see [`ON_DUTY`]); the caller then does more.
-    pub fn with<R>(body: impl FnOnce(&Crew) -> R) -> R {
+    ///
+    /// With `idle`, a member that waits for the next round calls it until it returns false
+    /// or the next round begins. `idle` runs outside any round, so it must not borrow a
+    /// round's data; a panic in it ends that member (the caller then does its share) and is
+    /// resumed when the body has returned.
+    pub fn with<R>(idle: Option<Idle<'_>>, body: impl FnOnce(&Crew) -> R) -> R {
         let members = rayon::current_num_threads().saturating_sub(1);
         let crew = Crew::new(members);
         let _duty = Duty::take();
@@ -104,7 +123,7 @@ impl Crew {
         }
         rayon::in_place_scope(|scope| {
             for _ in 0..members {
-                scope.spawn(|_| crew.serve());
+                scope.spawn(|_| crew.serve(idle));
             }
             // The members leave when the body returns or unwinds, so the scope can end.
             let _dismiss = Dismiss(&crew);
@@ -117,6 +136,19 @@ impl Crew {
     /// after all calls have finished (without members: at once). One `for_each` at a time:
     /// a second call while one runs (from `work`, or from another thread) panics.
     pub fn for_each(&self, len: usize, work: &(dyn Fn(usize) + Sync)) {
+        self.for_each_guessing(len, work, None);
+    }
+
+    /// [`Crew::for_each`]; besides, the first member that finds no index left to claim while
+    /// one is still being processed calls `guess` (at most once per round, never on the
+    /// caller), and the round ends only after it has returned. A panic in `guess` is
+    /// resumed like one in `work`.
+    pub fn for_each_guessing(
+        &self,
+        len: usize,
+        work: &(dyn Fn(usize) + Sync),
+        guess: Option<&(dyn Fn() + Sync)>,
+    ) {
         if self.members == 0 || len <= 1 {
             (0..len).for_each(work);
             return;
@@ -135,10 +167,16 @@ impl Crew {
         // so the reference is never used after the borrow ends — also when a call panics,
         // since every call runs under `catch_unwind`.
         let work: Work = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Work>(work) };
+        // SAFETY: as for `work`: a member takes the guess under the lock only while `pending`
+        // is above 0, counts its call in `pending` before it releases the lock, and this
+        // function clears `Shift::guess` after `pending` has reached 0.
+        let guess: Option<Work0> =
+            guess.map(|g| unsafe { std::mem::transmute::<&(dyn Fn() + Sync), Work0>(g) });
         {
             let mut shift = self.lock();
             self.pending.store(len, Ordering::SeqCst);
             shift.work = Some(work);
+            shift.guess = guess;
             shift.next = 0;
             shift.len = len;
             shift.epoch += 1;
@@ -147,7 +185,7 @@ impl Crew {
                 self.wake.notify_all();
             }
         }
-        self.work_off();
+        self.work_off(false);
         let mut spins = 0u32;
         while self.pending.load(Ordering::Acquire) > 0 {
             spins = spins.saturating_add(1);
@@ -160,6 +198,7 @@ impl Crew {
         let panic = {
             let mut shift = self.lock();
             shift.work = None;
+            shift.guess = None;
             shift.busy = false;
             shift.panic.take()
         };
@@ -168,43 +207,87 @@ impl Crew {
         }
     }
 
-    /// Claim and process indices of the current `for_each` until none is left.
-    fn work_off(&self) {
-        loop {
-            let (k, work) = {
-                let mut shift = self.lock();
-                match shift.work {
-                    Some(work) if shift.next < shift.len => {
-                        shift.next += 1;
-                        (shift.next - 1, work)
-                    }
-                    _ => return,
-                }
-            };
-            if let Err(payload) = catch_unwind(AssertUnwindSafe(|| work(k))) {
-                let mut shift = self.lock();
-                if shift.panic.is_none() {
-                    shift.panic = Some(payload);
-                } else {
-                    // Only the first payload is resumed; dropping a later one could panic
-                    // again, outside any `catch_unwind`.
-                    drop(shift);
-                    std::mem::forget(payload);
-                }
+    /// Claim and process indices of the current `for_each` until none is left. A member
+    /// that finds none left takes the round's guess if no one has and the round is still
+    /// running: while another index is being processed, or before it counts out its own
+    /// last one (so the guess sees every result but those still being computed).
+    fn work_off(&self, member: bool) {
+        let mut next = self.claim();
+        if next.is_none() {
+            if member && let Some(guess) = self.take_guess(true) {
+                self.run_caught(&|| guess());
+                self.pending.fetch_sub(1, Ordering::Release);
+            }
+            return;
+        }
+        while let Some((k, work)) = next {
+            self.run_caught(&|| work(k));
+            next = self.claim();
+            if next.is_none()
+                && member
+                && let Some(guess) = self.take_guess(false)
+            {
+                self.run_caught(&|| guess());
             }
             self.pending.fetch_sub(1, Ordering::Release);
         }
     }
 
+    /// The next index of the current `for_each` and its work, if one is left.
+    fn claim(&self) -> Option<(usize, Work)> {
+        let mut shift = self.lock();
+        match shift.work {
+            Some(work) if shift.next < shift.len => {
+                shift.next += 1;
+                Some((shift.next - 1, work))
+            }
+            _ => None,
+        }
+    }
+
+    /// The round's guess if no one has taken it. With `count_in`, only while the round is
+    /// still running (`pending` above 0; at 0 the caller may be ending it), the call then
+    /// counted in `pending`; without, the caller holds a call counted in `pending` itself.
+    fn take_guess(&self, count_in: bool) -> Option<Work0> {
+        let mut shift = self.lock();
+        shift.guess?;
+        let running = !count_in
+            || self
+                .pending
+                .fetch_update(Ordering::AcqRel, Ordering::Acquire, |p| {
+                    (p > 0).then_some(p + 1)
+                })
+                .is_ok();
+        if running { shift.guess.take() } else { None }
+    }
+
+    /// Run one call and keep its panic for the caller of the `for_each`.
+    fn run_caught(&self, call: &dyn Fn()) {
+        if let Err(payload) = catch_unwind(AssertUnwindSafe(call)) {
+            let mut shift = self.lock();
+            if shift.panic.is_none() {
+                shift.panic = Some(payload);
+            } else {
+                // Only the first payload is resumed; dropping a later one could panic
+                // again, outside any `catch_unwind`.
+                drop(shift);
+                std::mem::forget(payload);
+            }
+        }
+    }
+
     /// A member's loop: process each `for_each`, wait for the next, leave when dismissed.
-    fn serve(&self) {
+    fn serve(&self, idle: Option<Idle<'_>>) {
         if ON_DUTY.with(Cell::get) {
             return;
         }
         let _duty = Duty::take();
         let mut seen = 0;
         loop {
-            self.work_off();
+            self.work_off(true);
+            if let Some(idle) = idle {
+                while self.epoch.load(Ordering::Acquire) == seen && idle() {}
+            }
             let started = Instant::now();
             let mut spins = 0u32;
             while self.epoch.load(Ordering::Acquire) == seen {
@@ -265,7 +348,7 @@ mod tests {
         for threads in [1, 2, 3] {
             pool(threads).install(|| {
                 let counts: Vec<AtomicU32> = (0..37).map(|_| AtomicU32::new(0)).collect();
-                Crew::with(|crew| {
+                Crew::with(None, |crew| {
                     for round in 0..200 {
                         let len = round % 37 + 1;
                         crew.for_each(len, &|k| {
@@ -288,7 +371,7 @@ mod tests {
         pool(2).install(|| {
             let threads = Mutex::new(std::collections::BTreeSet::new());
             let started = Instant::now();
-            Crew::with(|crew| {
+            Crew::with(None, |crew| {
                 // Until the member has taken part (it joins once its worker runs), or 10 s.
                 while threads.lock().unwrap().len() < 2 && started.elapsed().as_secs() < 10 {
                     crew.for_each(8, &|_| {
@@ -310,7 +393,7 @@ mod tests {
         pool(2).install(|| {
             let finished = AtomicU32::new(0);
             let result = catch_unwind(AssertUnwindSafe(|| {
-                Crew::with(|crew| {
+                Crew::with(None, |crew| {
                     crew.for_each(len, &|k| {
                         work(crew, k);
                         finished.fetch_add(1, Ordering::SeqCst);
@@ -342,9 +425,9 @@ mod tests {
     fn a_crew_inside_a_crew_runs_its_rounds_without_waiting_for_busy_members() {
         pool(3).install(|| {
             let sum = AtomicU32::new(0);
-            Crew::with(|outer| {
+            Crew::with(None, |outer| {
                 outer.for_each(4, &|_| {
-                    Crew::with(|inner| {
+                    Crew::with(None, |inner| {
                         inner.for_each(5, &|k| {
                             sum.fetch_add(k as u32, Ordering::SeqCst);
                         });
@@ -366,10 +449,99 @@ mod tests {
     }
 
     #[test]
+    fn a_member_guesses_at_most_once_a_round_and_the_round_ends_after_its_guess() {
+        pool(2).install(|| {
+            let (guesses, rounds_guessed) = (AtomicU32::new(0), AtomicU32::new(0));
+            let open = std::sync::atomic::AtomicBool::new(false);
+            let closed_seen = AtomicU32::new(0);
+            let (started, caller) = (Instant::now(), rayon::current_thread_index());
+            Crew::with(None, |crew| {
+                let mut round = 0;
+                // Until a member has guessed in 20 rounds (it joins once its worker runs), or 10 s.
+                while rounds_guessed.load(Ordering::SeqCst) < 20 && started.elapsed().as_secs() < 10
+                {
+                    round += 1;
+                    let before = guesses.load(Ordering::SeqCst);
+                    open.store(true, Ordering::SeqCst);
+                    crew.for_each_guessing(
+                        5,
+                        &|k| std::thread::sleep(Duration::from_micros(50 + 40 * k as u64)),
+                        Some(&|| {
+                            assert_ne!(rayon::current_thread_index(), caller, "never the caller");
+                            std::thread::sleep(Duration::from_micros(300));
+                            if !open.load(Ordering::SeqCst) {
+                                closed_seen.fetch_add(1, Ordering::SeqCst);
+                            }
+                            guesses.fetch_add(1, Ordering::SeqCst);
+                        }),
+                    );
+                    open.store(false, Ordering::SeqCst);
+                    let during = guesses.load(Ordering::SeqCst) - before;
+                    assert!(during <= 1, "round {round}: {during} guesses");
+                    rounds_guessed.fetch_add(during, Ordering::SeqCst);
+                }
+            });
+            assert_eq!(rounds_guessed.load(Ordering::SeqCst), 20);
+            assert_eq!(closed_seen.load(Ordering::SeqCst), 0);
+        });
+    }
+
+    #[test]
+    fn a_panic_in_the_guess_reaches_the_caller() {
+        pool(2).install(|| {
+            let started = Instant::now();
+            let result = catch_unwind(AssertUnwindSafe(|| {
+                Crew::with(None, |crew| {
+                    while started.elapsed().as_secs() < 10 {
+                        crew.for_each_guessing(
+                            4,
+                            &|_| std::thread::sleep(Duration::from_micros(100)),
+                            Some(&|| panic!("the guess fails")),
+                        );
+                    }
+                })
+            }));
+            let payload = result.expect_err("a member guesses within 10 s");
+            assert_eq!(payload.downcast_ref::<&str>(), Some(&"the guess fails"));
+        });
+    }
+
+    #[test]
+    fn idle_members_do_the_idle_work_between_rounds_until_there_is_none() {
+        pool(2).install(|| {
+            let left = AtomicU32::new(0);
+            let done = Mutex::new(Vec::new());
+            let idle = || {
+                let n = left.load(Ordering::SeqCst);
+                if n == 0 {
+                    return false;
+                }
+                left.store(n - 1, Ordering::SeqCst);
+                done.lock().unwrap().push(rayon::current_thread_index());
+                true
+            };
+            let (started, caller) = (Instant::now(), rayon::current_thread_index());
+            Crew::with(Some(&idle), |crew| {
+                left.store(3, Ordering::SeqCst);
+                while left.load(Ordering::SeqCst) > 0 && started.elapsed().as_secs() < 10 {
+                    crew.for_each(4, &|_| std::thread::sleep(Duration::from_micros(50)));
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+            });
+            let done = done.into_inner().unwrap();
+            assert_eq!(done.len(), 3);
+            assert!(
+                done.iter().all(|&t| t != caller),
+                "only the member: {done:?}"
+            );
+        });
+    }
+
+    #[test]
     fn members_that_parked_between_rounds_wake_for_the_next() {
         pool(2).install(|| {
             let sum = AtomicU32::new(0);
-            Crew::with(|crew| {
+            Crew::with(None, |crew| {
                 for _ in 0..3 {
                     crew.for_each(4, &|k| {
                         sum.fetch_add(k as u32, Ordering::SeqCst);

@@ -15,7 +15,9 @@
 //!   stays with the run; child `k` of iteration `n` draws from
 //!   [`seed_stream`]`(seed, stage, segment, n, k)` and results are ranked with ties broken
 //!   by `k`, so the same problem and seed give a bit-identical result on any number of
-//!   threads.
+//!   threads. A crew member that would wait for a generation's last child evaluates guesses
+//!   at the next generation's children instead; a child bred with exactly a guessed
+//!   candidate takes that evaluation, the one it would have computed.
 //!
 //! # Example
 //!
@@ -55,6 +57,7 @@ mod population;
 mod problem;
 mod rng;
 mod solver;
+mod speculate;
 mod termination;
 mod variables;
 mod variation;

@@ -479,7 +479,12 @@ fn a_run_with_a_crew_is_bit_identical_to_one_without_on_any_number_of_threads() 
     for (threads, crew) in [(1, true), (2, true), (3, true), (2, false)] {
         let (result, n) = run(threads, crew);
         assert_eq!(result, reference, "{threads} threads, crew {crew}");
-        assert_eq!(n, evaluations, "{threads} threads, crew {crew}");
+        // Idle crew members also evaluate guesses at the next generation, right or wrong.
+        if crew && threads > 1 {
+            assert!(n >= evaluations, "{threads} threads, crew {crew}");
+        } else {
+            assert_eq!(n, evaluations, "{threads} threads, crew {crew}");
+        }
         let bits = |r: &OptimizationResult| {
             r.history
                 .iter()
