@@ -12,12 +12,13 @@
 //! been processed; which thread processes which index is left to the schedule, so the work
 //! must write its results by index (as the engine's children do).
 //!
-//! A member that finds no index left while another is still being processed is idle until
-//! the next generation. [`Crew::for_each_guessing`] lets it first call a `guess` once per
-//! round, before the round ends (so the guess may read the round's finished results), and
-//! [`Crew::with`] can give it work of the run's own to do until the next round begins
-//! (stage 1: evaluating its guesses at the next generation's children). Neither delays a
-//! round: the caller does not wait for idle work.
+//! A thread that finds no index left while another is still being processed would idle until
+//! the round ends (the caller) or the next one begins (a member). [`Crew::for_each_guessing`]
+//! lets the first such thread call a `guess` once per round, before the round ends (so the
+//! guess may read the round's finished results), and [`Crew::with`] can give the crew idle
+//! work of the run's own (stage 1: evaluating the guesses at the next generation's
+//! children). A member does idle work until the next round begins, the caller only while the
+//! round's last index is being processed: a round ends at most one piece of idle work late.
 
 use std::any::Any;
 use std::cell::Cell;
@@ -75,7 +76,7 @@ struct Shift {
 }
 
 /// See the module documentation.
-pub(crate) struct Crew {
+pub(crate) struct Crew<'i> {
     shift: Mutex<Shift>,
     wake: Condvar,
     /// `Shift::epoch`, readable without the lock while spinning.
@@ -83,10 +84,11 @@ pub(crate) struct Crew {
     /// Indices of the current `for_each` not yet processed.
     pending: AtomicUsize,
     members: usize,
+    idle: Option<Idle<'i>>,
 }
 
-impl Crew {
-    fn new(members: usize) -> Self {
+impl<'i> Crew<'i> {
+    fn new(members: usize, idle: Option<Idle<'i>>) -> Self {
         Self {
             shift: Mutex::new(Shift {
                 epoch: 0,
@@ -103,6 +105,7 @@ impl Crew {
             epoch: AtomicU64::new(0),
             pending: AtomicUsize::new(0),
             members,
+            idle,
         }
     }
 
@@ -114,16 +117,16 @@ impl Crew {
     /// or the next round begins. `idle` runs outside any round, so it must not borrow a
     /// round's data; a panic in it ends that member (the caller then does its share) and is
     /// resumed when the body has returned.
-    pub fn with<R>(idle: Option<Idle<'_>>, body: impl FnOnce(&Crew) -> R) -> R {
+    pub fn with<R>(idle: Option<Idle<'i>>, body: impl FnOnce(&Crew<'i>) -> R) -> R {
         let members = rayon::current_num_threads().saturating_sub(1);
-        let crew = Crew::new(members);
+        let crew = Crew::new(members, idle);
         let _duty = Duty::take();
         if members == 0 {
             return body(&crew);
         }
         rayon::in_place_scope(|scope| {
             for _ in 0..members {
-                scope.spawn(|_| crew.serve(idle));
+                scope.spawn(|_| crew.serve());
             }
             // The members leave when the body returns or unwinds, so the scope can end.
             let _dismiss = Dismiss(&crew);
@@ -139,10 +142,10 @@ impl Crew {
         self.for_each_guessing(len, work, None);
     }
 
-    /// [`Crew::for_each`]; besides, the first member that finds no index left to claim while
-    /// one is still being processed calls `guess` (at most once per round, never on the
-    /// caller), and the round ends only after it has returned. A panic in `guess` is
-    /// resumed like one in `work`.
+    /// [`Crew::for_each`]; besides, the first thread that finds no index left to claim while
+    /// one is still being processed calls `guess` (at most once per round), and the round
+    /// ends only after it has returned. A panic in `guess` or in the idle work is resumed
+    /// like one in `work`.
     pub fn for_each_guessing(
         &self,
         len: usize,
@@ -186,6 +189,19 @@ impl Crew {
             }
         }
         self.work_off(false);
+        // Out of indices while a member still works, the caller takes the guess if no member
+        // has, and does idle work while the round runs.
+        if self.pending.load(Ordering::Acquire) > 0 {
+            if let Some(guess) = self.take_guess(false) {
+                self.run_caught(&|| guess());
+            }
+            if let Some(idle) = self.idle {
+                let more = Cell::new(true);
+                while more.replace(false) && self.pending.load(Ordering::Acquire) > 0 {
+                    self.run_caught(&|| more.set(idle()));
+                }
+            }
+        }
         let mut spins = 0u32;
         while self.pending.load(Ordering::Acquire) > 0 {
             spins = spins.saturating_add(1);
@@ -247,7 +263,8 @@ impl Crew {
 
     /// The round's guess if no one has taken it. With `count_in`, only while the round is
     /// still running (`pending` above 0; at 0 the caller may be ending it), the call then
-    /// counted in `pending`; without, the caller holds a call counted in `pending` itself.
+    /// counted in `pending`; without, the round cannot end meanwhile (the caller of
+    /// `for_each`, or a member holding a call counted in `pending`).
     fn take_guess(&self, count_in: bool) -> Option<Work0> {
         let mut shift = self.lock();
         shift.guess?;
@@ -277,7 +294,7 @@ impl Crew {
     }
 
     /// A member's loop: process each `for_each`, wait for the next, leave when dismissed.
-    fn serve(&self, idle: Option<Idle<'_>>) {
+    fn serve(&self) {
         if ON_DUTY.with(Cell::get) {
             return;
         }
@@ -285,7 +302,7 @@ impl Crew {
         let mut seen = 0;
         loop {
             self.work_off(true);
-            if let Some(idle) = idle {
+            if let Some(idle) = self.idle {
                 while self.epoch.load(Ordering::Acquire) == seen && idle() {}
             }
             let started = Instant::now();
@@ -319,9 +336,9 @@ impl Crew {
 }
 
 /// Dismisses the crew's members when dropped.
-struct Dismiss<'a>(&'a Crew);
+struct Dismiss<'a, 'i>(&'a Crew<'i>);
 
-impl Drop for Dismiss<'_> {
+impl Drop for Dismiss<'_, '_> {
     fn drop(&mut self) {
         let mut shift = self.0.lock();
         shift.dismissed = true;
@@ -454,7 +471,7 @@ mod tests {
             let (guesses, rounds_guessed) = (AtomicU32::new(0), AtomicU32::new(0));
             let open = std::sync::atomic::AtomicBool::new(false);
             let closed_seen = AtomicU32::new(0);
-            let (started, caller) = (Instant::now(), rayon::current_thread_index());
+            let started = Instant::now();
             Crew::with(None, |crew| {
                 let mut round = 0;
                 // Until a member has guessed in 20 rounds (it joins once its worker runs), or 10 s.
@@ -467,7 +484,6 @@ mod tests {
                         5,
                         &|k| std::thread::sleep(Duration::from_micros(50 + 40 * k as u64)),
                         Some(&|| {
-                            assert_ne!(rayon::current_thread_index(), caller, "never the caller");
                             std::thread::sleep(Duration::from_micros(300));
                             if !open.load(Ordering::SeqCst) {
                                 closed_seen.fetch_add(1, Ordering::SeqCst);
@@ -507,32 +523,44 @@ mod tests {
     }
 
     #[test]
-    fn idle_members_do_the_idle_work_between_rounds_until_there_is_none() {
+    fn idle_work_runs_on_members_between_rounds_and_on_the_caller_only_within_one() {
         pool(2).install(|| {
             let left = AtomicU32::new(0);
+            let open = std::sync::atomic::AtomicBool::new(false);
+            // (on the caller, within a round) per piece of idle work.
             let done = Mutex::new(Vec::new());
+            let caller = rayon::current_thread_index();
             let idle = || {
-                let n = left.load(Ordering::SeqCst);
-                if n == 0 {
+                let took =
+                    left.fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1));
+                if took.is_err() {
                     return false;
                 }
-                left.store(n - 1, Ordering::SeqCst);
-                done.lock().unwrap().push(rayon::current_thread_index());
+                let on_caller = rayon::current_thread_index() == caller;
+                done.lock()
+                    .unwrap()
+                    .push((on_caller, open.load(Ordering::SeqCst)));
+                std::thread::sleep(Duration::from_micros(30));
                 true
             };
-            let (started, caller) = (Instant::now(), rayon::current_thread_index());
+            let started = Instant::now();
             Crew::with(Some(&idle), |crew| {
-                left.store(3, Ordering::SeqCst);
+                left.store(40, Ordering::SeqCst);
                 while left.load(Ordering::SeqCst) > 0 && started.elapsed().as_secs() < 10 {
-                    crew.for_each(4, &|_| std::thread::sleep(Duration::from_micros(50)));
-                    std::thread::sleep(Duration::from_micros(200));
+                    open.store(true, Ordering::SeqCst);
+                    crew.for_each(3, &|k| {
+                        std::thread::sleep(Duration::from_micros(40 * k as u64))
+                    });
+                    open.store(false, Ordering::SeqCst);
+                    std::thread::sleep(Duration::from_micros(100));
                 }
             });
             let done = done.into_inner().unwrap();
-            assert_eq!(done.len(), 3);
+            assert_eq!(done.len(), 40);
+            assert!(done.iter().any(|&(on_caller, _)| !on_caller), "{done:?}");
             assert!(
-                done.iter().all(|&t| t != caller),
-                "only the member: {done:?}"
+                done.iter().all(|&(on_caller, open)| !on_caller || open),
+                "{done:?}"
             );
         });
     }

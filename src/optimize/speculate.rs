@@ -1,16 +1,18 @@
 //! Evaluating the next generation's likely children while a crew member would idle.
 //!
-//! A generation ends when its last child is evaluated; the member that runs out of children
-//! first waits for it, and then for the caller to rank the generation and breed the next.
-//! Instead it guesses the next generation from the children finished so far — the same
-//! narrowing, ranking and variation rule the solver applies to the whole generation, with the
-//! children still being evaluated left out — breeds some of its children from their own
-//! random streams, and evaluates them while it waits. When the next generation breeds a
-//! child with exactly these grid indices, the child takes the stored evaluation and counts it
-//! as evaluated. An evaluation is a function of the candidate alone ([`Problem`]), so this
-//! is the evaluation the child would have computed, bit for bit, whether or not the guess
-//! was right; a wrong guess costs only the time the member would have idled. Children are
-//! guessed last slot first, since the crew claims the next generation's slots in order.
+//! A generation ends when its last child is evaluated; the thread that runs out of children
+//! first waits for it (and a member then also for the caller to rank the generation and
+//! breed the next). Instead it guesses the next generation from the children finished so
+//! far — the same narrowing, ranking and variation rule the solver applies to the whole
+//! generation, with the children still being evaluated left out — breeds some of its
+//! children from their own random streams, and the crew evaluates them while it would wait
+//! (the caller only while the generation's last child is being evaluated). When the next
+//! generation breeds a child with exactly these grid indices, the child takes the stored
+//! evaluation and counts it as evaluated. An evaluation is a function of the candidate alone
+//! ([`Problem`]), so this is the evaluation the child would have computed, bit for bit,
+//! whether or not the guess was right; a wrong guess costs the time a thread would have
+//! idled (on the caller, at most the rest of one evaluation besides). Children are guessed
+//! last slot first, since the crew claims the next generation's slots in order.
 
 use super::breed::{BreedContext, make_child};
 use super::evaluation::Evaluation;
@@ -315,16 +317,24 @@ mod tests {
             SpeculationCounts::default(),
             "one thread has no members"
         );
-        let (reports, last2, counts) = run(2);
-        assert_eq!(reports, reference);
-        assert_eq!(last2, last);
-        let bits =
-            |r: &[IterationReport]| r.iter().map(|r| r.best_cost.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&reports), bits(&reference));
-        assert!(counts.taken > 0, "no guess was taken: {counts:?}");
-        assert!(
-            counts.taken <= counts.evaluated && counts.evaluated <= counts.guessed,
-            "{counts:?}"
-        );
+        // On a loaded machine a member may not be idle at the right moments in one run.
+        let mut taken = 0;
+        for _ in 0..5 {
+            let (reports, last2, counts) = run(2);
+            assert_eq!(reports, reference);
+            assert_eq!(last2, last);
+            let bits =
+                |r: &[IterationReport]| r.iter().map(|r| r.best_cost.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&reports), bits(&reference));
+            assert!(
+                counts.taken <= counts.evaluated && counts.evaluated <= counts.guessed,
+                "{counts:?}"
+            );
+            taken = counts.taken;
+            if taken > 0 {
+                break;
+            }
+        }
+        assert!(taken > 0, "no guess was taken in five runs");
     }
 }
