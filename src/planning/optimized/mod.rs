@@ -508,7 +508,7 @@ fn reversed_outcome(
     Some((segment, report, history))
 }
 
-/// Stage 2 for every segment, in parallel; the outcomes in segment order (the first error,
+/// Stage 2 for every segment, in parallel (moves claimed before task lines); the outcomes in segment order (the first error,
 /// in segment order, if any). A return to rest that is the time reversal of its move to the
 /// task ([`reversal`]) takes that move's optimum reversed instead of a search of its own.
 fn run_stage2(
@@ -520,14 +520,21 @@ fn run_stage2(
     let sources: Vec<Option<usize>> = (0..n)
         .map(|k| reversal::reversal_source(input.templates, k))
         .collect();
-    let searched: Vec<Result<Option<SegmentOutcome>, PlanError>> = (0..n)
-        .into_par_iter()
-        .map(|k| match sources[k] {
-            Some(_) => Ok(None),
-            None => optimize_segment(job, input, k, control).map(Some),
-        })
+    // A task line's search has one variable and ends within a few ms, a move's takes tens:
+    // the workers claim the moves first, one at a time, and the lines fill the end, so that
+    // no worker is left with a long search while the others have nothing to claim.
+    let mut order: Vec<usize> = (0..n).filter(|&k| sources[k].is_none()).collect();
+    order.sort_by_key(|&k| matches!(input.templates[k].motion, SegmentMotion::Line { .. }));
+    let mut searched: Vec<(usize, Result<SegmentOutcome, PlanError>)> = order
+        .into_iter()
+        .par_bridge()
+        .map(|k| (k, optimize_segment(job, input, k, control)))
         .collect();
-    let mut outcomes = searched.into_iter().collect::<Result<Vec<_>, _>>()?;
+    searched.sort_unstable_by_key(|&(k, _)| k);
+    let mut outcomes: Vec<Option<SegmentOutcome>> = (0..n).map(|_| None).collect();
+    for (k, outcome) in searched {
+        outcomes[k] = Some(outcome?);
+    }
     for (k, source) in sources.iter().enumerate() {
         let Some(j) = *source else { continue };
         let reversed = outcomes[j]
