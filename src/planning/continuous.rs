@@ -32,9 +32,13 @@ use crate::kinematics::{compute_jacobian, forward_kinematics, min_singular_value
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{Segment, SegmentMotion, TaskLineError};
 use nalgebra::{Vector3, Vector6};
+use rayon::prelude::*;
 
 /// Deepest halving of one sample interval.
 pub const MAX_REFINEMENTS: u32 = 10;
+
+/// Sample intervals certified together by one worker: a few hundred µs of work.
+const INTERVALS_PER_PIECE: usize = 16;
 
 /// How far below the nearest sample of a segment the certified clearance may be left without
 /// refining [m].
@@ -150,6 +154,36 @@ pub struct SegmentCertificate {
     pub uncertified_intervals: usize,
 }
 
+impl SegmentCertificate {
+    /// The certificate of no interval: the report cap, no excess.
+    fn clear() -> Self {
+        Self {
+            min_clearance_m: CLEARANCE_REPORT_CAP_M,
+            nearest: None,
+            nearest_at_s: 0.0,
+            limit_excess_rad: 0.0,
+            limit_joint: 0,
+            uncertified_intervals: 0,
+        }
+    }
+
+    /// Fold in the certificate of the intervals that follow this one's, as one pass over
+    /// both would: a bound or an excess replaces the one held only when strictly beyond it,
+    /// so the earliest interval attaining either is the one reported.
+    fn absorb(&mut self, later: &SegmentCertificate) {
+        if later.limit_excess_rad > self.limit_excess_rad {
+            self.limit_excess_rad = later.limit_excess_rad;
+            self.limit_joint = later.limit_joint;
+        }
+        if later.min_clearance_m < self.min_clearance_m {
+            self.min_clearance_m = later.min_clearance_m;
+            self.nearest = later.nearest;
+            self.nearest_at_s = later.nearest_at_s;
+        }
+        self.uncertified_intervals += later.uncertified_intervals;
+    }
+}
+
 /// One end of an interval: path coordinate, configuration and what was measured there.
 #[derive(Debug, Clone, Copy)]
 struct End {
@@ -186,30 +220,47 @@ impl SegmentSweep<'_> {
     /// Certify the segment over its samples at path coordinates `s` with configurations
     /// `(platform, q)`; `None` when the motion cannot be evaluated between them (a task line
     /// losing its branch, which the feasibility pass reports at the samples).
+    ///
+    /// The samples' distances are measured in parallel, then the intervals in pieces of
+    /// [`INTERVALS_PER_PIECE`] in parallel, each into a certificate of its own, merged in
+    /// interval order ([`SegmentCertificate::absorb`]): the certificate of one pass over the
+    /// intervals, and its first error.
     pub fn certify(
         &self,
-        data: &mut RobotData,
         samples: &[(f64, Vector3<f64>, Vector6<f64>)],
     ) -> Result<SegmentCertificate, TaskLineError> {
-        let mut cert = SegmentCertificate {
-            min_clearance_m: CLEARANCE_REPORT_CAP_M,
-            nearest: None,
-            nearest_at_s: 0.0,
-            limit_excess_rad: 0.0,
-            limit_joint: 0,
-            uncertified_intervals: 0,
-        };
         let ends: Vec<End> = samples
-            .iter()
-            .map(|&(s, platform, q)| self.end(data, s, platform, q))
+            .par_iter()
+            .map_init(
+                || self.model.create_data(),
+                |data, &(s, platform, q)| self.end(data, s, platform, q),
+            )
             .collect();
         let floor_m = ends
             .iter()
             .map(|e| e.clearance().distance_m)
             .fold(f64::INFINITY, f64::min)
             - TIGHTNESS_M;
-        for pair in ends.windows(2) {
-            self.interval(data, &pair[0], &pair[1], 0, floor_m, &mut cert)?;
+        let intervals = ends.len().saturating_sub(1);
+        let pieces: Vec<Result<SegmentCertificate, TaskLineError>> = (0..intervals
+            .div_ceil(INTERVALS_PER_PIECE))
+            .into_par_iter()
+            .map_init(
+                || self.model.create_data(),
+                |data, piece| {
+                    let first = piece * INTERVALS_PER_PIECE;
+                    let last = (first + INTERVALS_PER_PIECE).min(intervals);
+                    let mut cert = SegmentCertificate::clear();
+                    for i in first..last {
+                        self.interval(data, &ends[i], &ends[i + 1], 0, floor_m, &mut cert)?;
+                    }
+                    Ok(cert)
+                },
+            )
+            .collect();
+        let mut cert = SegmentCertificate::clear();
+        for piece in pieces {
+            cert.absorb(&piece?);
         }
         Ok(cert)
     }
@@ -469,7 +520,7 @@ mod tests {
             segment: &segment,
             required_m: truth + 0.002,
         };
-        let cert = sweep.certify(&mut data, &samples).unwrap();
+        let cert = sweep.certify(&samples).unwrap();
         assert!(cert.min_clearance_m <= truth + 1e-9, "{cert:?} vs {truth}");
         assert!(cert.min_clearance_m > truth - 0.002, "{cert:?} vs {truth}");
         // Well clear of the requirement, the bound needs no refinement below it.
@@ -477,7 +528,7 @@ mod tests {
             required_m: truth - 0.01,
             ..sweep
         };
-        let cert = relaxed.certify(&mut data, &samples).unwrap();
+        let cert = relaxed.certify(&samples).unwrap();
         assert!(cert.min_clearance_m >= truth - 0.01 && cert.min_clearance_m <= truth + 1e-9);
     }
 
@@ -518,6 +569,120 @@ mod tests {
         let job = case1(truth - 0.001, 11);
         let plan = assemble_plan(&job, PlannerKind::Benchmark, &[segment], &world).unwrap();
         assert!(plan.feasible, "{}", plan.feasibility.describe());
+    }
+
+    /// The certificate of one pass over the intervals, in order, on one thread.
+    fn one_pass(
+        sweep: &SegmentSweep<'_>,
+        samples: &[(f64, Vector3<f64>, Vector6<f64>)],
+    ) -> Result<SegmentCertificate, TaskLineError> {
+        let mut data = sweep.model.create_data();
+        let ends: Vec<End> = samples
+            .iter()
+            .map(|&(s, p, q)| sweep.end(&mut data, s, p, q))
+            .collect();
+        let floor_m = ends
+            .iter()
+            .map(|e| e.clearance().distance_m)
+            .fold(f64::INFINITY, f64::min)
+            - TIGHTNESS_M;
+        let mut cert = SegmentCertificate::clear();
+        for pair in ends.windows(2) {
+            sweep.interval(&mut data, &pair[0], &pair[1], 0, floor_m, &mut cert)?;
+        }
+        Ok(cert)
+    }
+
+    #[test]
+    fn a_segment_certified_in_parallel_pieces_gets_the_certificate_of_one_pass() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let job = case1(0.02, 101);
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let bounds = SweepBounds::new(model);
+        let mut data = model.create_data();
+        // Every segment of the benchmark plan (platform and arm moves, task lines), and a turn
+        // near a wall whose closest approach lies in a later piece than the first.
+        let mut segments = crate::planning::test_jobs::benchmark_segments_of(&job);
+        segments.push(turn(model, 3.0 - 0.58));
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &segments, &world).unwrap();
+        let mut later_piece = 0;
+        for (segment, summary) in segments.iter().zip(&plan.segments) {
+            let [first, last] = summary.samples;
+            let tf = segment.time_law.duration_s();
+            let states: Vec<_> = (first..=last)
+                .map(|i| {
+                    let local = tf * (i - first) as f64 / (last - first) as f64;
+                    let s = &plan.samples[i];
+                    (segment.time_law.eval(local).0, s.platform, s.q)
+                })
+                .collect();
+            let segment_bounds = match &segment.motion {
+                SegmentMotion::Platform { q, .. } => bounds.with_arm_at(model, &mut data, q),
+                _ => bounds,
+            };
+            let sweep = SegmentSweep {
+                model,
+                world: &world,
+                bounds: &segment_bounds,
+                segment,
+                required_m: 0.02,
+            };
+            let expected = one_pass(&sweep, &states);
+            let got = pool.install(|| sweep.certify(&states));
+            assert_eq!(got, expected, "{:?}", segment.kind);
+            if let Ok(cert) = expected
+                && cert.min_clearance_m < CLEARANCE_REPORT_CAP_M
+                && cert.nearest_at_s > INTERVALS_PER_PIECE as f64 / (last - first) as f64
+            {
+                later_piece += 1;
+            }
+        }
+        assert!(
+            later_piece > 0,
+            "every nearest approach lies in a first piece"
+        );
+    }
+
+    #[test]
+    fn a_later_piece_replaces_a_bound_or_an_excess_only_when_strictly_beyond_it() {
+        let earlier = SegmentCertificate {
+            min_clearance_m: 0.1,
+            nearest_at_s: 0.2,
+            limit_excess_rad: 0.01,
+            limit_joint: 2,
+            uncertified_intervals: 1,
+            ..SegmentCertificate::clear()
+        };
+        let tie = SegmentCertificate {
+            nearest_at_s: 0.7,
+            limit_joint: 4,
+            ..earlier
+        };
+        let mut merged = earlier;
+        merged.absorb(&tie);
+        assert_eq!(merged.nearest_at_s, 0.2);
+        assert_eq!(merged.limit_joint, 2);
+        assert_eq!(merged.uncertified_intervals, 2);
+        let beyond = SegmentCertificate {
+            min_clearance_m: 0.05,
+            limit_excess_rad: 0.02,
+            ..tie
+        };
+        merged.absorb(&beyond);
+        assert_eq!(
+            (
+                merged.min_clearance_m,
+                merged.nearest_at_s,
+                merged.limit_joint
+            ),
+            (0.05, 0.7, 4)
+        );
+        assert_eq!(merged.limit_excess_rad, 0.02);
+        assert_eq!(merged.uncertified_intervals, 3);
     }
 
     #[test]

@@ -199,8 +199,10 @@ pub fn check_samples(
         summaries,
         world,
     };
-    let mut tally = checks.check_states(samples, boundary_starts);
-    let (certified, clearances) = checks.certify_segments(samples, job.required_clearance_m());
+    let (mut tally, (certified, clearances)) = rayon::join(
+        || checks.check_states(samples, boundary_starts),
+        || checks.certify_segments(samples, job.required_clearance_m()),
+    );
     tally.merge(certified);
     (
         tally.into_report(
@@ -449,7 +451,7 @@ impl Checks<'_> {
                         segment,
                         required_m,
                     };
-                    let certificate = sweep.certify(data, states);
+                    let certificate = sweep.certify(states);
                     let mut tally = Tally::default();
                     self.certify_limits_between(data, &mut tally, samples, k);
                     let clearance = certificate.ok().map(|cert| {
