@@ -236,11 +236,7 @@ impl SegmentSweep<'_> {
                 |data, &(s, platform, q)| self.end(data, s, platform, q),
             )
             .collect();
-        let floor_m = ends
-            .iter()
-            .map(|e| e.clearance().distance_m)
-            .fold(f64::INFINITY, f64::min)
-            - TIGHTNESS_M;
+        let floor_m = refinement_floor_m(&ends);
         let intervals = ends.len().saturating_sub(1);
         let pieces: Vec<Result<SegmentCertificate, TaskLineError>> = (0..intervals
             .div_ceil(INTERVALS_PER_PIECE))
@@ -431,6 +427,15 @@ impl SegmentSweep<'_> {
     }
 }
 
+/// The clearance below which an interval is refined where its bound falls further than
+/// [`TIGHTNESS_M`] below its own samples: that much below the nearest sample of the segment.
+fn refinement_floor_m(ends: &[End]) -> f64 {
+    ends.iter()
+        .map(|e| e.clearance().distance_m)
+        .fold(f64::INFINITY, f64::min)
+        - TIGHTNESS_M
+}
+
 /// Whether `q` is within the joint limits.
 fn model_within(model: &RobotModel, q: &Vector6<f64>) -> bool {
     model.limit_excess(q) <= 0.0
@@ -581,11 +586,7 @@ mod tests {
             .iter()
             .map(|&(s, p, q)| sweep.end(&mut data, s, p, q))
             .collect();
-        let floor_m = ends
-            .iter()
-            .map(|e| e.clearance().distance_m)
-            .fold(f64::INFINITY, f64::min)
-            - TIGHTNESS_M;
+        let floor_m = refinement_floor_m(&ends);
         let mut cert = SegmentCertificate::clear();
         for pair in ends.windows(2) {
             sweep.interval(&mut data, &pair[0], &pair[1], 0, floor_m, &mut cert)?;
