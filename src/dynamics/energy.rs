@@ -87,7 +87,7 @@ pub struct EnergyAccumulator {
 /// the coefficients `[c0, c1, c2, c3]` of `L_j(x) = Π_{m≠j} (x − x_m) / (x_j − x_m)`, so the
 /// polynomial of degree `nodes.len() − 1` through values `f` at `nodes` is `Σ_j f_j L_j`.
 #[inline]
-fn lagrange_basis(nodes: &[f64]) -> [[f64; 4]; 4] {
+pub(super) fn lagrange_basis(nodes: &[f64]) -> [[f64; 4]; 4] {
     let n = nodes.len();
     let mut basis = [[0.0; 4]; 4];
     for (j, row) in basis.iter_mut().enumerate().take(n) {
@@ -163,20 +163,27 @@ fn root_between(c: &[f64; 4], mut a: f64, mut b: f64) -> f64 {
     x
 }
 
-/// `∫₀¹ |p(x)| dx` for the cubic `p` with monomial coefficients `c`.
+/// The Bernstein coefficients on [0, 1] of the cubic with monomial coefficients `c`:
+/// `b0 = c0, b1 = c0 + c1/3, b2 = c0 + (2c1 + c2)/3, b3 = c0 + c1 + c2 + c3`.
 #[inline]
-fn abs_cubic_integral(c: [f64; 4]) -> f64 {
-    // Without a sign change in [0, 1] the integral is |P(1)|. The Bernstein coefficients of
-    // p on [0, 1] enclose it (convex hull), so when they share a strict sign there is none.
-    let bernstein = [
+pub(super) fn to_bernstein(c: &[f64; 4]) -> [f64; 4] {
+    [
         c[0],
         c[0] + c[1] / 3.0,
         c[0] + (2.0 * c[1] + c[2]) / 3.0,
         c[0] + c[1] + c[2] + c[3],
-    ];
+    ]
+}
+
+/// `∫₀¹ |p(x)| dx` for the cubic `p` with monomial coefficients `c`.
+#[inline]
+pub(super) fn abs_cubic_integral(c: [f64; 4]) -> f64 {
+    // Without a sign change in [0, 1] the integral is |P(1)|. The Bernstein coefficients of
+    // p on [0, 1] enclose it (convex hull), so when they share a strict sign there is none.
     if c == [0.0; 4] {
         return 0.0;
     }
+    let bernstein = to_bernstein(&c);
     if bernstein.iter().all(|&b| b > 0.0) || bernstein.iter().all(|&b| b < 0.0) {
         return cubic_antiderivative(&c, 1.0).abs();
     }
@@ -367,17 +374,9 @@ impl UniformInterval {
     fn new(first: f64) -> Self {
         let nodes = [first, first + 1.0, first + 2.0, first + 3.0];
         let basis = lagrange_basis(&nodes);
-        // Monomial to Bernstein of degree 3 on [0, 1]: b0 = c0, b1 = c0 + c1/3,
-        // b2 = c0 + (2c1 + c2)/3, b3 = c0 + c1 + c2 + c3.
         let mut bernstein = [[0.0; 4]; 4];
         for (j, c) in basis.iter().enumerate() {
-            let b = [
-                c[0],
-                c[0] + c[1] / 3.0,
-                c[0] + (2.0 * c[1] + c[2]) / 3.0,
-                c[0] + c[1] + c[2] + c[3],
-            ];
-            for (k, bk) in b.into_iter().enumerate() {
+            for (k, bk) in to_bernstein(c).into_iter().enumerate() {
                 bernstein[k][j] = bk;
             }
         }

@@ -151,6 +151,9 @@ impl Job {
         if let (Some(p), Some(ws)) = (&planner, &workspace) {
             check_safe_distance(&mut v, p, ws);
         }
+        if let (Some(p), Some(m)) = (&planner, &robot) {
+            check_time_needs_limits(&mut v, p, m);
+        }
         match (v.is_ok(), workspace, robot, planner) {
             (true, Some(workspace), Some(robot), Some(planner)) => {
                 let start_clearance_m = super::domain::start_clearance_m(
@@ -381,6 +384,33 @@ pub(super) fn check_safe_distance(v: &mut Validator, p: &PlannerOptions, ws: &Wo
             s <= half,
             "planner.benchmark_safe_distance_m",
             format!("must be at most half the smaller workspace extent ({half} m)"),
+        );
+    }
+}
+
+/// The fastest plan (`objective: "time"`) and the energy–cycle-time curve, whose fast end
+/// is the fastest plan, describe motions a drive can deliver only when the robot states
+/// every motion limit; the thesis requires that the robot "should not be actuated beyond
+/// the limits of the actuators", and without a stated limit that bound is unknown.
+fn check_time_needs_limits(v: &mut Validator, p: &PlannerOptions, robot: &RobotModel) {
+    let unstated = robot.limits.unstated();
+    if unstated.is_empty() {
+        return;
+    }
+    let asks = if p.objective() == super::Objective::Time {
+        Some("objective \"time\"")
+    } else if p.pareto_points() > 0 {
+        Some("planner.pareto_points")
+    } else {
+        None
+    };
+    if let Some(asks) = asks {
+        v.fail(
+            "robot.limits",
+            format!(
+                "{asks} needs every motion limit of the robot stated; missing: {}",
+                unstated.join(", ")
+            ),
         );
     }
 }

@@ -602,19 +602,20 @@ mod tests {
     }
 
     /// Table 5.4's benchmark cases in the empty room: the thesis' rule unchanged, the
-    /// energies bit for bit as the rule gives them (case 1: 379.01 J, case 4: 500.88 J).
+    /// energies bit for bit as the rule and the energy integral give them (case 1: 379.01 J,
+    /// case 4: 500.88 J).
     #[test]
     fn the_rule_is_kept_bit_for_bit_where_the_room_is_free() {
         for (n, bits, segments) in [
-            (1, 0x4077b02d8834bad3u64, 21),
-            (4, 0x407f4e0b42e0131e, 28),
-            (5, 0x407f4e0b42e0131e, 28),
+            (1, 0x4077b02d897e80c0u64, 21),
+            (4, 0x407f4e0b3e725ed0, 28),
+            (5, 0x407f4e0b3e725ed0, 28),
         ] {
             let plan = plan_benchmark(&case(n)).unwrap();
             let e = plan.energy.total_j();
             assert!(plan.feasible, "case {n}");
             assert_eq!(plan.segments.len(), segments, "case {n}");
-            assert_eq!(e.to_bits(), bits, "case {n}: {e} J");
+            assert_eq!(e.to_bits(), bits, "case {n}: {e} J = {:#x}", e.to_bits());
         }
         let plan = plan_benchmark(&case(1)).unwrap();
         assert_eq!(format!("{:.2}", plan.energy.total_j()), "379.01");

@@ -27,7 +27,9 @@ use serde::{Deserialize, Serialize};
 /// `planner.clearance_m`, m), `task_line` (distance of the tool from its straight task line,
 /// or its orientation error, m or rad), `platform_speed` (m/s), `platform_acceleration`
 /// (m/s²), `platform_yaw_rate` (rad/s), `platform_yaw_acceleration` (rad/s²),
-/// `joint_velocity` (rad/s) and `joint_torque` (N·m): excess over the robot's limit.
+/// `joint_velocity` (rad/s) and `joint_torque` (N·m): excess over the robot's limit;
+/// `continuity` (rad/s² or m/s²): a speed change between two consecutive samples of a segment
+/// that the accelerations of the motion at them do not explain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = FeasibilityCheck))]
 #[serde(rename_all = "snake_case")]
@@ -59,6 +61,11 @@ pub enum Check {
     JointVelocity,
     /// Excess of a joint torque |τ_i| (Newton–Euler, (4.33)) over the robot's limit [N·m].
     JointTorque,
+    /// A near-instant speed change between two consecutive samples of a segment: the excess
+    /// of the mean acceleration `|Δq̇| / Δt` of a joint or platform coordinate over what its
+    /// accelerations at the two samples allow ([`CONTINUITY_FACTOR`] times the larger, plus
+    /// [`CONTINUITY_FLOOR`]) [rad/s² for joints and yaw, m/s² for x and y].
+    Continuity,
 }
 
 impl Check {
@@ -75,9 +82,39 @@ impl Check {
             Check::PlatformYawRate | Check::JointVelocity => "rad/s",
             Check::PlatformYawAcceleration => "rad/s²",
             Check::JointTorque => "N·m",
+            Check::Continuity => "rad/s² or m/s²",
+        }
+    }
+
+    /// The check in words, as a plant engineer reads it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Check::JointLimits => "joint limit",
+            Check::Singularity => "singularity margin",
+            Check::Tipping => "tipping margin",
+            Check::PlatformCollision => "platform collision",
+            Check::ArmCollision => "arm collision",
+            Check::Clearance => "clearance",
+            Check::TaskLine => "straight task line",
+            Check::PlatformSpeed => "platform speed limit",
+            Check::PlatformAcceleration => "platform acceleration limit",
+            Check::PlatformYawRate => "platform yaw rate limit",
+            Check::PlatformYawAcceleration => "platform yaw acceleration limit",
+            Check::JointVelocity => "joint velocity limit",
+            Check::JointTorque => "joint torque limit",
+            Check::Continuity => "continuity of the speeds",
         }
     }
 }
+
+/// How many times the larger of the accelerations at two consecutive samples the mean
+/// acceleration between them may be before [`Check::Continuity`] fails: the mean of q̈ over
+/// the interval is at most its largest value there, which on a motion resolved by its
+/// samples is close to the larger end value.
+pub const CONTINUITY_FACTOR: f64 = 2.0;
+/// Mean acceleration between two samples that [`Check::Continuity`] always accepts
+/// [rad/s², m/s²].
+pub const CONTINUITY_FLOOR: f64 = 0.05;
 
 /// The worst violation of one check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -145,8 +182,8 @@ impl FeasibilityReport {
             .iter()
             .map(|v| {
                 format!(
-                    "{:?} violated by {:.4} {} at t = {:.2} s (tasks[{}], segments[{}] {:?}{}{})",
-                    v.check,
+                    "{} violated by {:.4} {} at t = {:.2} s (tasks[{}], segments[{}] {}{}{})",
+                    v.check.name(),
                     v.amount,
                     v.unit,
                     v.t_s,
@@ -238,7 +275,12 @@ impl Checks<'_> {
                 |data, (c, stretch)| {
                     let first = c * SAMPLES_PER_STRETCH;
                     let from = boundary_starts.partition_point(|b| b.sample < first);
-                    self.check_stretch(data, first, stretch, &boundary_starts[from..])
+                    let previous = first.checked_sub(1).map(|k| {
+                        let at = boundary_starts.partition_point(|b| b.sample < k);
+                        let start = boundary_starts.get(at).filter(|b| b.sample == k);
+                        (&samples[k], start.map(|b| &b.state))
+                    });
+                    self.check_stretch(data, first, stretch, &boundary_starts[from..], previous)
                 },
             )
             .collect();
@@ -250,31 +292,90 @@ impl Checks<'_> {
     }
 
     /// The stored samples `first..first + stretch.len()` and the boundary starts among
-    /// `starts` (sorted by sample, none before `first`) that fall on them.
-    fn check_stretch(
+    /// `starts` (sorted by sample, none before `first`) that fall on them; `previous` is the
+    /// sample before `first` with the boundary start on it, if any (for the continuity of
+    /// the interval between them).
+    fn check_stretch<'s>(
         &self,
         data: &mut RobotData,
         first: usize,
-        stretch: &[Sample],
-        starts: &[BoundaryStart],
+        stretch: &'s [Sample],
+        starts: &'s [BoundaryStart],
+        mut previous: Option<(&'s Sample, Option<&'s Sample>)>,
     ) -> Tally {
         let mut tally = Tally::default();
         let mut starts = starts.iter().peekable();
         for (j, s) in stretch.iter().enumerate() {
             let k = first + j;
+            if let Some((before, start)) = previous {
+                // An interval that opens a segment starts from that segment's own state.
+                let from = match start {
+                    Some(b) if b.segment == s.segment => b,
+                    _ => before,
+                };
+                self.check_continuity(&mut tally, k, from, s);
+            }
             self.check_joint_limits(&mut tally, k, s);
             self.check_dynamics(data, &mut tally, k, s);
             self.check_collisions(data, &mut tally, k, s);
             if let SegmentMotion::Line { line, .. } = &self.segments[s.segment].motion {
                 self.check_task_line(data, &mut tally, k, s, line);
             }
+            let mut start = None;
             while let Some(b) = starts.next_if(|b| b.sample == k) {
                 self.check_joint_limits(&mut tally, k, &b.state);
                 self.check_dynamics(data, &mut tally, k, &b.state);
                 self.check_collisions(data, &mut tally, k, &b.state);
+                start = Some(&b.state);
             }
+            previous = Some((s, start));
         }
         tally
+    }
+
+    /// [`Check::Continuity`] over the interval from state `a` to sample `b` (`k`) of one
+    /// segment: for each of the nine coordinates, the mean acceleration `|Δq̇| / Δt` against
+    /// [`CONTINUITY_FACTOR`] times the larger of `|q̈|` at the two ends plus
+    /// [`CONTINUITY_FLOOR`]. A time law that leaves or reaches a segment end at high ṡ, or
+    /// any speed change faster than the samples show, fails it.
+    fn check_continuity(&self, t: &mut Tally, k: usize, a: &Sample, b: &Sample) {
+        let dt = b.t_s - a.t_s;
+        if a.segment != b.segment || dt.is_nan() || dt <= 0.0 {
+            return;
+        }
+        let coordinates = (0..3)
+            .map(|i| {
+                (
+                    a.platform_velocity[i],
+                    b.platform_velocity[i],
+                    a.platform_acceleration[i],
+                    b.platform_acceleration[i],
+                )
+            })
+            .chain((0..N_JOINTS).map(|i| (a.qd[i], b.qd[i], a.qdd[i], b.qdd[i])));
+        let mut worst: Option<(f64, usize, f64, f64)> = None;
+        for (i, (va, vb, aa, ab)) in coordinates.enumerate() {
+            let mean = (vb - va).abs() / dt;
+            let sampled = aa.abs().max(ab.abs());
+            let excess = mean - (CONTINUITY_FACTOR * sampled + CONTINUITY_FLOOR);
+            if excess > 0.0 && worst.is_none_or(|w| excess > w.0) {
+                worst = Some((excess, i, mean, sampled));
+            }
+        }
+        if let Some((excess, i, mean, sampled)) = worst {
+            let coordinate = match i {
+                0 => "platform x".to_string(),
+                1 => "platform y".to_string(),
+                2 => "platform yaw".to_string(),
+                j => format!("joint {}", j - 2),
+            };
+            let detail = format!(
+                "{coordinate}: speed changes at {mean:.1} on average over {:.2} ms, the \
+                 accelerations at the samples are at most {sampled:.1}",
+                dt * 1e3
+            );
+            self.record(t, Check::Continuity, excess, k, b, detail);
+        }
     }
 
     fn record(
@@ -364,7 +465,7 @@ impl Checks<'_> {
                 pp.depth_m,
                 k,
                 s,
-                format!("{:?}", pp.hit),
+                self.hit_in_words(pp.hit),
             );
         }
         let ap = self.world.arm_penetration(self.model, data);
@@ -375,9 +476,14 @@ impl Checks<'_> {
                 ap.depth_m,
                 k,
                 s,
-                format!("{:?}", ap.hit),
+                self.hit_in_words(ap.hit),
             );
         }
+    }
+
+    /// Which part met which object, in words (`link3 in wall y_max`).
+    fn hit_in_words(&self, hit: Option<crate::collision::Hit>) -> String {
+        hit.map_or_else(String::new, |h| h.describe(self.model))
     }
 
     /// On a task line: the singularity margin, and the tool's distance from the straight
@@ -743,7 +849,7 @@ mod tests {
         };
         let split = checks.check_states(&plan.samples, &boundary_starts);
         let mut data = model.create_data();
-        let whole = checks.check_stretch(&mut data, 0, &plan.samples, &boundary_starts);
+        let whole = checks.check_stretch(&mut data, 0, &plan.samples, &boundary_starts, None);
         let tipping = whole.clone().into_report(0, 0.0);
         let v = tipping
             .violations

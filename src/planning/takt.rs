@@ -1,7 +1,8 @@
 //! Least energy within a takt time: every segment's duration as a decision.
 //!
 //! A segment's path and time-law shape are kept; its duration `T` chooses the law: the
-//! time-optimal law ([`super::time_optimal_law`]) slowed uniformly to `T`, or, where it keeps
+//! time-optimal law ([`super::time_optimal_law`]; for a robot that leaves a limit unstated,
+//! the shape at its shortest admissible duration) slowed uniformly to `T`, or, where it keeps
 //! the robot's limits and the tipping margin ([`super::min_time_scale`]), the shape scaled
 //! uniformly to `T` if it draws less energy — a uniform slow-down of an admissible law stays admissible,
 //! because velocities scale by `1/k`, accelerations by `1/k²` and forces from their static
@@ -56,15 +57,27 @@ impl DurationLaws {
             kind: segment.kind,
             reason,
         };
-        let mut fastest = *segment;
-        fastest.time_law = time_optimal_law(job, data, segment, hint)
-            .map_err(|e| named(format!("no time-optimal law: {e}")))?;
-        let (shaped, shaped_min_s) = if segment.time_law.is_profile() {
-            (fastest, fastest.time_law.duration_s())
+        let time_optimal = |data: &mut RobotData| {
+            let mut fastest = *segment;
+            fastest.time_law = time_optimal_law(job, data, segment, hint)
+                .map_err(|e| named(format!("no time-optimal law: {e}")))?;
+            Ok::<_, PlanError>(fastest)
+        };
+        let (shaped, shaped_min_s, fastest) = if segment.time_law.is_profile() {
+            let fastest = time_optimal(data)?;
+            (fastest, fastest.time_law.duration_s(), fastest)
         } else {
             let scale = min_time_scale(job, data, segment, n, hint)
                 .map_err(|e| named(format!("no duration keeps the robot's limits: {e}")))?;
-            (*segment, scale * segment.time_law.duration_s())
+            // The time-optimal law only where every limit is stated: elsewhere nothing bounds
+            // its speed where a path leaves or reaches its ends, and the fastest law is the
+            // shape itself at the shortest duration the stated limits and tipping allow.
+            let fastest = if job.robot().limits.unstated().is_empty() {
+                time_optimal(data)?
+            } else {
+                scaled(segment, scale)
+            };
+            (*segment, scale * segment.time_law.duration_s(), fastest)
         };
         Ok(DurationLaws {
             shaped,
@@ -85,11 +98,10 @@ impl DurationLaws {
     /// longer duration never costs more than the slowed law of a shorter one.
     fn at(&self, job: &Job, data: &mut RobotData, duration_s: f64) -> (Segment, f64) {
         let model = job.robot().as_ref();
-        let n = job.planner().samples_per_segment();
         let t = duration_s.max(self.fastest_s());
         let mut energy = |base: &Segment| {
             let segment = scaled(base, t / base.time_law.duration_s());
-            let e = segment_energy(model, data, &segment, n, &self.hint)
+            let e = segment_energy(model, data, &segment, &self.hint)
                 .map_or(f64::INFINITY, |e| e.total_j());
             (segment, e)
         };

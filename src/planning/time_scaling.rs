@@ -298,7 +298,7 @@ mod tests {
         assert!(slow_peak >= limit * 0.99, "{slow_peak} vs {limit}");
         // Slower costs no more energy.
         let e = |s: &Segment, d: &mut RobotData| {
-            segment_energy(&model, d, s, 101, &model.q_rest)
+            segment_energy(&model, d, s, &model.q_rest)
                 .unwrap()
                 .total_j()
         };

@@ -12,6 +12,11 @@
 //! the constraints of both its end points (first-order interpolation), `x_{i+1} = x_i + 2Δs u_i`.
 //! A backward pass computes the largest controllable `x` at every grid point, a forward pass
 //! takes the largest admissible acceleration; the result is a [`SpeedProfile`].
+//!
+//! The paths have zero slope at both ends (`q_s = 0`), so no velocity limit acts there and
+//! the law may leave and reach an end at `ṡ > 0`, where `q̈ = q_ss ṡ²`: only the torque,
+//! acceleration and tipping rows bound it. The law is therefore physical only for a robot
+//! that states every limit, and the planners use it only then ([`crate::robot::MotionLimits::unstated`]).
 
 use super::time_scaling::LIMIT_USE;
 use crate::dynamics::{Coords, edge_normal_forces, rnea};

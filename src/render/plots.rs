@@ -79,6 +79,13 @@ mod tests {
         document.planner.kind = kind;
         document.planner.max_iterations = max_iterations;
         document.planner.pareto_points = pareto_points;
+        if pareto_points > 0 {
+            // The curve's fast end is the fastest plan, physical only under stated limits.
+            document.robot = Some(crate::robot::RobotSpec {
+                limits: crate::robot::realistic_limits(),
+                ..crate::robot::RobotSpec::vincitech()
+            });
+        }
         let job = Job::from_document(document, &JobLimits::default()).unwrap();
         let result = crate::planning::plan(&job, PlanControl::default()).unwrap();
         PlanRecord { job, result }

@@ -99,6 +99,34 @@ impl MotionLimits {
     pub fn any(&self) -> bool {
         *self != Self::UNBOUNDED
     }
+
+    /// The document names of the limits left unbounded (empty when every limit is stated).
+    /// Without all of them a fastest motion is not physical: an unbounded platform speed, yaw
+    /// rate or joint velocity lets a move take no time, and with no torque or acceleration
+    /// limit only the tipping margin bounds how hard a drive pushes.
+    pub fn unstated(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        for (name, value) in [
+            ("platform_speed_m_s", self.platform_speed_m_s),
+            ("platform_acceleration_m_s2", self.platform_acceleration_m_s2),
+            ("platform_yaw_rate_rad_s", self.platform_yaw_rate_rad_s),
+            (
+                "platform_yaw_acceleration_rad_s2",
+                self.platform_yaw_acceleration_rad_s2,
+            ),
+        ] {
+            if !value.is_finite() {
+                out.push(name);
+            }
+        }
+        if self.joint_velocity_rad_s.iter().any(|v| !v.is_finite()) {
+            out.push("joint_velocity_rad_s");
+        }
+        if self.joint_torque_n_m.iter().any(|v| !v.is_finite()) {
+            out.push("joint_torque_n_m");
+        }
+        out
+    }
 }
 
 /// Every stated limit finite and positive, the joint lists six long.
@@ -134,6 +162,21 @@ pub fn check_limits_spec(v: &mut Validator, spec: &MotionLimitsSpec) {
     }
 }
 
+/// A realistic limit set of the built-in robot for the unit tests: joint velocities 2, 2, 2,
+/// 3, 3, 3 rad/s; joint torques 10, 30, 12, 3, 3, 2 N·m (about twice the largest holding
+/// torque over the joint ranges); platform 1 m/s, 1 m/s², 1 rad/s, 2 rad/s².
+#[cfg(test)]
+pub(crate) fn realistic_limits() -> MotionLimitsSpec {
+    MotionLimitsSpec {
+        platform_speed_m_s: Some(1.0),
+        platform_acceleration_m_s2: Some(1.0),
+        platform_yaw_rate_rad_s: Some(1.0),
+        platform_yaw_acceleration_rad_s2: Some(2.0),
+        joint_velocity_rad_s: Some(vec![2.0, 2.0, 2.0, 3.0, 3.0, 3.0]),
+        joint_torque_n_m: Some(vec![10.0, 30.0, 12.0, 3.0, 3.0, 2.0]),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,6 +195,16 @@ mod tests {
         assert_eq!(l.platform_acceleration_m_s2, f64::INFINITY);
         assert_eq!(l.joint_torque_n_m[2], 20.0);
         assert!(l.any());
+        assert_eq!(
+            l.unstated(),
+            [
+                "platform_acceleration_m_s2",
+                "platform_yaw_rate_rad_s",
+                "platform_yaw_acceleration_rad_s2",
+                "joint_velocity_rad_s"
+            ]
+        );
+        assert_eq!(none.unstated().len(), 6);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 
 use super::{LineTable, QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
 use crate::dynamics::{
-    Coords, Energy, EnergyAccumulator, PowerTerms, arm_power, platform_power, power_terms, rnea,
+    Coords, Energy, EnergyAccumulator, PowerTerms, arm_power, integrate_power, platform_power,
+    power_terms, rnea,
 };
 use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
@@ -24,6 +25,18 @@ pub enum SegmentKind {
     TaskIn,
     TaskOut,
     ArmToRest,
+}
+
+impl std::fmt::Display for SegmentKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SegmentKind::PlatformMove => "platform move",
+            SegmentKind::ArmToTask => "arm to task",
+            SegmentKind::TaskIn => "task in",
+            SegmentKind::TaskOut => "task out",
+            SegmentKind::ArmToRest => "arm to rest",
+        })
+    }
 }
 
 /// What moves during a segment.
@@ -148,11 +161,11 @@ pub struct SampleState<'a> {
     pub terms: &'a PowerTerms,
 }
 
-/// Walk `n ≥ 2` instants uniformly in time over the segment and integrate its energy
-/// (4.32)–(4.42) with [`EnergyAccumulator`] from the power at the samples (one Newton–Euler
-/// pass each). `visit` is called at each sample right after its inverse dynamics, so `data` holds that
-/// sample's forces. This is the one energy integral of the planners: the reported plan energy
-/// and the optimizer's cost both come from it.
+/// Walk `n ≥ 2` instants uniformly in time over the segment (one Newton–Euler pass each) and
+/// return its energy ([`segment_energy`]). `visit` is called at each sample right after its
+/// inverse dynamics, so `data` holds that sample's forces. The energy is that of the
+/// continuous motion, whatever `n` is: the reported plan energy and the optimizer's cost
+/// both come from it.
 pub fn walk_segment(
     model: &RobotModel,
     data: &mut RobotData,
@@ -175,16 +188,31 @@ pub fn walk_segment_with(
     table: Option<&LineTable>,
     mut visit: impl FnMut(&mut RobotData, &SampleState<'_>),
 ) -> Result<Energy, TaskLineError> {
+    walk_samples(model, data, segment, n, q_hint, table, |data, s| {
+        visit(data, s);
+    })?;
+    segment_energy_with(model, data, segment, q_hint, table)
+}
+
+/// The `n` uniform samples of the segment, each handed to `visit` after its inverse
+/// dynamics.
+fn walk_samples(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    n: usize,
+    q_hint: &Vector6<f64>,
+    table: Option<&LineTable>,
+    mut visit: impl FnMut(&mut RobotData, &SampleState<'_>),
+) -> Result<(), TaskLineError> {
     let tf = segment.time_law.duration_s();
     let dt = tf / (n - 1) as f64;
-    let mut acc = EnergyAccumulator::new();
     let mut q_prev = *q_hint;
     for k in 0..n {
         let t = dt * k as f64;
         let (q, qd, qdd) = segment_state_with(model, data, segment, t, &q_prev, table)?;
         let tau = *rnea(model, data, &q, &qd, &qdd);
         let terms = power_terms(&tau, &qd);
-        acc.push(t, &terms);
         visit(
             data,
             &SampleState {
@@ -198,6 +226,67 @@ pub fn walk_segment_with(
         );
         q_prev = arm_q(&q);
     }
+    Ok(())
+}
+
+/// Equal parts into which a segment under the quadratic time law (smooth over its whole
+/// duration) is first split for [`integrate_power`]; a speed profile's intervals, between
+/// whose knots s̈ jumps, are its pieces.
+const QUADRATIC_LAW_SPLITS: usize = 8;
+
+/// The energy of the segment's continuous motion, `∫ Σ|p_i| dt` (4.32)–(4.42), by adaptive
+/// quadrature to [`crate::dynamics::ENERGY_RELATIVE_TOLERANCE`] ([`integrate_power`]),
+/// the smooth pieces being the whole segment under the quadratic law and the intervals of a
+/// speed profile. Independent of any sampling of the segment; allocation-free (the
+/// optimizer's hot path).
+pub fn segment_energy(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    q_hint: &Vector6<f64>,
+) -> Result<Energy, TaskLineError> {
+    segment_energy_with(model, data, segment, q_hint, None)
+}
+
+/// [`segment_energy`] with a task line's joints from its tabulated joint path where `table`
+/// is given.
+pub fn segment_energy_with(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    q_hint: &Vector6<f64>,
+    table: Option<&LineTable>,
+) -> Result<Energy, TaskLineError> {
+    let law = &segment.time_law;
+    let tf = law.duration_s();
+    let power = |t: f64, q_prev: &Vector6<f64>| {
+        let (q, qd, qdd) = segment_state_with(model, data, segment, t, q_prev, table)?;
+        let tau = *rnea(model, data, &q, &qd, &qdd);
+        Ok((power_terms(&tau, &qd), arm_q(&q)))
+    };
+    if law.is_profile() {
+        integrate_power(law.knot_times().step_by(2), 1, *q_hint, power)
+    } else {
+        integrate_power([0.0, tf], QUADRATIC_LAW_SPLITS, *q_hint, power)
+    }
+}
+
+/// An estimate of the segment's energy from `n ≥ 2` uniform samples of its power
+/// ([`EnergyAccumulator`]: the cubic through neighbouring samples, integrated in absolute
+/// value). Cheaper than [`segment_energy`] at small `n` and exact for power terms that are
+/// cubic in time, but blind to what happens between samples: for estimates only (stage 1's
+/// cost of a candidate stop), never for a reported energy.
+pub fn segment_energy_estimate(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    n: usize,
+    q_hint: &Vector6<f64>,
+) -> Result<Energy, TaskLineError> {
+    let mut acc = EnergyAccumulator::new();
+    walk_samples(model, data, segment, n, q_hint, None, |_, s| {
+        acc.push(s.t_s, s.terms)
+    })?;
     Ok(acc.finish())
 }
 
@@ -233,18 +322,6 @@ pub fn sample_segment(
     })
 }
 
-/// The energy of a segment over `n ≥ 2` uniform samples without storing them (the
-/// optimizer's hot path: no allocation) — [`walk_segment`] with nothing to visit.
-pub fn segment_energy(
-    model: &RobotModel,
-    data: &mut RobotData,
-    segment: &Segment,
-    n: usize,
-    q_hint: &Vector6<f64>,
-) -> Result<Energy, TaskLineError> {
-    walk_segment(model, data, segment, n, q_hint, |_, _| {})
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -265,19 +342,18 @@ mod tests {
     }
 
     #[test]
-    fn a_2_m_platform_move_draws_81_joules_at_the_default_sample_count() {
+    fn a_2_m_platform_move_draws_81_joules() {
         // p5 = 0 with the linear time law is the rest-to-rest cubic; tf = √(6d/a_max) = 2 s
         // (4.29); E = m v_peak² = 0.375 · 36 kg · 3 m/s² · 2 m = 81 J (NOTES, derived figures).
         let model = RobotModel::vincitech();
         let mut data = model.create_data();
-        let n = crate::job::PlannerOptionsDoc::default().samples_per_segment;
         let seg = cubic_platform_move(
             &model,
             Vector3::new(1.0, 1.0, 0.4),
             Vector3::new(2.2, 2.6, 0.4),
         );
         assert_relative_eq!(seg.time_law.duration_s(), 2.0, epsilon = 1e-12);
-        let e = segment_energy(&model, &mut data, &seg, n, &model.q_rest).unwrap();
+        let e = segment_energy(&model, &mut data, &seg, &model.q_rest).unwrap();
         assert!(
             (e.platform_j - 81.0).abs() <= 1e-6 * 81.0,
             "{} J",
@@ -296,7 +372,7 @@ mod tests {
             Vector3::new(-1.595, 4.0, 1.0),
         );
         let seg = cubic_platform_move(&model, from, to);
-        let e = segment_energy(&model, &mut data, &seg, 100, &model.q_rest).unwrap();
+        let e = segment_energy(&model, &mut data, &seg, &model.q_rest).unwrap();
         let d = (to - from).norm();
         assert_relative_eq!(e.platform_j, 0.375 * 36.0 * 3.0 * d, max_relative = 1e-9);
         let mut out = Vec::new();

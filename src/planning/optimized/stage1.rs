@@ -19,7 +19,7 @@ use crate::planning::stops::{TaskConfigurationError, TaskMargins, choose_task_co
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::{
     MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
-    arm_move_duration_s, platform_move_duration_s, segment_energy,
+    arm_move_duration_s, platform_move_duration_s, segment_energy_estimate,
 };
 use nalgebra::{Vector3, Vector6};
 use quick_cache::sync::Cache;
@@ -277,7 +277,7 @@ impl<'a> Stage1<'a> {
                 },
                 time_law: TimeLaw::linear(tf),
             };
-            e += segment_energy(model, data, &seg, ESTIMATE_SAMPLES, &from)
+            e += segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &from)
                 .ok()?
                 .total_j();
         }
@@ -302,7 +302,7 @@ impl<'a> Stage1<'a> {
             },
             time_law: TimeLaw::linear(tf),
         };
-        segment_energy(model, data, &seg, ESTIMATE_SAMPLES, &model.q_rest)
+        segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &model.q_rest)
             .ok()
             .map(|x| x.total_j())
             .filter(|e| e.is_finite())
