@@ -156,8 +156,14 @@ async fn a_task_that_no_stop_can_serve_fails_with_the_task_the_check_and_the_amo
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_asking_for_the_energy_cycle_time_curve_serves_it_as_json_and_svg() {
     let app = spawn_planner_app(|_| {}).await;
+    // Without the robot's limits the curve's fast end is no motion a drive can deliver.
     let mut doc = case(1, None);
     doc["planner"]["pareto_points"] = 5.into();
+    let refused = app.submit(&doc).await;
+    assert_eq!(refused.status(), 422);
+    let body: Value = refused.json().await.unwrap();
+    assert_eq!(body["errors"][0]["field"], "robot.limits", "{body}");
+    let doc = crate::common::with_realistic_limits(doc);
     let id = app.submit_ok(&doc).await;
     let end = app.wait_for_end(&id, Duration::from_secs(120)).await;
     assert_eq!(end["state"], "succeeded", "{end}");

@@ -496,6 +496,10 @@ fn case_1(tasks: usize, planner: Value) -> mmplan::job::Job {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/thesis-case1.json");
     let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     doc["tasks"].as_array_mut().unwrap().truncate(tasks);
+    // A curve needs the robot's limits.
+    if planner.get("pareto_points").is_some() {
+        doc = crate::common::with_realistic_limits(doc);
+    }
     doc["planner"] = planner;
     mmplan::job::Job::from_json_str(&doc.to_string(), &mmplan::job::JobLimits::default()).unwrap()
 }

@@ -89,7 +89,11 @@ fn the_exit_codes_are_documented_in_the_help() {
 fn mmplan_pareto_prints_the_curve_and_refuses_a_bad_point_count_in_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("job.json");
-    std::fs::write(&path, case1().to_string()).unwrap();
+    std::fs::write(
+        &path,
+        crate::common::with_realistic_limits(case1()).to_string(),
+    )
+    .unwrap();
     let run = |points: &str| {
         Command::new(env!("CARGO_BIN_EXE_mmplan"))
             .args(["pareto", path.to_str().unwrap(), "--points", points])
@@ -110,4 +114,11 @@ fn mmplan_pareto_prints_the_curve_and_refuses_a_bad_point_count_in_one_line() {
     let err = String::from_utf8(bad.stderr).unwrap();
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("--points"), "{err}");
+    // Without the robot's limits: refused in one line naming them, exit 2.
+    std::fs::write(&path, case1().to_string()).unwrap();
+    let unbounded = run("3");
+    assert_eq!(unbounded.status.code(), Some(2));
+    let err = String::from_utf8(unbounded.stderr).unwrap();
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("robot.limits"), "{err}");
 }

@@ -47,6 +47,8 @@ mod loadtest;
 mod model_cli;
 #[path = "module_layers.rs"]
 mod module_layers;
+#[path = "motion_energy.rs"]
+mod motion_energy;
 #[path = "motion_limits.rs"]
 mod motion_limits;
 #[path = "openapi.rs"]

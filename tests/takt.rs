@@ -3,6 +3,7 @@
 //! fastest plan is far shorter than the benchmark, a takt below it fails naming it, and the
 //! energy–cycle-time curve is stored with the plan.
 
+use crate::common::with_realistic_limits;
 use mmplan::job::{Job, JobLimits};
 use mmplan::planning::{Plan, PlanControl, PlanError, plan};
 use serde_json::Value;
@@ -49,8 +50,8 @@ fn at_the_benchmarks_cycle_time_the_optimizer_keeps_the_takt_and_draws_far_less(
 
 #[test]
 fn the_fastest_plan_is_far_shorter_than_the_benchmark_and_a_shorter_takt_fails_naming_it() {
-    let bench = run(&case(1, "benchmark", 1)).unwrap();
-    let mut doc = case(1, "optimized", 20);
+    let bench = run(&with_realistic_limits(case(1, "benchmark", 1))).unwrap();
+    let mut doc = with_realistic_limits(case(1, "optimized", 20));
     doc["planner"]["objective"] = "time".into();
     let fast = run(&doc).unwrap();
     assert!(fast.feasible, "{}", fast.feasibility.describe());
@@ -61,13 +62,13 @@ fn the_fastest_plan_is_far_shorter_than_the_benchmark_and_a_shorter_takt_fails_n
         bench.duration_s
     );
     // The same for a benchmark job: its paths, time-optimal.
-    let mut bench_fast = case(1, "benchmark", 1);
+    let mut bench_fast = with_realistic_limits(case(1, "benchmark", 1));
     bench_fast["planner"]["objective"] = "time".into();
     let bf = run(&bench_fast).unwrap();
     assert!(bf.feasible, "{}", bf.feasibility.describe());
     assert!(bf.duration_s < bench.duration_s);
     // Energy mode with a takt below the fastest: the failure names the fastest cycle.
-    let mut short = case(1, "optimized", 20);
+    let mut short = with_realistic_limits(case(1, "optimized", 20));
     short["planner"]["cycle_time_s"] = (0.8 * fast.duration_s).into();
     match run(&short) {
         Err(PlanError::CycleTime {
@@ -92,7 +93,7 @@ fn the_fastest_plan_is_far_shorter_than_the_benchmark_and_a_shorter_takt_fails_n
 
 #[test]
 fn the_energy_cycle_time_curve_is_stored_with_the_plan_and_never_rises() {
-    let mut doc = case(1, "benchmark", 1);
+    let mut doc = with_realistic_limits(case(1, "benchmark", 1));
     doc["planner"]["pareto_points"] = 6.into();
     let plan = run(&doc).unwrap();
     let curve = plan.pareto.expect("a curve");

@@ -52,6 +52,7 @@ fn the_same_job_and_seed_give_a_bit_identical_plan_with_one_or_two_threads() {
         doc["planner"]["max_iterations"] = 15.into();
         doc["planner"]["cycle_time_s"] = 26.22.into();
         doc["planner"]["pareto_points"] = 3.into();
+        let doc = crate::common::with_realistic_limits(doc);
         Job::from_json_str(&doc.to_string(), &mmplan::job::JobLimits::default()).unwrap()
     };
     for job in [load(6, 30, InitialChoice::Random), takt] {

@@ -305,6 +305,7 @@ mod tests {
             benchmark_energy_j: None,
             saving: None,
             benchmark_unavailable: Some("tasks[1]: no feasible benchmark stop".into()),
+            fallback: None,
             wall_time_s: 0.0,
             stage1_wall_time_s: 0.0,
         });

@@ -8,7 +8,9 @@ mod rnea;
 mod tipping;
 
 pub use energy::{Energy, EnergyAccumulator, PowerTerms, arm_power, platform_power, power_terms};
-pub use quadrature::{RELATIVE_TOLERANCE as ENERGY_RELATIVE_TOLERANCE, integrate_power};
+pub use quadrature::{
+    RELATIVE_TOLERANCE as ENERGY_RELATIVE_TOLERANCE, ScaledEnergy, integrate_power,
+};
 pub use rnea::{Coords, rnea};
 pub use tipping::{EdgeForces, edge_normal_forces, tipping_deficit};
 

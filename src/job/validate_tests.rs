@@ -509,3 +509,46 @@ fn a_takt_time_or_curve_outside_its_range_names_the_field() {
         );
     }
 }
+
+#[test]
+fn the_fastest_plan_and_the_curve_need_every_motion_limit_of_the_robot() {
+    let rule = "robot.limits: objective \"time\" needs every motion limit of the robot stated; \
+                missing: platform_speed_m_s, platform_acceleration_m_s2, platform_yaw_rate_rad_s, \
+                platform_yaw_acceleration_rad_s2, joint_velocity_rad_s, joint_torque_n_m";
+    assert_eq!(
+        errors_after(|d| d.planner.objective = crate::job::Objective::Time),
+        [rule]
+    );
+    let curve = errors_after(|d| d.planner.pareto_points = 5);
+    assert_eq!(curve.len(), 1);
+    assert!(
+        curve[0].starts_with("robot.limits: planner.pareto_points needs every motion limit"),
+        "{curve:?}"
+    );
+    // One limit left out is named alone; with every limit stated both are accepted, and a
+    // takt time needs none.
+    let mut limits = crate::robot::realistic_limits();
+    limits.platform_yaw_rate_rad_s = None;
+    let partial = errors_after(|d| {
+        d.planner.objective = crate::job::Objective::Time;
+        d.robot = Some(crate::robot::RobotSpec {
+            limits: limits.clone(),
+            ..crate::robot::RobotSpec::vincitech()
+        });
+    });
+    assert_eq!(partial.len(), 1);
+    assert!(
+        partial[0].ends_with("missing: platform_yaw_rate_rad_s"),
+        "{partial:?}"
+    );
+    let stated = errors_after(|d| {
+        d.planner.objective = crate::job::Objective::Time;
+        d.planner.pareto_points = 5;
+        d.robot = Some(crate::robot::RobotSpec {
+            limits: crate::robot::realistic_limits(),
+            ..crate::robot::RobotSpec::vincitech()
+        });
+    });
+    assert!(stated.is_empty(), "{stated:?}");
+    assert!(errors_after(|d| d.planner.cycle_time_s = Some(30.0)).is_empty());
+}

@@ -442,11 +442,18 @@ pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
 /// durations the job's objective and takt time ask for ([`super::retime`]), and its
 /// energy–cycle-time curve when the job asks for one.
 pub fn plan_benchmark_retimed(job: &Job) -> Result<Plan, PlanError> {
-    let world = job.collision_world();
-    let segments = super::retime(job, benchmark_plan_segments(job, &world)?)?;
-    let mut plan = assemble_plan(job, PlannerKind::Benchmark, &segments, &world)?;
+    let (mut plan, segments) = retimed_benchmark(job)?;
     plan.pareto = super::pareto_for(job, &segments, &plan, None)?;
     Ok(plan)
+}
+
+/// The benchmark's segments retimed as the job asks (a takt time, the fastest cycle) and
+/// their plan, without a curve.
+pub(crate) fn retimed_benchmark(job: &Job) -> Result<(Plan, Vec<Segment>), PlanError> {
+    let world = job.collision_world();
+    let segments = super::retime(job, benchmark_plan_segments(job, &world)?)?;
+    let plan = assemble_plan(job, PlannerKind::Benchmark, &segments, &world)?;
+    Ok((plan, segments))
 }
 
 /// The benchmark's segments, each stretched where it breaks a motion limit.

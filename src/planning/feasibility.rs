@@ -108,9 +108,10 @@ impl Check {
 }
 
 /// How many times the larger of the accelerations at two consecutive samples the mean
-/// acceleration between them may be before [`Check::Continuity`] fails: the mean of q̈ over
-/// the interval is at most its largest value there, which on a motion resolved by its
-/// samples is close to the larger end value.
+/// acceleration between them may be before [`Check::Continuity`] fails (unless the segment's
+/// samples show a larger acceleration elsewhere): the mean of q̈ over the interval is at
+/// most its largest value there, which on a motion resolved by its samples is close to the
+/// larger end value.
 pub const CONTINUITY_FACTOR: f64 = 2.0;
 /// Mean acceleration between two samples that [`Check::Continuity`] always accepts
 /// [rad/s², m/s²].
@@ -250,6 +251,28 @@ pub fn check_samples(
     )
 }
 
+/// The largest `|q̈|` of each of the nine coordinates (platform x, y, yaw, joints 1..6)
+/// over each segment's samples and its boundary start.
+fn acceleration_peaks(
+    segments: usize,
+    samples: &[Sample],
+    boundary_starts: &[BoundaryStart],
+) -> Vec<[f64; 9]> {
+    let mut peaks = vec![[0.0f64; 9]; segments];
+    for s in samples
+        .iter()
+        .chain(boundary_starts.iter().map(|b| &b.state))
+    {
+        if let Some(p) = peaks.get_mut(s.segment) {
+            let accelerations = s.platform_acceleration.iter().chain(s.qdd.iter());
+            for (peak, a) in p.iter_mut().zip(accelerations) {
+                *peak = peak.max(a.abs());
+            }
+        }
+    }
+    peaks
+}
+
 /// Samples checked together by one worker: a few hundred µs of work.
 const SAMPLES_PER_STRETCH: usize = 32;
 
@@ -267,6 +290,8 @@ impl Checks<'_> {
     /// The checks at the stored `samples` and the `boundary_starts` (sorted by sample), in
     /// stretches of [`SAMPLES_PER_STRETCH`] in parallel, merged in sample order.
     fn check_states(&self, samples: &[Sample], boundary_starts: &[BoundaryStart]) -> Tally {
+        let peaks = acceleration_peaks(self.segments.len(), samples, boundary_starts);
+        let peaks = &peaks;
         let stretches: Vec<Tally> = samples
             .par_chunks(SAMPLES_PER_STRETCH)
             .enumerate()
@@ -280,7 +305,8 @@ impl Checks<'_> {
                         let start = boundary_starts.get(at).filter(|b| b.sample == k);
                         (&samples[k], start.map(|b| &b.state))
                     });
-                    self.check_stretch(data, first, stretch, &boundary_starts[from..], previous)
+                    let starts = &boundary_starts[from..];
+                    self.check_stretch(data, first, stretch, starts, previous, peaks)
                 },
             )
             .collect();
@@ -302,6 +328,7 @@ impl Checks<'_> {
         stretch: &'s [Sample],
         starts: &'s [BoundaryStart],
         mut previous: Option<(&'s Sample, Option<&'s Sample>)>,
+        peaks: &[[f64; 9]],
     ) -> Tally {
         let mut tally = Tally::default();
         let mut starts = starts.iter().peekable();
@@ -313,7 +340,7 @@ impl Checks<'_> {
                     Some(b) if b.segment == s.segment => b,
                     _ => before,
                 };
-                self.check_continuity(&mut tally, k, from, s);
+                self.check_continuity(&mut tally, k, from, s, peaks);
             }
             self.check_joint_limits(&mut tally, k, s);
             self.check_dynamics(data, &mut tally, k, s);
@@ -335,10 +362,18 @@ impl Checks<'_> {
 
     /// [`Check::Continuity`] over the interval from state `a` to sample `b` (`k`) of one
     /// segment: for each of the nine coordinates, the mean acceleration `|Δq̇| / Δt` against
-    /// [`CONTINUITY_FACTOR`] times the larger of `|q̈|` at the two ends plus
-    /// [`CONTINUITY_FLOOR`]. A time law that leaves or reaches a segment end at high ṡ, or
-    /// any speed change faster than the samples show, fails it.
-    fn check_continuity(&self, t: &mut Tally, k: usize, a: &Sample, b: &Sample) {
+    /// [`CONTINUITY_FACTOR`] times the larger of `|q̈|` at the two ends, or the largest `|q̈|`
+    /// sampled in the segment (`peaks`) where that is more, plus [`CONTINUITY_FLOOR`]. A time
+    /// law that leaves or reaches a segment end at high ṡ, or any speed change faster than
+    /// the samples show, fails it.
+    fn check_continuity(
+        &self,
+        t: &mut Tally,
+        k: usize,
+        a: &Sample,
+        b: &Sample,
+        peaks: &[[f64; 9]],
+    ) {
         let dt = b.t_s - a.t_s;
         if a.segment != b.segment || dt.is_nan() || dt <= 0.0 {
             return;
@@ -357,7 +392,8 @@ impl Checks<'_> {
         for (i, (va, vb, aa, ab)) in coordinates.enumerate() {
             let mean = (vb - va).abs() / dt;
             let sampled = aa.abs().max(ab.abs());
-            let excess = mean - (CONTINUITY_FACTOR * sampled + CONTINUITY_FLOOR);
+            let allowed = (CONTINUITY_FACTOR * sampled).max(peaks[b.segment][i]);
+            let excess = mean - (allowed + CONTINUITY_FLOOR);
             if excess > 0.0 && worst.is_none_or(|w| excess > w.0) {
                 worst = Some((excess, i, mean, sampled));
             }
@@ -444,7 +480,7 @@ impl Checks<'_> {
             &s.platform_acceleration,
             &s.qd,
             &tau_arm,
-            |check, amount, detail| found.push((check, amount, detail)),
+            |check, amount, detail| found.push((check, amount, detail())),
         );
         for (check, amount, detail) in found {
             self.record(t, check, amount, k, s, detail);
@@ -849,7 +885,9 @@ mod tests {
         };
         let split = checks.check_states(&plan.samples, &boundary_starts);
         let mut data = model.create_data();
-        let whole = checks.check_stretch(&mut data, 0, &plan.samples, &boundary_starts, None);
+        let peaks = acceleration_peaks(segments.len(), &plan.samples, &boundary_starts);
+        let whole =
+            checks.check_stretch(&mut data, 0, &plan.samples, &boundary_starts, None, &peaks);
         let tipping = whole.clone().into_report(0, 0.0);
         let v = tipping
             .violations
@@ -858,5 +896,102 @@ mod tests {
             .expect("the premise: the moves tip");
         assert!(v.samples_violating > SAMPLES_PER_STRETCH, "{v:?}");
         assert_eq!(split, whole);
+    }
+
+    /// A rest-to-rest platform move of `d` m along x whose law has squared path speed `x` at
+    /// the profile's grid points.
+    fn platform_move_with_profile(model: &RobotModel, d: f64, x: impl Fn(usize) -> f64) -> Segment {
+        use crate::trajectory::{PROFILE_INTERVALS, SpeedProfile};
+        let profile =
+            SpeedProfile::new(std::array::from_fn::<f64, { PROFILE_INTERVALS + 1 }, _>(x));
+        platform_move(
+            model,
+            Vector3::new(-0.5, 1.5, 0.0),
+            Vector3::new(-0.5 + d, 1.5, 0.0),
+            TimeLaw::profile(profile.unwrap()),
+        )
+    }
+
+    #[test]
+    fn a_law_that_leaves_its_start_at_high_speed_between_samples_fails_continuity() {
+        // ṡ² = 0.25 /s² everywhere (a 2 s move), but 400 times that at the next five knots:
+        // the platform leaves its start at 20 times the path speed and covers the first 5 %
+        // of its path in 10 ms, all between the first two of its 101 samples.
+        let job = case1_with_samples(101);
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let steady = platform_move_with_profile(model, 0.6, |_| 0.25);
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[steady], &world).unwrap();
+        assert!(
+            plan.feasibility
+                .violations
+                .iter()
+                .all(|v| v.check != Check::Continuity),
+            "{}",
+            plan.feasibility.describe()
+        );
+        let jump =
+            platform_move_with_profile(
+                model,
+                0.6,
+                |i| if (1..=5).contains(&i) { 100.0 } else { 0.25 },
+            );
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[jump], &world).unwrap();
+        assert!(!plan.feasible);
+        let v = plan
+            .feasibility
+            .violations
+            .iter()
+            .find(|v| v.check == Check::Continuity)
+            .expect("the jump is caught");
+        assert_eq!((v.segment, v.sample), (0, 1), "{v:?}");
+        assert!(v.amount > 1.0, "{v:?}");
+        assert!(v.detail.starts_with("platform x"), "{}", v.detail);
+        let text = plan.feasibility.describe();
+        assert!(
+            text.contains("continuity of the speeds violated by"),
+            "{text}"
+        );
+        assert!(text.contains("platform move"), "{text}");
+    }
+
+    #[test]
+    fn the_benchmark_plans_keep_their_speeds_continuous_between_samples() {
+        for n in [1, 2, 4] {
+            let job = crate::planning::test_jobs::case(n);
+            let plan = crate::planning::plan_benchmark(&job).unwrap();
+            assert!(
+                plan.feasibility
+                    .violations
+                    .iter()
+                    .all(|v| v.check != Check::Continuity),
+                "case {n}: {}",
+                plan.feasibility.describe()
+            );
+        }
+    }
+
+    #[test]
+    fn a_collision_is_described_in_words() {
+        // The platform driven through the wall y_min (at y = −1 m).
+        let job = case1_with_samples(11);
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let (a, b) = (Vector3::new(0.0, 1.5, 0.0), Vector3::new(0.0, -1.3, 0.0));
+        let law = TimeLaw::linear(platform_move_duration_s(model, &a, &b, 3.0));
+        let plan = assemble_plan(
+            &job,
+            PlannerKind::Benchmark,
+            &[platform_move(model, a, b, law)],
+            &world,
+        )
+        .unwrap();
+        let text = plan.feasibility.describe();
+        assert!(text.contains("platform collision violated by"), "{text}");
+        assert!(text.contains("platform in wall y_min"), "{text}");
+        assert!(
+            !text.contains("Some(") && !text.contains("PlatformMove"),
+            "{text}"
+        );
     }
 }

@@ -10,18 +10,21 @@ use nalgebra::{Vector3, Vector6};
 
 /// Report every limit a state exceeds through `f(check, excess, detail)`: the platform rate
 /// and acceleration `[ẋ, ẏ, θ̇]`, `[ẍ, ÿ, θ̈]`, the joint rates q̇ and the joint torques τ of
-/// the Newton–Euler model (4.33).
+/// the Newton–Euler model (4.33). `detail()` words the excess (the optimizer's hot path
+/// never asks for it).
 pub fn state_excess(
     limits: &MotionLimits,
     platform_velocity: &Vector3<f64>,
     platform_acceleration: &Vector3<f64>,
     qd: &Vector6<f64>,
     tau_arm: &Vector6<f64>,
-    mut f: impl FnMut(Check, f64, String),
+    mut f: impl FnMut(Check, f64, &dyn Fn() -> String),
 ) {
     let mut scalar = |check: Check, value: f64, limit: f64, what: &str| {
         if value > limit {
-            f(check, value - limit, format!("{what}{value:.4} > {limit}"));
+            f(check, value - limit, &|| {
+                format!("{what}{value:.4} > {limit}")
+            });
         }
     };
     scalar(
@@ -314,7 +317,7 @@ mod tests {
             &Vector3::zeros(),
             &Vector6::zeros(),
             &tau,
-            |c, a, d| seen.push((c, a, d)),
+            |c, a, d| seen.push((c, a, d())),
         );
         assert_eq!(seen.len(), 1);
         assert_eq!(seen[0].0, Check::JointTorque);

@@ -19,9 +19,10 @@
 //! the cycle may end before the takt.
 
 use super::{PlanError, min_time_scale, q_hints, scaled, time_optimal_law};
+use crate::dynamics::ScaledEnergy;
 use crate::job::Job;
 use crate::robot::RobotData;
-use crate::trajectory::{Segment, segment_energy};
+use crate::trajectory::{Segment, segment_energy, segment_scaled_energy};
 use nalgebra::Vector6;
 
 /// Rounds of fitting and allocating.
@@ -40,6 +41,10 @@ pub struct DurationLaws {
     fastest: Segment,
     /// Arm configuration before the segment.
     hint: Vector6<f64>,
+    /// The energies of `shaped` slowed from `shaped_min_s` on and of `fastest` slowed from
+    /// [`Self::fastest_s`] on (`None`: evaluated segment by segment).
+    shaped_energy: Option<ScaledEnergy>,
+    fastest_energy: Option<ScaledEnergy>,
 }
 
 impl DurationLaws {
@@ -79,11 +84,21 @@ impl DurationLaws {
             };
             (*segment, scale * segment.time_law.duration_s(), fastest)
         };
+        let fastest_s = fastest.time_law.duration_s().min(shaped_min_s);
+        let model = job.robot().as_ref();
+        let mut table = |base: &Segment, from_s: f64| {
+            segment_scaled_energy(model, data, base, hint, from_s / base.time_law.duration_s())
+                .map_err(|e| named(format!("no energy: {e}")))
+        };
+        let shaped_energy = table(&shaped, shaped_min_s)?;
+        let fastest_energy = table(&fastest, fastest_s)?;
         Ok(DurationLaws {
             shaped,
             shaped_min_s,
             fastest,
             hint: *hint,
+            shaped_energy,
+            fastest_energy,
         })
     }
 
@@ -99,17 +114,21 @@ impl DurationLaws {
     fn at(&self, job: &Job, data: &mut RobotData, duration_s: f64) -> (Segment, f64) {
         let model = job.robot().as_ref();
         let t = duration_s.max(self.fastest_s());
-        let mut energy = |base: &Segment| {
-            let segment = scaled(base, t / base.time_law.duration_s());
-            let e = segment_energy(model, data, &segment, &self.hint)
-                .map_or(f64::INFINITY, |e| e.total_j());
+        let mut energy = |base: &Segment, table: &Option<ScaledEnergy>| {
+            let k = t / base.time_law.duration_s();
+            let segment = scaled(base, k);
+            let e = match table {
+                Some(table) => table.energy(k).total_j(),
+                None => segment_energy(model, data, &segment, &self.hint)
+                    .map_or(f64::INFINITY, |e| e.total_j()),
+            };
             (segment, e)
         };
-        let slowed = energy(&self.fastest);
+        let slowed = energy(&self.fastest, &self.fastest_energy);
         if t < self.shaped_min_s {
             return slowed;
         }
-        let shaped = energy(&self.shaped);
+        let shaped = energy(&self.shaped, &self.shaped_energy);
         if shaped.1 <= slowed.1 { shaped } else { slowed }
     }
 

@@ -108,7 +108,10 @@ impl MotionLimits {
         let mut out = Vec::new();
         for (name, value) in [
             ("platform_speed_m_s", self.platform_speed_m_s),
-            ("platform_acceleration_m_s2", self.platform_acceleration_m_s2),
+            (
+                "platform_acceleration_m_s2",
+                self.platform_acceleration_m_s2,
+            ),
             ("platform_yaw_rate_rad_s", self.platform_yaw_rate_rad_s),
             (
                 "platform_yaw_acceleration_rad_s2",

@@ -18,8 +18,8 @@ pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};
 pub use segment::{
     SampleState, Segment, SegmentKind, SegmentMotion, SegmentStart, sample_segment, segment_energy,
-    segment_energy_estimate, segment_energy_with, segment_state, segment_state_with, walk_segment,
-    walk_segment_with,
+    segment_energy_estimate, segment_energy_with, segment_scaled_energy, segment_state,
+    segment_state_with, walk_segment, walk_segment_with,
 };
 pub use task_line::{JointMotion, TaskLine, TaskLineError};
 pub use time_law::{PROFILE_INTERVALS, RateRanges, SpeedProfile, TimeLaw};

@@ -3,8 +3,8 @@
 
 use super::{LineTable, QuarticPath, Sample, TaskLine, TaskLineError, TimeLaw};
 use crate::dynamics::{
-    Coords, Energy, EnergyAccumulator, PowerTerms, arm_power, integrate_power, platform_power,
-    power_terms, rnea,
+    Coords, Energy, EnergyAccumulator, PowerTerms, ScaledEnergy, arm_power, integrate_power,
+    platform_power, power_terms, rnea,
 };
 use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
@@ -269,6 +269,39 @@ pub fn segment_energy_with(
     } else {
         integrate_power([0.0, tf], QUADRATIC_LAW_SPLITS, *q_hint, power)
     }
+}
+
+/// The segment's energy for every uniform slow-down `k ≥ k_min` of its time law
+/// ([`ScaledEnergy`]: from the static and dynamic parts of its power, one pass); `None`
+/// where wheel friction, whose force scales with the speed and not its square, makes the
+/// scaling inexact.
+pub fn segment_scaled_energy(
+    model: &RobotModel,
+    data: &mut RobotData,
+    segment: &Segment,
+    q_hint: &Vector6<f64>,
+    k_min: f64,
+) -> Result<Option<ScaledEnergy>, TaskLineError> {
+    if model.wheel_friction != 0.0 {
+        return Ok(None);
+    }
+    let law = &segment.time_law;
+    let tf = law.duration_s();
+    let zero = Coords::zeros();
+    let parts = |t: f64, q_prev: &Vector6<f64>| {
+        let (q, qd, qdd) = segment_state_with(model, data, segment, t, q_prev, None)?;
+        let tau = *rnea(model, data, &q, &qd, &qdd);
+        let gravity = *rnea(model, data, &q, &zero, &zero);
+        let a = power_terms(&gravity, &qd);
+        let b = power_terms(&(tau - gravity), &qd);
+        Ok((a, b, arm_q(&q)))
+    };
+    let table = if law.is_profile() {
+        ScaledEnergy::tabulate(law.knot_times().step_by(2), 1, *q_hint, k_min, parts)
+    } else {
+        ScaledEnergy::tabulate([0.0, tf], QUADRATIC_LAW_SPLITS, *q_hint, k_min, parts)
+    }?;
+    Ok(Some(table))
 }
 
 /// An estimate of the segment's energy from `n ≥ 2` uniform samples of its power

@@ -175,3 +175,24 @@ impl TestApp {
         r.text().await.unwrap()
     }
 }
+
+/// A realistic limit set of the built-in robot: joint velocities 2, 2, 2, 3, 3, 3 rad/s; joint
+/// torques 10, 30, 12, 3, 3, 2 N·m (about twice the largest holding torque over the joint
+/// ranges); platform 1 m/s, 1 m/s², 1 rad/s, 2 rad/s².
+pub fn realistic_limits() -> Value {
+    json!({
+        "platform_speed_m_s": 1.0,
+        "platform_acceleration_m_s2": 1.0,
+        "platform_yaw_rate_rad_s": 1.0,
+        "platform_yaw_acceleration_rad_s2": 2.0,
+        "joint_velocity_rad_s": [2.0, 2.0, 2.0, 3.0, 3.0, 3.0],
+        "joint_torque_n_m": [10.0, 30.0, 12.0, 3.0, 3.0, 2.0]
+    })
+}
+
+/// `doc` with the built-in robot stating [`realistic_limits`].
+pub fn with_realistic_limits(mut doc: Value) -> Value {
+    doc["robot"] = serde_json::to_value(mmplan::robot::RobotSpec::vincitech()).unwrap();
+    doc["robot"]["limits"] = realistic_limits();
+    doc
+}

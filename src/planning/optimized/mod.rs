@@ -583,10 +583,14 @@ fn optimization_report(
         benchmark_energy_j: benchmark_j,
         saving: benchmark_j.map(|b| energy_saving(b, total_j)),
         benchmark_unavailable: benchmark.err().map(str::to_string),
+        fallback: None,
         wall_time_s: 0.0,
         stage1_wall_time_s: 0.0,
     }
 }
+
+/// Rounds in which segments the plan's checks refuse are given back for their templates.
+const FALLBACK_ROUNDS: usize = 4;
 
 /// Stages 1 and 2 and the assembled plan of their segments.
 fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError> {
@@ -647,10 +651,36 @@ fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError>
     // fastest plan; for a takt time once more by marginal energy (never worse than stage 2's
     // own durations, the allocation's starting point, and back within the takt where
     // stretching to the limits lengthened a segment).
-    if time_objective || job.planner().cycle_time_s().is_some() {
+    let retimed = time_objective || job.planner().cycle_time_s().is_some();
+    if retimed {
         segments = super::retime(job, segments)?;
     }
-    let plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    // Stage 2 checks its candidates at fewer samples than the plan: a shape it accepted that
+    // the plan's checks refuse is given back for its template (same path class, same
+    // duration), as often as that removes a failing segment.
+    for _ in 0..FALLBACK_ROUNDS {
+        if plan.feasible {
+            break;
+        }
+        let mut changed = false;
+        for v in &plan.feasibility.violations {
+            if let Some(template) = templates.get(v.segment)
+                && segments[v.segment].motion != template.motion
+            {
+                segments[v.segment].motion = template.motion;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+        super::stretch_all(job, &mut segments)?;
+        if retimed {
+            segments = super::retime(job, segments)?;
+        }
+        plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    }
     Ok(Optimized {
         plan,
         segments,
@@ -681,12 +711,30 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
     let (benchmark, optimized) = rayon::join(|| feasible_benchmark(job), || optimize(job, control));
     let Optimized {
         mut plan,
-        segments,
+        mut segments,
         stage1,
         stage1_s,
         reports,
         histories,
     } = optimized?;
+    // A plan called feasible is certified: where the optimizer's fails its checks and the
+    // benchmark's waypoints, retimed as the job asks (takt, fastest), pass them, the job
+    // gets those, with the reason in the report.
+    let mut fallback = None;
+    if !plan.feasible
+        && let Ok((retimed, retimed_segments)) = super::benchmark::retimed_benchmark(job)
+        && retimed.feasible
+    {
+        fallback = Some(format!(
+            "the optimized plan fails its checks: {}",
+            plan.feasibility.describe()
+        ));
+        plan = super::Plan {
+            planner: PlannerKind::Optimized,
+            ..retimed
+        };
+        segments = retimed_segments;
+    }
     plan.pareto = super::pareto_for(job, &segments, &plan, benchmark.as_ref().ok())?;
     let total_j = plan.energy.total_j();
     let report = optimization_report(
@@ -697,6 +745,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         total_j,
     );
     plan.optimization = Some(OptimizationReport {
+        fallback,
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
         ..report

@@ -78,6 +78,12 @@ pub struct OptimizationReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub benchmark_unavailable: Option<String>,
+    /// Why the plan is the benchmark's waypoints retimed as the job asks, not the optimizer's
+    /// own: the optimizer's plan failed the plan's checks (named here) and the benchmark's
+    /// passed them. Absent when the plan is the optimizer's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = String))]
+    pub fallback: Option<String>,
     /// Wall time of the optimization [s] (informational; not part of the deterministic plan).
     pub wall_time_s: f64,
     /// Wall time of stage 1 alone [s] (informational).

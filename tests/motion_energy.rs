@@ -1,0 +1,132 @@
+//! The energy a plan reports is that of its motion, not of its sampling: every planner mode
+//! — the benchmark, the optimizer, a takt at the benchmark's own cycle time, the fastest
+//! plan — with and without a realistic limit set, on the six thesis cases, reports the same
+//! energy at 101 and at 1001 samples per segment, and no segment draws less than its
+//! physical lower bound. Where the benchmark plan is feasible within the cycle time, so is
+//! every mode's plan.
+
+use crate::common::{realistic_limits, with_realistic_limits};
+use mmplan::job::{Job, JobLimits};
+use mmplan::planning::{Plan, PlanControl, plan};
+use serde_json::Value;
+
+/// Thesis case `n` with the robot's limits (`None`: the built-in robot, unbounded).
+fn case(n: u32, limits: Option<&Value>) -> Value {
+    let path = format!(
+        "{}/examples/thesis-case{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    match limits {
+        Some(limits) => {
+            let mut doc = with_realistic_limits(doc);
+            doc["robot"]["limits"] = limits.clone();
+            doc
+        }
+        None => doc,
+    }
+}
+
+fn run(doc: &Value) -> Plan {
+    let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
+    plan(&job, PlanControl::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .plan
+}
+
+/// The mode's document: `kind` with `iterations`, and a takt or the time objective.
+#[derive(Clone, Copy, Debug)]
+enum Mode {
+    Benchmark,
+    Optimized,
+    /// At the cycle time of the benchmark plan of the same job.
+    Takt,
+    Fastest,
+}
+
+fn with_mode(mut doc: Value, mode: Mode, kind: &str, benchmark_s: f64) -> Value {
+    doc["planner"]["kind"] = kind.into();
+    doc["planner"]["max_iterations"] = 8.into();
+    match mode {
+        Mode::Benchmark | Mode::Optimized => {}
+        Mode::Takt => doc["planner"]["cycle_time_s"] = benchmark_s.into(),
+        Mode::Fastest => doc["planner"]["objective"] = "time".into(),
+    }
+    doc
+}
+
+/// The plan of `doc` at 101 and at 1001 samples per segment: feasible, the same energy to
+/// 0.2 %, and every segment at or above its lower bound.
+fn same_energy_at_both_sample_counts(doc: &Value, what: &str) {
+    let mut plans = Vec::new();
+    for n in [101, 1001] {
+        let mut d = doc.clone();
+        d["planner"]["samples_per_segment"] = n.into();
+        let p = run(&d);
+        assert!(p.feasible, "{what} at {n}: {}", p.feasibility.describe());
+        for (k, s) in p.segments.iter().enumerate() {
+            let e = s.energy.total_j();
+            assert!(
+                e >= s.lower_bound_j * (1.0 - 1e-6) - 1e-9,
+                "{what} at {n}: segments[{k}] {:?} draws {e} J below its bound {} J",
+                s.kind,
+                s.lower_bound_j
+            );
+        }
+        plans.push(p);
+    }
+    let (e101, e1001) = (plans[0].energy.total_j(), plans[1].energy.total_j());
+    assert!(
+        (e101 - e1001).abs() <= 2e-3 * e1001,
+        "{what}: {e101} J at 101 samples, {e1001} J at 1001"
+    );
+}
+
+fn check_case(n: u32, limits: Option<&Value>, modes: &[(Mode, &str)]) {
+    let base = case(n, limits);
+    let benchmark_s = run(&with_mode(base.clone(), Mode::Benchmark, "benchmark", 0.0)).duration_s;
+    for &(mode, kind) in modes {
+        if matches!(mode, Mode::Fastest) && limits.is_none() {
+            continue;
+        }
+        let what = format!(
+            "case {n} {mode:?} {kind} {}",
+            if limits.is_some() {
+                "with limits"
+            } else {
+                "without limits"
+            }
+        );
+        same_energy_at_both_sample_counts(&with_mode(base.clone(), mode, kind, benchmark_s), &what);
+    }
+}
+
+/// The benchmark planner in every mode, on all six cases, with and without limits.
+#[test]
+fn the_benchmark_planner_reports_the_energy_of_its_motion_in_every_mode() {
+    let limits = realistic_limits();
+    let modes = [
+        (Mode::Benchmark, "benchmark"),
+        (Mode::Takt, "benchmark"),
+        (Mode::Fastest, "benchmark"),
+    ];
+    for n in 1..=6 {
+        check_case(n, None, &modes);
+        check_case(n, Some(&limits), &modes);
+    }
+}
+
+/// The optimizer in every mode on a case of each layout, with and without limits.
+#[test]
+fn the_optimizer_reports_the_energy_of_its_motion_in_every_mode() {
+    let limits = realistic_limits();
+    let modes = [
+        (Mode::Optimized, "optimized"),
+        (Mode::Takt, "optimized"),
+        (Mode::Fastest, "optimized"),
+    ];
+    for n in [2, 4] {
+        check_case(n, None, &modes);
+        check_case(n, Some(&limits), &modes);
+    }
+}
