@@ -7,7 +7,9 @@
 //!   more plans (Figures 5.5–5.6);
 //! - [`convergence`]: the optimizer's convergence per stage and per segment (Figures 5.3,
 //!   5.9);
-//! - [`pareto`]: the energy–cycle-time curve with the plan's and the benchmark's points.
+//! - [`pareto`]: the energy–cycle-time curve with the plan's and the benchmark's points;
+//! - [`motion`]: joint rates, platform speed and acceleration over time with the robot's
+//!   stated limits.
 //!
 //! Every function skips non-finite points, renders "no data" for empty input, and is
 //! deterministic: the same input gives the same bytes. Text is written as SVG `<text>`
@@ -17,6 +19,8 @@
 mod convergence;
 mod energy;
 mod legend;
+mod motion;
+mod motion_curves;
 mod pareto;
 mod scene;
 mod style;
@@ -24,6 +28,8 @@ mod top_view;
 
 pub use convergence::convergence;
 pub use energy::{EnergyCurve, cumulative_energy, energy_over_time};
+pub use motion::motion;
+pub use motion_curves::{Curve, MotionCurves, peak};
 pub use pareto::pareto;
 pub use scene::world_xy_m;
 pub use top_view::top_view;
@@ -118,5 +124,7 @@ pub(crate) fn padded_range(
     (range.0.is_finite() && range.1.is_finite()).then_some(range)
 }
 
+#[cfg(test)]
+mod motion_tests;
 #[cfg(test)]
 mod tests;

@@ -31,6 +31,22 @@ pub const PLATFORM: RGBColor = RGBColor(30, 80, 220);
 pub const FEASIBLE: RGBColor = RGBColor(20, 40, 120);
 pub const PENALIZED: RGBColor = RGBColor(220, 20, 20);
 
+/// Motion: one colour per joint, and the platform's translation and rotation.
+pub const JOINTS: [RGBColor; 6] = [
+    RGBColor(200, 40, 40),
+    RGBColor(0, 150, 40),
+    RGBColor(150, 50, 180),
+    RGBColor(0, 150, 160),
+    RGBColor(130, 90, 30),
+    RGBColor(220, 60, 160),
+];
+pub const TRANSLATION: RGBColor = RGBColor(30, 80, 220);
+pub const ROTATION: RGBColor = RGBColor(230, 120, 0);
+/// A stated limit without a quantity of its own (the legend's swatch), and the light lines
+/// that mark segment boundaries.
+pub const LIMIT: RGBColor = RGBColor(90, 90, 90);
+pub const BOUNDARY: RGBColor = RGBColor(205, 205, 205);
+
 /// The colour of a segment kind in the stage-2 convergence plot.
 pub fn kind_colour(kind: SegmentKind) -> RGBColor {
     match kind {
@@ -179,10 +195,15 @@ mod tests {
             PLATFORM,
             FEASIBLE,
             PENALIZED,
+            TRANSLATION,
+            ROTATION,
+            LIMIT,
+            BOUNDARY,
             BLACK,
             WHITE,
         ];
         colours.extend(KINDS.map(kind_colour));
+        colours.extend(JOINTS);
         assert!(colours.iter().all(|c| c.0 != 1));
     }
 }
