@@ -124,6 +124,52 @@ async fn a_benchmark_job_has_a_top_view_with_a_footprint_per_stop_and_an_energy_
     .await;
 }
 
+/// Dashed polylines (stated limits and the legend's "stated limit" swatch).
+fn dashed(svg: &str) -> usize {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-dasharray").is_some())
+        .count()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_motion_plot_draws_the_limits_the_robot_document_states_and_names_the_others() {
+    let app = spawn_planner_app(|_| {}).await;
+    let unbounded = succeeded(&app, &case1("benchmark", 400)).await;
+    let mut doc = case1("benchmark", 400);
+    let robot = mmplan::robot::RobotSpec {
+        limits: mmplan::robot::MotionLimitsSpec {
+            platform_speed_m_s: Some(3.0),
+            joint_velocity_rad_s: Some(vec![6.0, 6.0, 6.0, 8.0, 8.0, 8.0]),
+            ..Default::default()
+        },
+        ..mmplan::robot::RobotSpec::vincitech()
+    };
+    doc["robot"] = serde_json::to_value(robot).unwrap();
+    let limited = succeeded(&app, &doc).await;
+
+    let plot = svg(&app, &format!("/v1/jobs/{unbounded}/plots/motion.svg")).await;
+    assert_eq!(dashed(&plot), 0, "no limit line without stated limits");
+    let labels = texts(&plot);
+    let none = labels.iter().filter(|t| t.ends_with("no limit stated"));
+    assert_eq!(none.count(), 10, "{labels:?}");
+
+    let plot = svg(&app, &format!("/v1/jobs/{limited}/plots/motion.svg")).await;
+    // ± per joint, the speed limit, and the legend's swatch.
+    assert_eq!(dashed(&plot), 2 * 6 + 1 + 1);
+    let labels = texts(&plot).join(" | ");
+    for label in [
+        "joint 1: ±6 rad/s",
+        "joint 6: ±8 rad/s",
+        "platform speed: ≤ 3 m/s",
+        "yaw rate: no limit stated",
+        "platform acceleration: no limit stated",
+        "time [s]",
+    ] {
+        assert!(labels.contains(label), "{label} in {labels}");
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_plot_has_a_strong_etag_and_answers_304_when_it_matches_in_either_coding() {
     let app = spawn_planner_app(|_| {}).await;
@@ -171,7 +217,7 @@ async fn an_optimizer_job_compares_its_energy_with_the_benchmark_and_has_a_conve
     // Every link of the finished job's resource answers (cancel is a POST).
     let job = app.get_json(&format!("/v1/jobs/{id}")).await;
     let links = job["links"].as_object().unwrap();
-    assert_eq!(links.len(), 10, "{links:?}");
+    assert_eq!(links.len(), 11, "{links:?}");
     for (name, href) in links {
         if name == "cancel" || name == "events" {
             continue;

@@ -436,7 +436,7 @@ fn paths() -> Value {
     let mut plot_parameters = vec![
         id_parameter(),
         json!({ "name": "name", "in": "path", "required": true,
-                "schema": { "enum": ["top-view.svg", "energy.svg", "convergence.svg", "pareto.svg"] } }),
+                "schema": { "enum": ["top-view.svg", "energy.svg", "motion.svg", "convergence.svg", "pareto.svg"] } }),
     ];
     plot_parameters.extend(conditional());
     json!({
@@ -510,7 +510,7 @@ fn paths() -> Value {
       "/v1/jobs/{id}/plots/{name}": { "get": {
         "summary": "An SVG plot of a succeeded job, rendered when it was planned",
         "operationId": "getPlot",
-        "description": "top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). convergence.svg: optimizer jobs only (a benchmark job answers 404). pareto.svg: the energy–cycle-time curve, for jobs that ask for it (planner.pareto_points; others answer 404). A plot that could not be drawn answers 404 with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.",
+        "description": "top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). motion.svg: joint rates, platform speed and yaw rate, platform acceleration and yaw acceleration over time, with each limit the robot document states (robot.limits) drawn and the unbounded ones named. convergence.svg: optimizer jobs only (a benchmark job answers 404). pareto.svg: the energy–cycle-time curve, for jobs that ask for it (planner.pareto_points; others answer 404). A plot that could not be drawn answers 404 with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.",
         "parameters": plot_parameters,
         "responses": plot,
       }},

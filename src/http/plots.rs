@@ -1,6 +1,7 @@
 //! `GET /v1/jobs/{id}/plots/{name}`: the SVG plots of a succeeded job (`top-view.svg`,
-//! `energy.svg`, `convergence.svg`, `pareto.svg`; see [`crate::render::plots`]), rendered from its plan
-//! record, with a strong ETag, `If-None-Match` → 304 and gzip, like the other downloads.
+//! `energy.svg`, `motion.svg`, `convergence.svg`, `pareto.svg`; see [`crate::render::plots`]),
+//! rendered from its plan record, with a strong ETag, `If-None-Match` → 304 and gzip, like the
+//! other downloads.
 
 use super::AppState;
 use super::error::ApiError;

@@ -68,6 +68,7 @@ pub struct JobLinks {
     pub history: String,
     pub top_view_svg: String,
     pub energy_svg: String,
+    pub motion_svg: String,
     pub convergence_svg: String,
     pub vda5050: String,
 }
@@ -101,6 +102,7 @@ impl JobResource {
                 history: format!("/v1/jobs/{id}/history"),
                 top_view_svg: format!("/v1/jobs/{id}/plots/top-view.svg"),
                 energy_svg: format!("/v1/jobs/{id}/plots/energy.svg"),
+                motion_svg: format!("/v1/jobs/{id}/plots/motion.svg"),
                 convergence_svg: format!("/v1/jobs/{id}/plots/convergence.svg"),
                 vda5050: format!("/v1/jobs/{id}/vda5050"),
             },

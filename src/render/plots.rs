@@ -3,6 +3,8 @@
 //! - [`TOP_VIEW_SVG`]: the workspace from above with the footprint at every stop (Figure 5.4);
 //! - [`ENERGY_SVG`]: cumulative energy over time, arm vs platform; an optimizer plan is drawn
 //!   next to the benchmark plan it is compared with (Figures 5.5–5.6), a benchmark plan alone;
+//! - [`MOTION_SVG`]: joint rates, platform speed and acceleration over time with the limits
+//!   the job's robot document states (`robot.limits`), every plan;
 //! - [`CONVERGENCE_SVG`]: optimizer plans only (Figures 5.3, 5.9) — the benchmark planner
 //!   runs no optimization;
 //! - [`PARETO_SVG`]: the energy–cycle-time curve, for jobs that ask for it
@@ -13,25 +15,33 @@
 
 use super::record::PlanRecord;
 use crate::job::PlannerKind;
-use crate::plots::{PlotError, convergence, energy_over_time, pareto, top_view};
+use crate::plots::{PlotError, convergence, energy_over_time, motion, pareto, top_view};
 
 /// Top view of the workspace, stops and paths.
 pub const TOP_VIEW_SVG: &str = "top-view.svg";
 /// Cumulative energy over time.
 pub const ENERGY_SVG: &str = "energy.svg";
+/// Joint rates, platform speed and acceleration against the robot's stated limits.
+pub const MOTION_SVG: &str = "motion.svg";
 /// Optimizer convergence per stage and segment.
 pub const CONVERGENCE_SVG: &str = "convergence.svg";
 /// Energy against cycle time (jobs with `planner.pareto_points`).
 pub const PARETO_SVG: &str = "pareto.svg";
 /// Every plot a job may have, in the order the dashboard shows them.
-pub const PLOTS: [&str; 4] = [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG, PARETO_SVG];
+pub const PLOTS: [&str; 5] = [
+    TOP_VIEW_SVG,
+    ENERGY_SVG,
+    MOTION_SVG,
+    CONVERGENCE_SVG,
+    PARETO_SVG,
+];
 /// Media type of the plots.
 pub const SVG_MEDIA_TYPE: &str = "image/svg+xml";
 
 /// Whether the plan of `record` has the plot `name` (one of [`PLOTS`]).
 pub fn has_plot(record: &PlanRecord, name: &str) -> bool {
     match name {
-        TOP_VIEW_SVG | ENERGY_SVG => true,
+        TOP_VIEW_SVG | ENERGY_SVG | MOTION_SVG => true,
         CONVERGENCE_SVG => record.result.plan.planner == PlannerKind::Optimized,
         PARETO_SVG => record.result.plan.pareto.is_some(),
         _ => false,
@@ -53,6 +63,7 @@ pub fn plot(record: &PlanRecord, name: &str) -> Option<Result<String, PlotError>
             (PlannerKind::Optimized, None) => energy_over_time(&[("optimized", &result.plan)]),
             (PlannerKind::Benchmark, _) => energy_over_time(&[("benchmark", &result.plan)]),
         },
+        MOTION_SVG => motion(&result.plan, &record.job.robot().limits),
         PARETO_SVG => match &result.plan.pareto {
             Some(curve) => pareto(curve),
             None => return None,
@@ -89,9 +100,9 @@ mod tests {
     }
 
     #[test]
-    fn a_benchmark_plan_has_a_top_view_and_an_energy_plot_but_no_convergence() {
+    fn a_benchmark_plan_has_a_top_view_an_energy_and_a_motion_plot_but_no_convergence() {
         let record = case1(PlannerKind::Benchmark, 400);
-        for name in [TOP_VIEW_SVG, ENERGY_SVG] {
+        for name in [TOP_VIEW_SVG, ENERGY_SVG, MOTION_SVG] {
             is_svg(&plot(&record, name).unwrap().unwrap());
         }
         assert!(plot(&record, CONVERGENCE_SVG).is_none());
@@ -100,10 +111,10 @@ mod tests {
     }
 
     #[test]
-    fn an_optimizer_plan_has_all_three_plots_and_draws_its_benchmark_beside_it() {
+    fn an_optimizer_plan_has_all_four_plots_and_draws_its_benchmark_beside_it() {
         let record = case1(PlannerKind::Optimized, 5);
         assert!(record.result.benchmark.is_some());
-        for name in [TOP_VIEW_SVG, ENERGY_SVG, CONVERGENCE_SVG] {
+        for name in [TOP_VIEW_SVG, ENERGY_SVG, MOTION_SVG, CONVERGENCE_SVG] {
             is_svg(&plot(&record, name).unwrap().unwrap());
         }
         assert!(plot(&record, PARETO_SVG).is_none());
