@@ -108,7 +108,12 @@ async fn headless_chromium_shows_the_job_list_and_a_plot_and_saves_a_screenshot(
         dom.contains(&format!("Job {id}")),
         "the job's page is shown"
     );
-    for name in ["top-view.svg", "energy.svg", "convergence.svg"] {
+    for name in [
+        "top-view.svg",
+        "energy.svg",
+        "motion.svg",
+        "convergence.svg",
+    ] {
         let plot = tag_with(&dom, &format!("data-plot=\"{name}\""))
             .unwrap_or_else(|| panic!("no {name} plot in the DOM:\n{dom}"));
         assert!(plot.starts_with("<img"), "{plot}");
