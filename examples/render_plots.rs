@@ -7,7 +7,7 @@
 use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
 use mmplan::job::{Job, PlannerKind};
 use mmplan::planning::{PlanControl, plan_benchmark, plan_optimized};
-use mmplan::plots::{convergence, energy_over_time, top_view};
+use mmplan::plots::{convergence, energy_over_time, motion, top_view};
 use std::path::Path;
 
 fn load(case: u32, planner: PlannerKind, max_iterations: u32) -> anyhow::Result<Job> {
@@ -74,6 +74,11 @@ fn main() -> anyhow::Result<()> {
         &dir,
         "case3-convergence.svg",
         &convergence(&optimized3.history)?,
+    )?;
+    write(
+        &dir,
+        "case3-motion.svg",
+        &motion(plan3, &case3.robot().limits)?,
     )?;
     Ok(())
 }
