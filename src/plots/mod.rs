@@ -21,6 +21,7 @@ mod energy;
 mod legend;
 mod motion;
 mod motion_curves;
+mod motion_panels;
 mod pareto;
 mod scene;
 mod style;

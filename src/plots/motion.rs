@@ -7,99 +7,20 @@
 //! mark the boundaries between segments.
 
 use super::legend::{self, Item, Swatch};
-use super::motion_curves::{Curve, MotionCurves, peak};
-use super::{Area, PlotError, draw_title, msg, render_svg, style};
+use super::motion_curves::MotionCurves;
+use super::motion_panels::{LIMIT_STYLE, Panel, Trace, X_LABEL_PX};
+use super::{PlotError, draw_title, render_svg, style};
 use crate::job::PlannerKind;
 use crate::planning::Plan;
 use crate::robot::{MotionLimits, N_JOINTS};
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use std::ops::Range;
 
 const WIDTH_PX: u32 = 960;
 const TITLE_PX: u32 = 40;
 /// Height of one panel without the time axis' labels [px].
 const PANEL_PX: u32 = 230;
-const X_LABEL_PX: u32 = 44;
-const Y_LABEL_PX: u32 = 70;
-const MARGIN_PX: u32 = 10;
-/// The line style (in [`style::DASHES`]) of a limit line.
-const LIMIT_STYLE: usize = 1;
 /// The marker quantity of the legend's "stated limit" swatch; curves use 0..10.
 const LIMIT_SWATCH: usize = 10;
-/// Space above the largest value or limit, as a fraction of it.
-const HEADROOM: f64 = 0.08;
-
-/// One plotted quantity: its curve, colour, stated limit (infinite: none) and the index that
-/// tells its limit line's marker colour apart.
-struct Trace<'a> {
-    label: String,
-    unit: &'static str,
-    colour: RGBColor,
-    quantity: usize,
-    curve: &'a Curve,
-    limit: f64,
-}
-
-impl Trace<'_> {
-    fn limit_colour(&self) -> RGBColor {
-        style::stroke_colour(self.colour, LIMIT_STYLE, self.quantity)
-    }
-
-    fn legend_item(&self) -> Item {
-        let text = if self.limit.is_finite() {
-            let sign = if self.quantity < N_JOINTS {
-                "±"
-            } else {
-                "≤ "
-            };
-            format!(
-                "{}: {sign}{} {}",
-                self.label,
-                significant(self.limit),
-                self.unit
-            )
-        } else {
-            format!("{}: no limit stated", self.label)
-        };
-        Item::new(Swatch::Line(self.colour, 2), text)
-    }
-
-    /// The top of an axis that shows the curve and its limit.
-    fn extent(&self) -> f64 {
-        let limit = if self.limit.is_finite() {
-            self.limit
-        } else {
-            0.0
-        };
-        peak(self.curve).max(limit)
-    }
-}
-
-/// `value` with at most four significant digits, without trailing zeros.
-fn significant(value: f64) -> String {
-    let magnitude = value.abs().log10().floor();
-    let decimals = if magnitude.is_finite() {
-        (3.0 - magnitude).clamp(0.0, 12.0) as usize
-    } else {
-        0
-    };
-    let text = format!("{value:.decimals$}");
-    if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        text
-    }
-}
-
-/// `0..(1 + HEADROOM)·top`, or `0..1` when `top` is not positive.
-fn axis_top(top: f64) -> f64 {
-    if top > 0.0 && top.is_finite() {
-        (1.0 + HEADROOM) * top
-    } else {
-        1.0
-    }
-}
 
 /// Render the motion of `plan` against `limits` as SVG text.
 pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
@@ -122,25 +43,19 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
         .collect();
 
     let joints: Vec<Trace<'_>> = (0..N_JOINTS)
-        .map(|i| Trace {
-            label: format!("joint {}", i + 1),
-            unit: "rad/s",
-            colour: style::JOINTS[i],
-            quantity: i,
-            curve: &curves.joint_rate[i],
-            limit: limits.joint_velocity_rad_s[i],
+        .map(|i| {
+            Trace::new(
+                format!("joint {}", i + 1),
+                "rad/s",
+                style::JOINTS[i],
+                i,
+                &curves.joint_rate[i],
+                limits.joint_velocity_rad_s[i],
+            )
         })
         .collect();
-    let platform = |label: &str, unit, colour, quantity, curve, limit| Trace {
-        label: label.to_string(),
-        unit,
-        colour,
-        quantity,
-        curve,
-        limit,
-    };
     let (translation, rotation) = (style::TRANSLATION, style::ROTATION);
-    let speed = platform(
+    let speed = Trace::new(
         "platform speed",
         "m/s",
         translation,
@@ -148,7 +63,7 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
         &curves.speed,
         limits.platform_speed_m_s,
     );
-    let yaw_rate = platform(
+    let yaw_rate = Trace::new(
         "yaw rate",
         "rad/s",
         rotation,
@@ -156,7 +71,7 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
         &curves.yaw_rate,
         limits.platform_yaw_rate_rad_s,
     );
-    let acceleration = platform(
+    let acceleration = Trace::new(
         "platform acceleration",
         "m/s²",
         translation,
@@ -164,7 +79,7 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
         &curves.acceleration,
         limits.platform_acceleration_m_s2,
     );
-    let yaw_acceleration = platform(
+    let yaw_acceleration = Trace::new(
         "yaw acceleration",
         "rad/s²",
         rotation,
@@ -178,7 +93,7 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
         .chain([&speed, &yaw_rate, &acceleration, &yaw_acceleration])
         .collect();
     let any_limit = traces.iter().any(|t| t.limit.is_finite());
-    let mut items: Vec<Item> = traces.iter().map(|t| t.legend_item()).collect();
+    let mut items: Vec<Item> = traces.iter().map(|t| legend_item(t)).collect();
     let limit_swatch = style::stroke_colour(style::LIMIT, LIMIT_STYLE, LIMIT_SWATCH);
     if any_limit {
         items.push(Item::new(Swatch::Line(limit_swatch, 2), "stated limit"));
@@ -225,140 +140,39 @@ pub fn motion(plan: &Plan, limits: &MotionLimits) -> Result<String, PlotError> {
     Ok(style::apply_dashes(&svg, &dashed))
 }
 
-/// What every panel shares: the time axis and the segment boundaries on it.
-struct Panel<'a> {
-    time: Range<f64>,
-    boundaries: &'a [f64],
+/// The legend entry of `trace`: its stated limit, or that none is stated.
+fn legend_item(trace: &Trace<'_>) -> Item {
+    let text = if trace.limit.is_finite() {
+        let sign = if trace.quantity < N_JOINTS {
+            "±"
+        } else {
+            "≤ "
+        };
+        format!(
+            "{}: {sign}{} {}",
+            trace.label,
+            significant(trace.limit),
+            trace.unit
+        )
+    } else {
+        format!("{}: no limit stated", trace.label)
+    };
+    Item::new(Swatch::Line(trace.colour, 2), text)
 }
 
-impl Panel<'_> {
-    /// A chart on `area` with the value range `y`; only the lowest panel labels the time axis.
-    fn chart<'a, 'b>(
-        &self,
-        area: &'a Area<'b>,
-        caption: &str,
-        y: Range<f64>,
-        time_labels: bool,
-    ) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String>
-    {
-        ChartBuilder::on(area)
-            .caption(caption, style::font(15))
-            .margin(MARGIN_PX)
-            .x_label_area_size(if time_labels { X_LABEL_PX } else { 0 })
-            .y_label_area_size(Y_LABEL_PX)
-            .right_y_label_area_size(Y_LABEL_PX)
-            .build_cartesian_2d(self.time.clone(), y)
-            .map_err(msg)
-    }
-
-    /// Light vertical lines at the segment boundaries, across `y`.
-    fn draw_boundaries<DB: DrawingBackend>(
-        &self,
-        chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-        y: &Range<f64>,
-    ) -> Result<(), String> {
-        for &t in self.boundaries {
-            chart
-                .draw_series(LineSeries::new(
-                    [(t, y.start), (t, y.end)],
-                    style::BOUNDARY.stroke_width(1),
-                ))
-                .map_err(msg)?;
-        }
-        Ok(())
-    }
-
-    /// The signed joint rates, each with its limit at ±.
-    fn draw_joints(&self, area: &Area<'_>, joints: &[Trace<'_>]) -> Result<(), String> {
-        let top = axis_top(joints.iter().map(Trace::extent).fold(0.0, f64::max));
-        let y = -top..top;
-        // A secondary coordinate system that is never drawn takes the right label area, which
-        // stays empty: the plotting area lines up with the panels below.
-        let mut chart = self
-            .chart(area, "joint rates", y.clone(), false)?
-            .set_secondary_coord(self.time.clone(), y.clone());
-        style::draw_mesh(chart.configure_mesh().y_desc("joint rate q̇ [rad/s]"), 13)?;
-        self.draw_boundaries(&mut chart, &y)?;
-        let (t0, t1) = (self.time.start, self.time.end);
-        for joint in joints.iter().filter(|j| j.limit.is_finite()) {
-            for level in [joint.limit, -joint.limit] {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(t0, level), (t1, level)],
-                        joint.limit_colour().stroke_width(2),
-                    ))
-                    .map_err(msg)?;
-            }
-        }
-        for joint in joints {
-            chart
-                .draw_series(LineSeries::new(
-                    joint.curve.iter().copied(),
-                    joint.colour.stroke_width(2),
-                ))
-                .map_err(msg)?;
-        }
-        Ok(())
-    }
-
-    /// Two magnitudes with different units: `left` on the left axis, `right` on the right.
-    fn draw_pair(
-        &self,
-        area: &Area<'_>,
-        caption: &str,
-        [left, right]: [&Trace<'_>; 2],
-        time_labels: bool,
-    ) -> Result<(), String> {
-        let y = 0.0..axis_top(left.extent());
-        let y2 = 0.0..axis_top(right.extent());
-        let chart = self.chart(area, caption, y.clone(), time_labels)?;
-        let mut chart = chart.set_secondary_coord(self.time.clone(), y2.clone());
-        let left_desc = format!("{} [{}]", left.label, left.unit);
-        let right_desc = format!("{} [{}]", right.label, right.unit);
-        let mut mesh = chart.configure_mesh();
-        mesh.y_desc(left_desc);
-        if time_labels {
-            mesh.x_desc("time [s]");
-        }
-        style::draw_mesh(&mut mesh, 13)?;
-        chart
-            .configure_secondary_axes()
-            .y_desc(right_desc)
-            .label_style(style::font(13))
-            .axis_desc_style(style::font(15))
-            .draw()
-            .map_err(msg)?;
-        self.draw_boundaries(&mut chart, &y)?;
-        let (t0, t1) = (self.time.start, self.time.end);
-        if left.limit.is_finite() {
-            chart
-                .draw_series(LineSeries::new(
-                    [(t0, left.limit), (t1, left.limit)],
-                    left.limit_colour().stroke_width(2),
-                ))
-                .map_err(msg)?;
-        }
-        if right.limit.is_finite() {
-            chart
-                .draw_secondary_series(LineSeries::new(
-                    [(t0, right.limit), (t1, right.limit)],
-                    right.limit_colour().stroke_width(2),
-                ))
-                .map_err(msg)?;
-        }
-        chart
-            .draw_series(LineSeries::new(
-                left.curve.iter().copied(),
-                left.colour.stroke_width(2),
-            ))
-            .map_err(msg)?;
-        chart
-            .draw_secondary_series(LineSeries::new(
-                right.curve.iter().copied(),
-                right.colour.stroke_width(2),
-            ))
-            .map_err(msg)?;
-        Ok(())
+/// `value` with at most four significant digits, without trailing zeros.
+fn significant(value: f64) -> String {
+    let magnitude = value.abs().log10().floor();
+    let decimals = if magnitude.is_finite() {
+        (3.0 - magnitude).clamp(0.0, 12.0) as usize
+    } else {
+        0
+    };
+    let text = format!("{value:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
     }
 }
 
