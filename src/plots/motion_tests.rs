@@ -5,6 +5,7 @@ use crate::planning::{Plan, plan_benchmark};
 use crate::robot::MotionLimits;
 use approx::assert_relative_eq;
 use nalgebra::Vector3;
+use plotters::style::RGBColor;
 use roxmltree::{Document, Node};
 use std::sync::OnceLock;
 
@@ -39,8 +40,6 @@ fn lines<'a>(doc: &'a Document<'a>, colour: RGBColor, dashed: bool) -> Vec<Vec<(
         .map(|n| points(&n))
         .collect()
 }
-
-use plotters::style::RGBColor;
 
 /// The one curve of `colour` (more than two points; legend swatches have two).
 fn curve(doc: &Document<'_>, colour: RGBColor, panel: usize) -> Vec<(f64, f64)> {
