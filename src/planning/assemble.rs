@@ -8,7 +8,8 @@ use crate::job::{Job, PlannerKind};
 use crate::kinematics::inverse_kinematics;
 use crate::robot::N_JOINTS;
 use crate::trajectory::{
-    Sample, SegmentKind, SegmentMotion, SegmentStart, SegmentSummary, sample_segment, segment_state,
+    Sample, SegmentKind, SegmentMotion, SegmentStart, SegmentSummary, motion_of, sample_segment,
+    segment_state,
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -297,6 +298,7 @@ pub fn assemble_plan(
         feasibility,
         optimization: None,
         pareto: None,
+        motion: motion_of(segments),
         samples,
     })
 }

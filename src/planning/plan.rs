@@ -1,11 +1,11 @@
-//! The plan a planner returns: stops, segments, energies, the sampled trajectory and the
-//! feasibility report.
+//! The plan a planner returns: stops, segments, energies, the continuous motion, the sampled
+//! trajectory and the feasibility report.
 
 use super::FeasibilityReport;
 use crate::dynamics::Energy;
 use crate::job::PlannerKind;
 use crate::kinematics::IkBranch;
-use crate::trajectory::{Sample, SegmentKind, SegmentSummary};
+use crate::trajectory::{MotionSegment, Sample, SegmentKind, SegmentSummary};
 use nalgebra::{Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -61,6 +61,10 @@ pub struct Plan {
     /// The energy–cycle-time curve, when the job asks for it (`planner.pareto_points`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pareto: Option<super::ParetoCurve>,
+    /// The continuous motion, one entry per segment in the order of `segments`: the state at
+    /// any instant follows from it. Empty in plans stored before it was kept.
+    #[serde(default)]
+    pub motion: Vec<MotionSegment>,
     pub samples: Vec<Sample>,
 }
 
@@ -156,6 +160,7 @@ impl Plan {
             feasibility,
             optimization,
             pareto,
+            motion,
             samples: _,
         } = self;
         Plan {
@@ -172,6 +177,7 @@ impl Plan {
             feasibility: feasibility.clone(),
             optimization: optimization.clone(),
             pareto: pareto.clone(),
+            motion: motion.clone(),
             samples: Vec::new(),
         }
     }

@@ -1,5 +1,5 @@
 //! Every representation of a finished plan, each a pure function of the job and its
-//! [`PlanResult`]: the stored record ([`record`]), the plan and history resources and the
+//! [`PlanResult`]: the stored record ([`record`]), the plan, motion and history resources and the
 //! energy figures ([`resources`]), the trajectory table and its JSON/CSV/ROS layouts
 //! ([`trajectory`], [`trajectory_format`]), the SVG plots ([`plots`]) and the VDA 5050 order
 //! ([`vda5050_order`]). The service stores only the record and renders the rest from it.
@@ -13,7 +13,9 @@ pub mod trajectory;
 pub mod trajectory_format;
 
 pub use record::{EncodedRecord, PlanRecord, RecordError, gunzip, gzip};
-pub use resources::{EnergySummary, PlanBody, energy_summary, history_json, plan_json};
+pub use resources::{
+    EnergySummary, MotionBody, PlanBody, energy_summary, history_json, motion_json, plan_json,
+};
 pub use trajectory::{TrajectorySample, TrajectoryTable};
 pub use trajectory_format::{ROS_MEDIA_TYPE, TrajectoryFormat};
 

@@ -1,11 +1,12 @@
-//! The JSON resources of a finished plan (`/plan`, `/history`) and its energy figures.
+//! The JSON resources of a finished plan (`/plan`, `/motion`, `/history`) and its energy
+//! figures.
 
 use super::record::PlanRecord;
 use crate::dynamics::Energy;
 use crate::job::PlannerKind;
 use crate::planning::optimized::OptimizationReport;
 use crate::planning::{FeasibilityReport, ParetoCurve, Plan, PlanResult, PlanSummary, Stop};
-use crate::trajectory::SegmentSummary;
+use crate::trajectory::{MotionSegment, SegmentSummary};
 use serde::{Deserialize, Serialize};
 
 /// Energy totals of one plan [J]; `saving` is the fraction (benchmark − total)/benchmark.
@@ -32,7 +33,8 @@ pub fn energy_summary(result: &PlanResult) -> EnergySummary {
 }
 
 /// The plan of a succeeded job, the body of `GET /v1/jobs/{id}/plan`: the plan without its
-/// samples (the trajectory serves them), with its summary.
+/// samples and its continuous motion (the trajectory and the motion downloads serve them),
+/// with its summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = Plan))]
 pub struct PlanBody<'a> {
@@ -74,7 +76,7 @@ pub struct PlanBody<'a> {
 }
 
 impl<'a> PlanBody<'a> {
-    /// Every field of `plan` but its samples, and its summary.
+    /// Every field of `plan` but its samples and motion, and its summary.
     pub fn new(plan: &'a Plan) -> Self {
         // Named one by one, so that a field added to the plan has to be placed here too.
         let Plan {
@@ -91,6 +93,7 @@ impl<'a> PlanBody<'a> {
             feasibility,
             optimization,
             pareto,
+            motion: _,
             samples: _,
         } = plan;
         PlanBody {
@@ -117,6 +120,30 @@ pub fn plan_json(record: &PlanRecord) -> Vec<u8> {
     serde_json::to_vec(&PlanBody::new(&record.result.plan)).expect("a plan serialises")
 }
 
+/// The continuous motion of a plan, the body of `GET /v1/jobs/{id}/motion`: the state at
+/// any instant of `[0, duration_s]` follows from it (`docs/service.md`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = Motion))]
+pub struct MotionBody<'a> {
+    /// Duration of the whole plan [s].
+    pub duration_s: f64,
+    /// The segments in execution order, as the plan's `segments`.
+    pub segments: &'a [MotionSegment],
+}
+
+/// Body of `GET /v1/jobs/{id}/motion` ([`MotionBody`]); `None` for a plan stored before its
+/// motion was kept.
+pub fn motion_json(record: &PlanRecord) -> Option<Vec<u8>> {
+    let plan = &record.result.plan;
+    (!plan.motion.is_empty()).then(|| {
+        serde_json::to_vec(&MotionBody {
+            duration_s: plan.duration_s,
+            segments: &plan.motion,
+        })
+        .expect("a motion serialises")
+    })
+}
+
 /// Body of `GET /v1/jobs/{id}/history`: the convergence histories (`stage1` and
 /// `segments`, both empty for the benchmark planner), the API document's `History`.
 pub fn history_json(record: &PlanRecord) -> Vec<u8> {
@@ -129,14 +156,16 @@ mod tests {
     use crate::render::record::case1_benchmark_record;
     use serde_json::Value;
 
-    /// The plan body is the stored plan with every field but its samples, and its summary.
+    /// The plan body is the stored plan with every field but its samples and motion, and its
+    /// summary.
     #[test]
-    fn the_plan_body_is_the_plan_without_its_samples_with_its_summary() {
+    fn the_plan_body_is_the_plan_without_its_samples_and_motion_with_its_summary() {
         let record = case1_benchmark_record();
         let plan = &record.result.plan;
         let mut expected = serde_json::to_value(plan).unwrap();
         let fields = expected.as_object_mut().unwrap();
         assert!(fields.remove("samples").is_some());
+        assert!(fields.remove("motion").is_some());
         fields.insert(
             "summary".into(),
             serde_json::to_value(plan.summary()).unwrap(),

@@ -1,8 +1,9 @@
 //! Paths, time laws and durations (4.9)–(4.12), (4.20)–(4.31), the five segment kinds of a
-//! task (4.4.1), and the sampled trajectory with its power and energy.
+//! task (4.4.1), their continuous form, and the sampled trajectory with its power and energy.
 
 mod duration;
 mod line_table;
+mod motion;
 mod path;
 mod sample;
 mod segment;
@@ -14,6 +15,9 @@ pub use duration::{
     task_line_duration_s,
 };
 pub use line_table::{LINE_TABLE_INTERVALS, LineTable};
+pub use motion::{
+    MotionFormError, MotionPath, MotionSegment, QuarticCoefficients, TimeLawForm, motion_of,
+};
 pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};
 pub use segment::{

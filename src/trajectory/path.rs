@@ -48,6 +48,20 @@ impl<const N: usize> QuarticPath<N> {
         p
     }
 
+    /// The coefficients `[q0, p3, p4, p5, p6]` of
+    /// `q(s) = q0 + p3 s² + p4 s³ + p5 s⁴ + p6 (−s² + 4s³ − 5s⁴ + 2s⁵)` (4.12), (4.20) with
+    /// the quintic term of the type doc.
+    pub fn coefficients(&self) -> [SVector<f64, N>; 5] {
+        [self.q0, self.p3, self.p4, self.p5, self.p6]
+    }
+
+    /// The path of the coefficients `[q0, p3, p4, p5, p6]` ([`Self::coefficients`]), taken as
+    /// they are: `q(1) = q0 + p3 + p4 + p5` with zero end slopes only when they came from
+    /// [`Self::new`] or [`Self::with_shape`].
+    pub fn from_coefficients([q0, p3, p4, p5, p6]: [SVector<f64, N>; 5]) -> Self {
+        QuarticPath { q0, p3, p4, p5, p6 }
+    }
+
     /// The free coefficients p5.
     pub fn p5(&self) -> SVector<f64, N> {
         self.p5

@@ -38,6 +38,31 @@ impl SpeedProfile {
         Some(SpeedProfile { x, t })
     }
 
+    /// A profile from its squared path speeds `x` and the times `t_s` of its grid points, as
+    /// [`Self::speeds_squared`] and [`Self::knot_times_s`] give them: all finite, `x ≥ 0`,
+    /// `t_s[0] = 0` and strictly increasing.
+    pub fn from_parts(
+        x: [f64; PROFILE_INTERVALS + 1],
+        t_s: [f64; PROFILE_INTERVALS + 1],
+    ) -> Option<Self> {
+        let valid = x.iter().all(|x| x.is_finite() && *x >= 0.0)
+            && t_s.iter().all(|t| t.is_finite())
+            && t_s[0] == 0.0
+            && t_s.windows(2).all(|w| w[1] > w[0]);
+        valid.then_some(SpeedProfile { x, t: t_s })
+    }
+
+    /// The squared path speeds `x_i = ṡ²` at `s_i = i / PROFILE_INTERVALS` [1/s²].
+    pub fn speeds_squared(&self) -> &[f64; PROFILE_INTERVALS + 1] {
+        &self.x
+    }
+
+    /// The time at each grid point `s_i` [s], `t_0 = 0`: `t_{i+1} = t_i + 2 Δs / (√x_i +
+    /// √x_{i+1})`.
+    pub fn knot_times_s(&self) -> &[f64; PROFILE_INTERVALS + 1] {
+        &self.t
+    }
+
     fn duration_s(&self) -> f64 {
         self.t[PROFILE_INTERVALS]
     }
@@ -144,6 +169,32 @@ impl TimeLaw {
     pub fn profile(profile: SpeedProfile) -> Self {
         TimeLaw {
             law: Law::Profile(profile),
+        }
+    }
+
+    /// The quadratic law `s = b2 t + b3 t²` on `[0, duration_s]` from its coefficients as
+    /// [`Self::quadratic_parts`] gives them; `None` unless all are finite and the duration
+    /// positive.
+    pub fn from_quadratic_parts(duration_s: f64, b2: f64, b3: f64) -> Option<Self> {
+        let valid = duration_s > 0.0 && duration_s.is_finite() && b2.is_finite() && b3.is_finite();
+        valid.then_some(TimeLaw {
+            law: Law::Quadratic { duration_s, b2, b3 },
+        })
+    }
+
+    /// `(duration_s, b2, b3)` of the quadratic law (4.22); `None` for a profile.
+    pub fn quadratic_parts(&self) -> Option<(f64, f64, f64)> {
+        match self.law {
+            Law::Quadratic { duration_s, b2, b3 } => Some((duration_s, b2, b3)),
+            Law::Profile(_) => None,
+        }
+    }
+
+    /// The [`SpeedProfile`] the law follows; `None` for the quadratic law.
+    pub fn speed_profile(&self) -> Option<&SpeedProfile> {
+        match &self.law {
+            Law::Profile(p) => Some(p),
+            Law::Quadratic { .. } => None,
         }
     }
 

@@ -189,6 +189,8 @@ pub fn record_of(table: &TrajectoryTable, seed: u64) -> PlanRecord {
         },
         optimization: None,
         pareto: None,
+        // A stand-in plan has stored samples only: no continuous motion to sample at a rate.
+        motion: Vec::new(),
         samples: table.to_samples(job.robot()),
     };
     let benchmark = Plan {
