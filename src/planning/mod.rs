@@ -12,6 +12,7 @@ pub mod optimized;
 mod plan;
 mod planner;
 mod pose_check;
+mod rate;
 mod reach_cache;
 mod reach_map;
 mod route;
@@ -38,6 +39,10 @@ pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::{BenchmarkComparison, PlanResult, energy_saving, plan};
 pub use pose_check::{PoseCheck, straight_move_is_clear};
+pub use rate::{
+    LINE_CARRY_STEPS, MAX_RATE_HZ, MAX_RATE_SAMPLES, MIN_RATE_HZ, RateError, SampleRate,
+    plan_at_rate, sample_at_instants, sample_at_rate, sample_segments_at_rate,
+};
 pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};
 pub use route::{ROUTE_MARGIN_M, Router, platform_route};
 pub use stop_search::{NoStop, map_stops};

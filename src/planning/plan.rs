@@ -62,7 +62,8 @@ pub struct Plan {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pareto: Option<super::ParetoCurve>,
     /// The continuous motion, one entry per segment in the order of `segments`: the state at
-    /// any instant follows from it. Empty in plans stored before it was kept.
+    /// any instant follows from it ([`super::sample_at_rate`]). Empty in plans stored before
+    /// it was kept.
     #[serde(default)]
     pub motion: Vec<MotionSegment>,
     pub samples: Vec<Sample>,
