@@ -508,6 +508,34 @@ fn case_1(tasks: usize, planner: Value) -> mmplan::job::Job {
 /// violations). Bodies with a field of the wrong type, a required field missing or a field
 /// the types do not have are not.
 #[test]
+fn motion_bodies_of_real_plans_match_their_schema() {
+    let doc = document();
+    let motion_schema = component_validator(&doc, "Motion");
+    let mut types = std::collections::BTreeSet::new();
+    for planner in [
+        json!({ "kind": "benchmark", "seed": 0 }),
+        json!({ "kind": "benchmark", "seed": 0, "objective": "time" }),
+    ] {
+        let (record, _, _) = bodies(case_1(2, planner.clone()));
+        let motion: Value =
+            serde_json::from_slice(&mmplan::render::motion_json(&record).unwrap()).unwrap();
+        let errors = errors_of(&motion_schema, &motion);
+        assert!(errors.is_empty(), "{planner}: {errors:#?}\n{motion}");
+        for segment in motion["segments"].as_array().unwrap() {
+            types.insert(segment["path"]["type"].as_str().unwrap().to_owned());
+            types.insert(segment["time_law"]["type"].as_str().unwrap().to_owned());
+        }
+    }
+    // Every path and time law form was checked.
+    let all = ["arm", "line", "platform", "profile", "quadratic"];
+    assert_eq!(
+        types,
+        all.map(String::from).into_iter().collect(),
+        "{types:?}"
+    );
+}
+
+#[test]
 fn plan_and_history_bodies_of_real_plans_match_their_schemas() {
     let doc = document();
     let plan_schema = component_validator(&doc, "Plan");

@@ -29,6 +29,8 @@ mod api_jobs;
 mod api_planner;
 #[path = "api_plots.rs"]
 mod api_plots;
+#[path = "api_rate.rs"]
+mod api_rate;
 #[path = "benchmark_planner.rs"]
 mod benchmark_planner;
 #[path = "crash.rs"]

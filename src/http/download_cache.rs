@@ -1,5 +1,6 @@
 //! Rendered downloads kept in memory. A succeeded job's result never changes, so each
-//! representation (job, name such as `trajectory.csv`) is rendered from the job's plan record
+//! representation (job, name such as `trajectory.csv`, and the parameter the name is rendered
+//! with, such as a sampling rate) is rendered from the job's plan record
 //! ([`crate::render`]), hashed and gzip-compressed once — on a blocking thread, not on the
 //! async runtime — and later requests are answered from the cache: a lookup, an ETag
 //! comparison and a reference-counted body. Concurrent first requests for one representation
@@ -81,10 +82,14 @@ impl Prepared {
     }
 }
 
-/// Cache of prepared downloads, keyed by job and representation name.
+/// Which representation of a job: its name and the parameter it is rendered with (`None`
+/// for none; a number's `f64::to_bits`, such as a sampling rate's).
+pub type Variant = (&'static str, Option<u64>);
+
+/// Cache of prepared downloads, keyed by job and [`Variant`].
 #[derive(Clone)]
 pub struct DownloadCache {
-    cache: moka::future::Cache<(JobId, &'static str), Arc<Prepared>>,
+    cache: moka::future::Cache<(JobId, Variant), Arc<Prepared>>,
     records: moka::future::Cache<JobId, Arc<PlanRecord>>,
 }
 
@@ -112,6 +117,21 @@ impl DownloadCache {
     where
         F: Future<Output = Result<Vec<u8>, ApiError>>,
     {
+        self.get_or_render_variant(id, (name, None), content_type, body)
+            .await
+    }
+
+    /// [`Self::get_or_render`] of a representation rendered with a parameter.
+    pub async fn get_or_render_variant<F>(
+        &self,
+        id: JobId,
+        variant: Variant,
+        content_type: &'static str,
+        body: F,
+    ) -> Result<Arc<Prepared>, ApiError>
+    where
+        F: Future<Output = Result<Vec<u8>, ApiError>>,
+    {
         let init = async move {
             let body = body.await?;
             let prepared = tokio::task::spawn_blocking(move || Prepared::new(content_type, body))
@@ -120,7 +140,7 @@ impl DownloadCache {
             Ok::<_, ApiError>(Arc::new(prepared))
         };
         self.cache
-            .try_get_with((id, name), init)
+            .try_get_with((id, variant), init)
             .await
             .map_err(|e: Arc<ApiError>| (*e).clone())
     }
@@ -151,7 +171,20 @@ impl DownloadCache {
         content_type: &'static str,
         render: impl FnOnce(&PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
     ) -> Result<Arc<Prepared>, ApiError> {
-        self.get_or_render(id, name, content_type, async move {
+        self.rendered_variant(store, id, (name, None), content_type, render)
+            .await
+    }
+
+    /// [`Self::rendered`] of a representation rendered with a parameter.
+    pub async fn rendered_variant(
+        &self,
+        store: &Store,
+        id: JobId,
+        variant: Variant,
+        content_type: &'static str,
+        render: impl FnOnce(&PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
+    ) -> Result<Arc<Prepared>, ApiError> {
+        self.get_or_render_variant(id, variant, content_type, async move {
             let record = self.record(store, id).await?;
             tokio::task::spawn_blocking(move || render(&record))
                 .await
@@ -197,6 +230,33 @@ mod tests {
         }
         assert_eq!(renders.load(Ordering::SeqCst), 1);
         assert_eq!(cache.entry_count().await, 1);
+    }
+
+    #[tokio::test]
+    async fn representations_rendered_with_different_parameters_are_cached_apart() {
+        let cache = DownloadCache::new(1 << 20);
+        let id = JobId::new();
+        for (rate, body) in [
+            (Some(50f64.to_bits()), "50"),
+            (None, "stored"),
+            (Some(100f64.to_bits()), "100"),
+        ] {
+            let p = cache
+                .get_or_render_variant(id, ("t.csv", rate), "text/csv", async {
+                    Ok(body.as_bytes().to_vec())
+                })
+                .await
+                .unwrap();
+            assert_eq!(p.identity.as_ref(), body.as_bytes());
+        }
+        let again = cache
+            .get_or_render_variant(id, ("t.csv", Some(50f64.to_bits())), "text/csv", async {
+                Ok(b"rendered again".to_vec())
+            })
+            .await
+            .unwrap();
+        assert_eq!(again.identity.as_ref(), b"50");
+        assert_eq!(cache.entry_count().await, 3);
     }
 
     #[tokio::test]

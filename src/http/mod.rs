@@ -69,6 +69,7 @@ fn routes() -> Routes {
         .add("POST", "/v1/jobs/{id}/cancel", jobs::cancel)
         .add("GET", "/v1/jobs/{id}/plan", results::plan)
         .add("GET", "/v1/jobs/{id}/trajectory", results::trajectory)
+        .add("GET", "/v1/jobs/{id}/motion", results::motion)
         .add("GET", "/v1/jobs/{id}/history", results::history)
         .add("GET", "/v1/jobs/{id}/pareto", results::pareto)
         .add("GET", "/v1/jobs/{id}/plots/{name}", plots::plot)

@@ -2,7 +2,8 @@
 //! and response bodies are derived from the types that (de)serialize them (utoipa): the job
 //! document and the robot description with their ranges and defaults, the job resource, the
 //! trajectory table and its ROS layout, the VDA 5050 order, the energy metrics and problem
-//! details, the plan (without its samples, with its summary) and the convergence histories.
+//! details, the plan (without its samples, with its summary), its continuous motion and the
+//! convergence histories.
 //! The operations, their parameters and answers are listed here, beside the route table they
 //! must match. `tests/openapi.rs` fails when the checked-in file differs from [`document`].
 
@@ -30,12 +31,14 @@ use crate::planning::{
 use crate::render::trajectory_format::{
     Header, JointTrajectory, JointTrajectoryPoint, RosDuration, RosTrajectory,
 };
-use crate::render::{PlanBody, TrajectorySample, TrajectoryTable};
+use crate::render::{MotionBody, PlanBody, TrajectorySample, TrajectoryTable};
 use crate::robot::{
     DhRowSpec, JointLimitSpec, LinkSpec, MotionLimitsSpec, PlatformSpec, RobotSpec,
 };
 use crate::store::{EnergyAggregate, JobState};
-use crate::trajectory::{SegmentKind, SegmentSummary};
+use crate::trajectory::{
+    MotionPath, MotionSegment, QuarticCoefficients, SegmentKind, SegmentSummary, TimeLawForm,
+};
 use crate::validation::FieldError;
 use serde_json::{Map, Value, json};
 use utoipa::OpenApi;
@@ -140,6 +143,11 @@ pub mod schemas {
     RobotSpec,
     MotionLimitsSpec,
     PlanBody,
+    MotionBody,
+    MotionSegment,
+    MotionPath,
+    QuarticCoefficients,
+    TimeLawForm,
     Stop,
     Energy,
     SegmentSummary,
@@ -363,7 +371,7 @@ fn paths() -> Value {
     );
     list["200"]["headers"] = json!({ "Link": { "schema": { "type": "string" } } });
     let mut trajectory = with(
-        errors(&[400, 404, 406, 409, 500, 503]),
+        errors(&[400, 404, 406, 409, 422, 500, 503]),
         "200",
         json!({ "description": "The trajectory", "headers": etag(), "content": {
             "application/json": { "schema": reference("TrajectoryTable") },
@@ -433,6 +441,13 @@ fn paths() -> Value {
         "json (default), csv or ros; else chosen by Accept",
         json!({ "enum": ["json", "csv", "ros"] }),
     ));
+    trajectory_parameters.push(query(
+        "rate_hz",
+        "Sample every 1/rate_hz s from 0 to the plan's duration (the last sample at the end), \
+         evaluated from the continuous motion; 1..1000 Hz, integer or real. Without it the \
+         plan's stored samples.",
+        json!({ "type": "number", "minimum": 1, "maximum": 1000 }),
+    ));
     let mut plot_parameters = vec![
         id_parameter(),
         json!({ "name": "name", "in": "path", "required": true,
@@ -494,7 +509,15 @@ fn paths() -> Value {
       "/v1/jobs/{id}/trajectory": { "get": {
         "summary": "The sampled trajectory (JSON, CSV or ROS JointTrajectory layout)",
         "operationId": "getTrajectory", "parameters": trajectory_parameters,
+        "description": "The plan's stored samples, or with rate_hz the motion sampled every 1/rate_hz s from its continuous form. A rate_hz that is not a number is 400; one outside 1..1000 (or one giving more than 500000 samples) 422 with errors[].field rate_hz; 409 when the plan was stored before its continuous motion was kept.",
         "responses": trajectory,
+      }},
+      "/v1/jobs/{id}/motion": { "get": {
+        "summary": "The continuous motion of the plan: per segment its path and time law",
+        "operationId": "getMotion",
+        "description": "Per segment its kind, task, start and duration, the path coefficients (quartic q(s) = q0 + p3 s² + p4 s³ + p5 s⁴ + p6 (−s² + 4s³ − 5s⁴ + 2s⁵), or the task line) and the time law s(t) (quadratic or a squared-speed profile), from which the state at any instant follows (docs/service.md). 404 for a plan stored before the motion was kept.",
+        "parameters": id_and_conditional(),
+        "responses": download("The continuous motion", reference("Motion")),
       }},
       "/v1/jobs/{id}/history": { "get": {
         "summary": "Convergence histories per stage and segment", "operationId": "getHistory",

@@ -1,13 +1,16 @@
-//! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout),
-//! `/history` and `/pareto`, each rendered from the job's plan record, with ETag/304 and gzip (plots and
-//! the VDA 5050 order: [`super::plots`], [`super::vda5050`]).
+//! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout; the stored
+//! samples, or with `?rate_hz=R` the motion sampled every 1/R s), `/motion` (the continuous
+//! form), `/history` and `/pareto`, each rendered from the job's plan record, with ETag/304
+//! and gzip (plots and the VDA 5050 order: [`super::plots`], [`super::vda5050`]).
 
 use super::AppState;
 use super::error::ApiError;
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
-use crate::render::{ROS_MEDIA_TYPE, TrajectoryFormat, history_json, plan_json};
+use crate::planning::{RateError, SampleRate, sample_at_rate};
+use crate::render::{ROS_MEDIA_TYPE, TrajectoryFormat, history_json, motion_json, plan_json};
 use crate::store::{JobRecord, JobState};
+use crate::validation::{FieldError, ValidationErrors};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderMap, header};
@@ -55,6 +58,32 @@ pub async fn plan(
         })
         .await?;
     Ok(prepared.respond(&headers))
+}
+
+/// `GET /v1/jobs/{id}/motion`: the continuous motion stored with the plan; 404 for a plan
+/// stored before it was kept.
+pub async fn motion(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let id = require_succeeded(&state, &caller, &id).await?.id;
+    let prepared = state
+        .downloads
+        .rendered(
+            &state.store,
+            id,
+            "motion.json",
+            "application/json",
+            move |r| motion_json(r).ok_or_else(|| ApiError::NotFound(no_motion(id))),
+        )
+        .await?;
+    Ok(prepared.respond(&headers))
+}
+
+fn no_motion(id: crate::store::JobId) -> String {
+    format!("the plan of job {id} was stored before its continuous motion was kept")
 }
 
 /// `GET /v1/jobs/{id}/pareto`: the energy–cycle-time curve stored with the plan; 404 when
@@ -107,6 +136,49 @@ pub async fn history(
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryQuery {
     format: Option<String>,
+    rate_hz: Option<String>,
+}
+
+/// The rule of `rate_hz`, as problems state it.
+const RATE_RULE: &str = "must be a number from 1 to 1000 Hz";
+
+fn rate_problem(rule: String) -> ApiError {
+    ApiError::Validation(ValidationErrors(vec![FieldError {
+        field: "rate_hz".into(),
+        rule,
+    }]))
+}
+
+/// The rate asked for by `?rate_hz=`: 400 when it is not a number, 422 outside 1..=1000.
+fn choose_rate(query: &TrajectoryQuery) -> Result<Option<SampleRate>, ApiError> {
+    let Some(raw) = &query.rate_hz else {
+        return Ok(None);
+    };
+    let hz: f64 = raw.trim().parse().map_err(|_| {
+        ApiError::BadRequest(format!("rate_hz: `{raw}` is not a number; it {RATE_RULE}"))
+    })?;
+    SampleRate::new(hz)
+        .map(Some)
+        .map_err(|_| rate_problem(format!("{RATE_RULE}, got {raw}")))
+}
+
+/// The trajectory of `record` at `rate` in `format`.
+fn render_at_rate(
+    record: &crate::render::PlanRecord,
+    rate: SampleRate,
+    format: TrajectoryFormat,
+) -> Result<Vec<u8>, ApiError> {
+    match sample_at_rate(record.job.robot(), &record.result.plan, rate) {
+        Ok(samples) => Ok(format.render(&samples)),
+        Err(e @ RateError::TooManySamples { .. }) => Err(rate_problem(e.to_string())),
+        Err(RateError::NoMotion) => Err(ApiError::Conflict(format!(
+            "rate_hz cannot be served: {}; the stored samples are (no rate_hz)",
+            RateError::NoMotion
+        ))),
+        Err(e) => Err(ApiError::Internal(format!(
+            "sampling the stored motion: {e}"
+        ))),
+    }
 }
 
 /// The format asked for by `?format=` or else by `Accept` (JSON when neither says).
@@ -149,7 +221,8 @@ fn choose_format(
     )))
 }
 
-/// `GET /v1/jobs/{id}/trajectory`.
+/// `GET /v1/jobs/{id}/trajectory`: the stored samples, or with `?rate_hz=R` the motion
+/// sampled every 1/R s from the continuous form ([`sample_at_rate`]).
 pub async fn trajectory(
     State(state): State<AppState>,
     caller: Caller,
@@ -160,14 +233,19 @@ pub async fn trajectory(
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let id = require_succeeded(&state, &caller, &id).await?.id;
     let format = choose_format(&query, &headers)?;
+    let rate = choose_rate(&query)?;
+    let variant = (format.cache_name(), rate.map(|r| r.hz().to_bits()));
     let prepared = state
         .downloads
-        .rendered(
+        .rendered_variant(
             &state.store,
             id,
-            format.cache_name(),
+            variant,
             format.content_type(),
-            move |r| Ok(format.render(&r.result.plan.samples)),
+            move |r| match rate {
+                None => Ok(format.render(&r.result.plan.samples)),
+                Some(rate) => render_at_rate(r, rate, format),
+            },
         )
         .await?;
     Ok(prepared.respond(&headers))
