@@ -111,3 +111,45 @@ fn mmplan_pareto_prints_the_curve_and_refuses_a_bad_point_count_in_one_line() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("--points"), "{err}");
 }
+
+#[test]
+fn a_plan_written_at_a_rate_holds_its_samples_every_1_over_r_seconds_to_the_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("plan.json");
+    let out = output.to_str().unwrap();
+    let (code, _, err) = plan(&case1().to_string(), &["-o", out, "--rate-hz", "20"]);
+    assert_eq!(code, Some(0), "{err}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    let duration_s = written["duration_s"].as_f64().unwrap();
+    let samples = written["samples"].as_array().unwrap();
+    let (last, grid) = samples.split_last().unwrap();
+    assert_eq!(last["t_s"].as_f64().unwrap(), duration_s);
+    for (k, s) in grid.iter().enumerate() {
+        assert_eq!(s["t_s"].as_f64().unwrap(), k as f64 / 20.0);
+    }
+    assert_eq!(grid.len(), (duration_s * 20.0).ceil() as usize);
+    // The continuous form goes into the file too, one entry per segment.
+    let motion = written["motion"].as_array().unwrap();
+    assert_eq!(motion.len(), written["segments"].as_array().unwrap().len());
+    assert_eq!(motion[0]["start_s"], 0.0);
+}
+
+#[test]
+fn a_rate_outside_1_to_1000_hz_or_without_an_output_exits_2_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join("plan.json");
+    let out = output.to_str().unwrap();
+    for args in [
+        vec!["-o", out, "--rate-hz", "0"],
+        vec!["-o", out, "--rate-hz", "1000.5"],
+        vec!["-o", out, "--rate-hz", "fast"],
+        vec!["--rate-hz", "50"],
+    ] {
+        let (code, _, err) = plan(&case1().to_string(), &args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("--rate-hz"), "{err}");
+        assert!(!output.exists(), "no plan is written");
+    }
+}

@@ -1,9 +1,9 @@
 //! `mmplan plan JOB.json`: plan a job file and print a summary table (or `--json`), writing
-//! the full plan with `-o`.
+//! the full plan with `-o` (its samples every 1/R s with `--rate-hz R`).
 
 use crate::job::{InitialSolution, Job, JobLimits, PlannerKind};
 use crate::planning::optimized::ConvergenceHistory;
-use crate::planning::{Plan, PlanControl, PlanError, plan};
+use crate::planning::{Plan, PlanControl, PlanError, SampleRate, plan, plan_at_rate};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -27,6 +27,10 @@ pub struct PlanArgs {
     /// Write the full plan (stops, segments, samples, feasibility) as JSON to this file.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
+    /// With -o: the plan's samples every 1/R s from its start to its end (the last one at the
+    /// end), evaluated from the continuous motion; R from 1 to 1000 Hz.
+    #[arg(long = "rate-hz", value_name = "R")]
+    pub rate_hz: Option<String>,
     /// Write the optimizer's convergence histories (per stage and segment) as JSON here.
     #[arg(long)]
     pub history: Option<PathBuf>,
@@ -196,7 +200,7 @@ pub fn summary_table(plan: &Plan) -> String {
 }
 
 /// Why `mmplan plan` failed, and the exit code it reports: 2 for a document that cannot be
-/// read or is invalid, 3 when no feasible plan exists (the planner gave up, or its plan fails
+/// read or is invalid or an option value breaking its rule, 3 when no feasible plan exists (the planner gave up, or its plan fails
 /// the feasibility pass), 1 for anything else (an internal error, an output file that
 /// cannot be written).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -205,6 +209,9 @@ pub enum PlanCommandError {
     InvalidDocument(String),
     #[error("no feasible plan: {0}")]
     NoFeasiblePlan(String),
+    /// An option's value breaks its rule.
+    #[error("{0}")]
+    InvalidOption(String),
     #[error("{0}")]
     Internal(String),
 }
@@ -213,7 +220,7 @@ impl PlanCommandError {
     /// The process exit code of `mmplan plan` for this failure.
     pub fn exit_code(&self) -> u8 {
         match self {
-            PlanCommandError::InvalidDocument(_) => 2,
+            PlanCommandError::InvalidDocument(_) | PlanCommandError::InvalidOption(_) => 2,
             PlanCommandError::NoFeasiblePlan(_) => 3,
             PlanCommandError::Internal(_) => 1,
         }
@@ -224,14 +231,35 @@ impl PlanCommandError {
 pub const EXIT_CODES_HELP: &str = "Exit codes:\n  \
     0  a feasible plan was found\n  \
     1  internal error (e.g. an output file cannot be written)\n  \
-    2  the job document cannot be read or is invalid\n  \
+    2  the job document cannot be read or is invalid, or --rate-hz is not from 1 to 1000\n  \
     3  no feasible plan: the planner found none, or its plan fails the feasibility check \
     (the message names tasks[i] / segments[k], the check and by how much, or the fastest \
     cycle time when planner.cycle_time_s is shorter; the summary and \
     -o output are still written for an infeasible plan)";
 
+/// The `--rate-hz` of `args`: a number from 1 to 1000, and only with `-o`.
+pub fn rate_of(args: &PlanArgs) -> Result<Option<SampleRate>, PlanCommandError> {
+    let Some(raw) = &args.rate_hz else {
+        return Ok(None);
+    };
+    let bad = || {
+        PlanCommandError::InvalidOption(format!(
+            "--rate-hz: must be a number from 1 to 1000 Hz, got `{raw}`"
+        ))
+    };
+    let hz: f64 = raw.trim().parse().map_err(|_| bad())?;
+    let rate = SampleRate::new(hz).map_err(|_| bad())?;
+    if args.output.is_none() {
+        return Err(PlanCommandError::InvalidOption(
+            "--rate-hz: sets the samples of the -o file; give -o FILE too".into(),
+        ));
+    }
+    Ok(Some(rate))
+}
+
 /// Run `mmplan plan`.
 pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
+    let rate = rate_of(args)?;
     let job = load_job(args).map_err(PlanCommandError::InvalidDocument)?;
     let result = match plan(&job, PlanControl::default()) {
         Ok(result) => result,
@@ -257,7 +285,15 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
         std::fs::write(path, text).map_err(|e| internal(format!("{}: {e}", path.display())))?;
     }
     if let Some(path) = &args.output {
-        let text = serde_json::to_string(&plan).map_err(|e| internal(e.to_string()))?;
+        let text = match rate {
+            None => serde_json::to_string(&plan),
+            Some(rate) => {
+                let at_rate = plan_at_rate(job.robot(), &plan, rate)
+                    .map_err(|e| internal(format!("--rate-hz: {e}")))?;
+                serde_json::to_string(&at_rate)
+            }
+        }
+        .map_err(|e| internal(e.to_string()))?;
         std::fs::write(path, text).map_err(|e| internal(format!("{}: {e}", path.display())))?;
     }
     if args.json {
