@@ -86,10 +86,14 @@ impl SampleRate {
     }
 
     /// Number of instants over `duration_s`: `k / R` for every k with `k / R < duration_s`,
-    /// and `duration_s` itself.
+    /// and `duration_s` itself (counted exactly up to 10¹² instants, beyond as at least that).
     pub fn instant_count(self, duration_s: f64) -> usize {
+        let estimate = duration_s * self.0;
+        if estimate >= 1e12 {
+            return 1e12 as usize;
+        }
         // k/R < duration for k < ceil(duration · R), checked against rounding, plus the end.
-        let mut n = (duration_s * self.0).ceil().clamp(0.0, 1e15) as usize;
+        let mut n = estimate.ceil().max(0.0) as usize;
         while n > 0 && self.grid_s(n - 1) >= duration_s {
             n -= 1;
         }

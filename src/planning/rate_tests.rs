@@ -78,6 +78,8 @@ fn a_duration_on_the_grid_ends_on_its_own_grid_point_without_a_duplicate() {
     assert_eq!(rate(1.0).instant_count(0.0), 1);
     // 0.1 · 3 rounds above 0.3: k = 3 is still below 0.30000000000000004.
     assert_eq!(rate(10.0).instant_count(0.1 + 0.2), 5);
+    // An absurd duration is counted as many, at once.
+    assert!(rate(1000.0).instant_count(1e300) > MAX_RATE_SAMPLES);
 }
 
 #[test]
@@ -223,11 +225,18 @@ fn a_plan_stored_without_its_motion_reads_back_and_cannot_be_sampled_at_a_rate()
 }
 
 #[test]
-fn too_many_samples_are_refused_before_any_is_computed() {
+fn too_many_samples_and_starts_out_of_order_are_refused_before_any_sample_is_computed() {
     let (job, _, mut plan) = case3_plan();
     for m in &mut plan.motion {
         m.start_s *= 1000.0;
     }
     let err = sample_at_rate(job.robot(), &plan, rate(1000.0)).unwrap_err();
     assert!(matches!(err, RateError::TooManySamples { .. }), "{err}");
+    // Read back from a document, a start out of order is refused naming the segment.
+    plan.motion[2].start_s = plan.motion[1].start_s - 1.0;
+    let err = sample_at_rate(job.robot(), &plan, rate(10.0)).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "motion[2].start_s: must not precede the start of the segment before"
+    );
 }
