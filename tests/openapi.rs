@@ -509,24 +509,26 @@ fn case_1(tasks: usize, planner: Value) -> mmplan::job::Job {
 /// the types do not have are not.
 #[test]
 fn motion_bodies_of_real_plans_match_their_schema() {
+    use mmplan::trajectory::{MotionSegment, PROFILE_INTERVALS, SpeedProfile, TimeLaw};
     let doc = document();
     let motion_schema = component_validator(&doc, "Motion");
-    let mut types = std::collections::BTreeSet::new();
-    for planner in [
-        json!({ "kind": "benchmark", "seed": 0 }),
-        json!({ "kind": "benchmark", "seed": 0, "objective": "time" }),
-    ] {
-        let (record, _, _) = bodies(case_1(2, planner.clone()));
-        let motion: Value =
-            serde_json::from_slice(&mmplan::render::motion_json(&record).unwrap()).unwrap();
-        let errors = errors_of(&motion_schema, &motion);
-        assert!(errors.is_empty(), "{planner}: {errors:#?}\n{motion}");
-        for segment in motion["segments"].as_array().unwrap() {
-            types.insert(segment["path"]["type"].as_str().unwrap().to_owned());
-            types.insert(segment["time_law"]["type"].as_str().unwrap().to_owned());
-        }
-    }
+    let (mut record, _, _) = bodies(case_1(2, json!({ "kind": "benchmark", "seed": 0 })));
+    // A segment on a speed profile too, as time-optimal and retimed plans have them.
+    let first = &record.result.plan.motion[0];
+    let mut segment = first.segment(0).unwrap();
+    let x = [1.0 / segment.time_law.duration_s().powi(2); PROFILE_INTERVALS + 1];
+    segment.time_law = TimeLaw::profile(SpeedProfile::new(x).unwrap());
+    record.result.plan.motion[0] = MotionSegment::of(&segment, first.start_s);
+    let motion: Value =
+        serde_json::from_slice(&mmplan::render::motion_json(&record).unwrap()).unwrap();
+    let errors = errors_of(&motion_schema, &motion);
+    assert!(errors.is_empty(), "{errors:#?}\n{motion}");
     // Every path and time law form was checked.
+    let mut types = std::collections::BTreeSet::new();
+    for segment in motion["segments"].as_array().unwrap() {
+        types.insert(segment["path"]["type"].as_str().unwrap().to_owned());
+        types.insert(segment["time_law"]["type"].as_str().unwrap().to_owned());
+    }
     let all = ["arm", "line", "platform", "profile", "quadratic"];
     assert_eq!(
         types,
