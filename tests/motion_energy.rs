@@ -1,13 +1,14 @@
 //! The energy a plan reports is that of its motion, not of its sampling: every planner mode
 //! — the benchmark, the optimizer, a takt at the benchmark's own cycle time, the fastest
 //! plan — with and without a realistic limit set, on the six thesis cases, reports the same
-//! energy at 101 and at 1001 samples per segment, and no segment draws less than its
-//! physical lower bound. Where the benchmark plan is feasible within the cycle time, so is
+//! energy at 101 and at 1001 samples per segment, the energy recomputed from its motion
+//! sampled at 1000 Hz (Newton–Euler at each sample, |power| integrated) is the plan's, and no
+//! segment draws less than its physical lower bound. Where the benchmark plan is feasible within the cycle time, so is
 //! every mode's plan.
 
 use crate::common::{realistic_limits, with_realistic_limits};
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{Plan, PlanControl, plan};
+use mmplan::planning::{Plan, PlanControl, SampleRate, plan, sample_at_rate};
 use serde_json::Value;
 
 /// Thesis case `n` with the robot's limits (`None`: the built-in robot, unbounded).
@@ -28,10 +29,30 @@ fn case(n: u32, limits: Option<&Value>) -> Value {
 }
 
 fn run(doc: &Value) -> Plan {
+    run_job(doc).1
+}
+
+fn run_job(doc: &Value) -> (Job, Plan) {
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
-    plan(&job, PlanControl::default())
+    let plan = plan(&job, PlanControl::default())
         .unwrap_or_else(|e| panic!("{e}"))
-        .plan
+        .plan;
+    (job, plan)
+}
+
+/// The energy of the plan's motion sampled at 1000 Hz from its continuous form: the
+/// samples' power drawn (Newton–Euler at each, every term in absolute value) integrated by
+/// the trapezoidal rule [J].
+fn energy_at_1000_hz(job: &Job, p: &Plan) -> f64 {
+    let rate = SampleRate::new(1000.0).unwrap();
+    let samples = sample_at_rate(job.robot(), p, rate).unwrap();
+    samples
+        .windows(2)
+        .map(|w| {
+            let power = |s: &mmplan::trajectory::Sample| s.power_arm_w + s.power_platform_w;
+            0.5 * (power(&w[0]) + power(&w[1])) * (w[1].t_s - w[0].t_s)
+        })
+        .sum()
 }
 
 /// The mode's document: `kind` with `iterations`, and a takt or the time objective.
@@ -62,7 +83,14 @@ fn same_energy_at_both_sample_counts(doc: &Value, what: &str) {
     for n in [101, 1001] {
         let mut d = doc.clone();
         d["planner"]["samples_per_segment"] = n.into();
-        let p = run(&d);
+        let (job, p) = run_job(&d);
+        if n == 101 {
+            let (plan_j, sampled_j) = (p.energy.total_j(), energy_at_1000_hz(&job, &p));
+            assert!(
+                (plan_j - sampled_j).abs() <= 2e-3 * plan_j,
+                "{what}: the plan reports {plan_j} J, its motion at 1000 Hz draws {sampled_j} J"
+            );
+        }
         assert!(p.feasible, "{what} at {n}: {}", p.feasibility.describe());
         for (k, s) in p.segments.iter().enumerate() {
             let e = s.energy.total_j();
