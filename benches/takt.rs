@@ -1,9 +1,11 @@
 //! Least energy within a takt time on the six thesis cases: `cargo bench --bench takt --
 //! [OPTIONS]`. Per case: the benchmark's cycle time and energy; the optimized plan at the
 //! benchmark's own cycle time (`planner.cycle_time_s`, same limits) and its saving; the
-//! fastest feasible cycle time (`planner.objective = "time"`); the planning wall time of the
-//! takt plan against the plain optimized plan (durations by the thesis' rule). Run it on a
-//! quiet machine, in the package root.
+//! fastest feasible cycle time (`planner.objective = "time"`, which needs the robot's limits:
+//! only with `--limits`); the planning wall time of the takt plan against the plain optimized
+//! plan (durations by the thesis' rule). `--limits` gives the built-in robot a realistic limit
+//! set (joint velocities 2, 2, 2, 3, 3, 3 rad/s; joint torques 10, 30, 12, 3, 3, 2 N·m;
+//! platform 1 m/s, 1 m/s², 1 rad/s, 2 rad/s²). Run it on a quiet machine, in the package root.
 
 use clap::Parser;
 use mmplan::job::{Job, JobLimits};
@@ -26,6 +28,9 @@ struct BenchArgs {
     /// Cases to run.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
     case: Vec<u32>,
+    /// Give the robot the realistic limit set (see the module doc).
+    #[arg(long)]
+    limits: bool,
     /// Passed by `cargo bench`; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -51,7 +56,19 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         let path = args.cases.join(format!("thesis-case{case}.json"));
         let text =
             std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let base: Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        let mut base: Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        if args.limits {
+            base["robot"] = serde_json::to_value(mmplan::robot::RobotSpec::vincitech())
+                .map_err(|e| e.to_string())?;
+            base["robot"]["limits"] = serde_json::json!({
+                "platform_speed_m_s": 1.0,
+                "platform_acceleration_m_s2": 1.0,
+                "platform_yaw_rate_rad_s": 1.0,
+                "platform_yaw_acceleration_rad_s2": 2.0,
+                "joint_velocity_rad_s": [2.0, 2.0, 2.0, 3.0, 3.0, 3.0],
+                "joint_torque_n_m": [10.0, 30.0, 12.0, 3.0, 3.0, 2.0]
+            });
+        }
         let with = |options: Value| {
             let mut doc = base.clone();
             for (k, v) in options.as_object().into_iter().flatten() {
@@ -64,21 +81,35 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
         let (takt, wall_takt) = run(&with(
             serde_json::json!({"kind": "optimized", "cycle_time_s": bench.duration_s}),
         ))?;
-        let (fast, _) = run(&with(
-            serde_json::json!({"kind": "optimized", "objective": "time"}),
-        ))?;
+        let fast = if args.limits {
+            Some(
+                run(&with(
+                    serde_json::json!({"kind": "optimized", "objective": "time"}),
+                ))?
+                .0,
+            )
+        } else {
+            None
+        };
         let (eb, et) = (bench.energy.total_j(), takt.energy.total_j());
         let feasible = |p: &Plan| if p.feasible { "" } else { " (infeasible)" };
         let _ = writeln!(
             s,
-            "| {case} | {:.2} | {eb:.2} | {:.2}{} | {et:.2} | {:.1} % | {:.2}{} | {:.2} | {wall_takt:.2} | {wall_plain:.2} | {:.2} |",
+            "| {case} | {:.2} | {eb:.2} | {:.2}{} | {et:.2} | {:.1} % | {} | {} | {wall_takt:.2} | {wall_plain:.2} | {:.2} |",
             bench.duration_s,
             takt.duration_s,
             feasible(&takt),
             100.0 * (eb - et) / eb,
-            fast.duration_s,
-            feasible(&fast),
-            fast.duration_s / bench.duration_s,
+            fast.as_ref()
+                .map_or("needs limits".to_string(), |f| format!(
+                    "{:.2}{}",
+                    f.duration_s,
+                    feasible(f)
+                )),
+            fast.as_ref().map_or("–".to_string(), |f| format!(
+                "{:.2}",
+                f.duration_s / bench.duration_s
+            )),
             wall_takt / wall_plain,
         );
         eprintln!(

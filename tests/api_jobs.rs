@@ -207,7 +207,8 @@ async fn a_running_job_stops_within_an_iteration_of_a_cancel() {
     let done = app.wait_for_end(&id, Duration::from_secs(5)).await;
     assert_eq!(done["state"], "cancelled");
     assert_eq!(done["failure_reason"], "cancelled by request");
-    assert!(done["progress"]["iteration"].as_u64().unwrap() < 5000);
+    // A job cancelled before its first progress report has no iteration yet.
+    assert!(done["progress"]["iteration"].as_u64().unwrap_or(0) < 5000);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -258,17 +258,26 @@ pub fn segment_energy_with(
     table: Option<&LineTable>,
 ) -> Result<Energy, TaskLineError> {
     let law = &segment.time_law;
-    let tf = law.duration_s();
     let power = |t: f64, q_prev: &Vector6<f64>| {
         let (q, qd, qdd) = segment_state_with(model, data, segment, t, q_prev, table)?;
         let tau = *rnea(model, data, &q, &qd, &qdd);
         Ok((power_terms(&tau, &qd), arm_q(&q)))
     };
-    if law.is_profile() {
-        integrate_power(law.knot_times().step_by(2), 1, *q_hint, power)
-    } else {
-        integrate_power([0.0, tf], QUADRATIC_LAW_SPLITS, *q_hint, power)
-    }
+    let (breaks, splits) = quadrature_pieces(law);
+    integrate_power(breaks, splits, *q_hint, power)
+}
+
+/// The breaks between which a time law's motion is smooth, and the parts each piece is
+/// first split into: a speed profile's knots, or the whole duration of the quadratic law in
+/// [`QUADRATIC_LAW_SPLITS`] parts.
+fn quadrature_pieces(law: &TimeLaw) -> (impl Iterator<Item = f64> + '_, usize) {
+    let quadratic = !law.is_profile();
+    let whole = quadratic.then_some([0.0, law.duration_s()]);
+    let breaks = law
+        .knot_times()
+        .step_by(2)
+        .chain(whole.into_iter().flatten());
+    (breaks, if quadratic { QUADRATIC_LAW_SPLITS } else { 1 })
 }
 
 /// The segment's energy for every uniform slow-down `k ≥ k_min` of its time law
@@ -286,7 +295,6 @@ pub fn segment_scaled_energy(
         return Ok(None);
     }
     let law = &segment.time_law;
-    let tf = law.duration_s();
     let zero = Coords::zeros();
     let parts = |t: f64, q_prev: &Vector6<f64>| {
         let (q, qd, qdd) = segment_state_with(model, data, segment, t, q_prev, None)?;
@@ -296,12 +304,10 @@ pub fn segment_scaled_energy(
         let b = power_terms(&(tau - gravity), &qd);
         Ok((a, b, arm_q(&q)))
     };
-    let table = if law.is_profile() {
-        ScaledEnergy::tabulate(law.knot_times().step_by(2), 1, *q_hint, k_min, parts)
-    } else {
-        ScaledEnergy::tabulate([0.0, tf], QUADRATIC_LAW_SPLITS, *q_hint, k_min, parts)
-    }?;
-    Ok(Some(table))
+    let (breaks, splits) = quadrature_pieces(law);
+    Ok(Some(ScaledEnergy::tabulate(
+        breaks, splits, *q_hint, k_min, parts,
+    )?))
 }
 
 /// An estimate of the segment's energy from `n ≥ 2` uniform samples of its power
