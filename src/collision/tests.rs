@@ -382,9 +382,26 @@ proptest! {
         let (h1, h2) = (Vector3::from(h1), Vector3::from(h2));
         let rotation = nalgebra::Rotation3::new(Vector3::from(axis).normalize() * angle);
         let pose = Pose::from_parts(Translation3::from(Vector3::from(c)), rotation);
-        let min_overlap = min_over_sphere(|n| {
+        let overlap = |n: &Vector3<f64>| {
             box_support(&h1, n) + box_support(&h2, &(rotation.inverse() * n)) - n.dot(&pose.translation.vector)
-        });
+        };
+        // The sphere search can stall on a ridge of the support function; the separating
+        // axis theorem's 15 candidates (both boxes' face normals, the cross products of
+        // their edges) are evaluated with the same support functions, and the smaller bound
+        // is the reference.
+        let own = [Vector3::x(), Vector3::y(), Vector3::z()];
+        let other = own.map(|e| rotation * e);
+        let mut candidates: Vec<Vector3<f64>> = own.iter().chain(&other).copied().collect();
+        for a in &own {
+            for b in &other {
+                let c = a.cross(b);
+                if c.norm() > 1e-12 {
+                    candidates.push(c.normalize());
+                }
+            }
+        }
+        let by_axes = candidates.iter().flat_map(|c| [overlap(c), overlap(&-c)]).fold(f64::INFINITY, f64::min);
+        let min_overlap = min_over_sphere(overlap).min(by_axes);
         let got = box_box_depth_m(&pose, &h1, &h2);
         prop_assert!((got - min_overlap.max(0.0)).abs() < 1e-5, "got {got}, expected {min_overlap}");
     }
