@@ -117,7 +117,7 @@ fn platform_segment(
             path: QuarticPath::new(from, to, Vector3::zeros()),
             q: model.q_rest,
         },
-        time_law: TimeLaw::linear(tf),
+        time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
     })
 }
 

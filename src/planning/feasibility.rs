@@ -3,7 +3,7 @@
 //! task lines. Each check reports how far it is violated (thesis 6.2), not only a flag.
 
 use super::continuous::{SegmentCertificate, SegmentSweep, SweepBounds};
-use super::motion_limits::{certify_rates, state_excess};
+use super::motion_limits::{certify_rates, jerk_excess, state_excess};
 use super::tally::Tally;
 use crate::collision::CollisionWorld;
 use crate::dynamics::{Coords, edge_normal_forces, rnea, tipping_deficit};
@@ -12,7 +12,8 @@ use crate::kinematics::{compute_jacobian, forward_kinematics, min_singular_value
 use crate::math::rotation_log;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{
-    Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine, segment_state,
+    Sample, Segment, SegmentKind, SegmentMotion, SegmentSummary, TaskLine, segment_jerk,
+    segment_state,
 };
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
@@ -29,7 +30,10 @@ use serde::{Deserialize, Serialize};
 /// (m/s²), `platform_yaw_rate` (rad/s), `platform_yaw_acceleration` (rad/s²),
 /// `joint_velocity` (rad/s) and `joint_torque` (N·m): excess over the robot's limit;
 /// `continuity` (rad/s² or m/s²): a speed change between two consecutive samples of a segment
-/// that the accelerations of the motion at them do not explain.
+/// that the accelerations of the motion at them do not explain; where the robot states a
+/// jerk limit, `platform_jerk` (m/s³) and `joint_jerk` (rad/s³): excess over the limit, and
+/// `acceleration_step` (rad/s² or m/s²): a jump of an acceleration (at a segment end, the
+/// plan's start or end, or a speed profile's knot).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema), schema(as = FeasibilityCheck))]
 #[serde(rename_all = "snake_case")]
@@ -66,6 +70,14 @@ pub enum Check {
     /// accelerations at the two samples allow ([`CONTINUITY_FACTOR`] times the larger, plus
     /// [`CONTINUITY_FLOOR`]) [rad/s² for joints and yaw, m/s² for x and y].
     Continuity,
+    /// Excess of the platform jerk |(x⃛, y⃛)| over the robot's limit [m/s³].
+    PlatformJerk,
+    /// Excess of a joint jerk |q⃛_i| over the robot's limit [rad/s³].
+    JointJerk,
+    /// Where the robot states a jerk limit, the largest jump of a joint or platform
+    /// acceleration: at a segment end (the robot is at rest before the plan and after it) or
+    /// within a law whose path acceleration steps [rad/s² for joints and yaw, m/s² for x, y].
+    AccelerationStep,
 }
 
 impl Check {
@@ -82,7 +94,9 @@ impl Check {
             Check::PlatformYawRate | Check::JointVelocity => "rad/s",
             Check::PlatformYawAcceleration => "rad/s²",
             Check::JointTorque => "N·m",
-            Check::Continuity => "rad/s² or m/s²",
+            Check::Continuity | Check::AccelerationStep => "rad/s² or m/s²",
+            Check::PlatformJerk => "m/s³",
+            Check::JointJerk => "rad/s³",
         }
     }
 
@@ -103,6 +117,9 @@ impl Check {
             Check::JointVelocity => "joint velocity limit",
             Check::JointTorque => "joint torque limit",
             Check::Continuity => "continuity of the speeds",
+            Check::PlatformJerk => "platform jerk limit",
+            Check::JointJerk => "joint jerk limit",
+            Check::AccelerationStep => "continuity of the accelerations",
         }
     }
 }
@@ -236,6 +253,7 @@ pub fn check_samples(
         options: job.planner(),
         summaries,
         world,
+        sample_count: samples.len(),
     };
     let (mut tally, (certified, clearances)) = rayon::join(
         || checks.check_states(samples, boundary_starts),
@@ -273,6 +291,19 @@ fn acceleration_peaks(
     peaks
 }
 
+/// Coordinate `i` of `[x, y, θ, q_1..q_6]` in words.
+fn coordinate_name(i: usize) -> String {
+    match i {
+        0 => "platform x".to_string(),
+        1 => "platform y".to_string(),
+        2 => "platform yaw".to_string(),
+        j => format!("joint {}", j - 2),
+    }
+}
+
+/// A jump of an acceleration below this is rounding [rad/s², m/s²].
+pub const ACCELERATION_STEP_TOLERANCE: f64 = 1e-6;
+
 /// Samples checked together by one worker: a few hundred µs of work.
 const SAMPLES_PER_STRETCH: usize = 32;
 
@@ -284,6 +315,8 @@ struct Checks<'a> {
     options: &'a PlannerOptions,
     summaries: &'a [SegmentSummary],
     world: &'a CollisionWorld,
+    /// Samples of the whole plan.
+    sample_count: usize,
 }
 
 impl Checks<'_> {
@@ -348,8 +381,16 @@ impl Checks<'_> {
             if let SegmentMotion::Line { line, .. } = &self.segments[s.segment].motion {
                 self.check_task_line(data, &mut tally, k, s, line);
             }
+            if k == 0 || k + 1 == self.sample_count {
+                // The robot is at rest before the plan and after it.
+                let mut rest = *s;
+                rest.platform_acceleration = Vector3::zeros();
+                rest.qdd = Vector6::zeros();
+                self.check_acceleration_step(&mut tally, k, &rest, s);
+            }
             let mut start = None;
             while let Some(b) = starts.next_if(|b| b.sample == k) {
+                self.check_acceleration_step(&mut tally, k, s, &b.state);
                 self.check_joint_limits(&mut tally, k, &b.state);
                 self.check_dynamics(data, &mut tally, k, &b.state);
                 self.check_collisions(data, &mut tally, k, &b.state);
@@ -399,18 +440,100 @@ impl Checks<'_> {
             }
         }
         if let Some((excess, i, mean, sampled)) = worst {
-            let coordinate = match i {
-                0 => "platform x".to_string(),
-                1 => "platform y".to_string(),
-                2 => "platform yaw".to_string(),
-                j => format!("joint {}", j - 2),
-            };
+            let coordinate = coordinate_name(i);
             let detail = format!(
                 "{coordinate}: speed changes at {mean:.1} on average over {:.2} ms, the \
                  accelerations at the samples are at most {sampled:.1}",
                 dt * 1e3
             );
             self.record(t, Check::Continuity, excess, k, b, detail);
+        }
+    }
+
+    /// [`Check::AccelerationStep`] where the robot states a jerk limit: the largest jump
+    /// between the accelerations of state `a` and state `b` at the same instant (sample `k`).
+    fn check_acceleration_step(&self, t: &mut Tally, k: usize, a: &Sample, b: &Sample) {
+        if !self.model.limits.jerk_limited() {
+            return;
+        }
+        let accelerations = |s: &Sample| {
+            let (p, q) = (s.platform_acceleration, s.qdd);
+            [p[0], p[1], p[2], q[0], q[1], q[2], q[3], q[4], q[5]]
+        };
+        let (aa, ab) = (accelerations(a), accelerations(b));
+        let (i, step) = (0..9)
+            .map(|i| (i, (ab[i] - aa[i]).abs()))
+            .fold((0, 0.0), |w, c| if c.1 > w.1 { c } else { w });
+        if step > ACCELERATION_STEP_TOLERANCE {
+            let detail = format!(
+                "{}: the acceleration jumps from {:.4} to {:.4}",
+                coordinate_name(i),
+                aa[i],
+                ab[i]
+            );
+            self.record(t, Check::AccelerationStep, step, k, b, detail);
+        }
+    }
+
+    /// The jerk limits on a task line at local time `t_s` (reported at sample `k`, state
+    /// `s`): the line's joints are no polynomial, so its jerk ([`segment_jerk`]) is checked
+    /// at the samples and the middles between them.
+    fn check_line_jerk(
+        &self,
+        data: &mut RobotData,
+        tally: &mut Tally,
+        k: usize,
+        s: &Sample,
+        t_s: f64,
+        q_prev: &Vector6<f64>,
+    ) {
+        let Ok(jerk) = segment_jerk(self.model, data, &self.segments[s.segment], t_s, q_prev)
+        else {
+            return;
+        };
+        let mut found = Vec::new();
+        jerk_excess(&self.model.limits, &jerk, |check, amount, detail| {
+            found.push((check, amount, detail()))
+        });
+        for (check, amount, detail) in found {
+            self.record(tally, check, amount, k, s, detail);
+        }
+    }
+
+    /// [`Check::AccelerationStep`] at the knots of a speed profile, whose path acceleration
+    /// steps there: the accelerations just before and just after each knot.
+    fn check_profile_steps(
+        &self,
+        data: &mut RobotData,
+        tally: &mut Tally,
+        samples: &[Sample],
+        k: usize,
+    ) {
+        let segment = &self.segments[k];
+        let [first, last] = self.summaries[k].samples;
+        let tf = segment.time_law.duration_s();
+        let eps = 1e-9 * tf;
+        let mut q_prev = samples[first].q;
+        for t in segment.time_law.knot_times().step_by(2) {
+            if t <= 0.0 || t >= tf {
+                continue;
+            }
+            let states = [t - eps, t + eps]
+                .map(|t| segment_state(self.model, data, segment, t, &q_prev).ok());
+            let [Some(before), Some(after)] = states else {
+                continue;
+            };
+            q_prev = after.0.fixed_rows::<6>(3).into_owned();
+            let i = (first + ((t / tf) * (last - first) as f64).floor() as usize).min(last);
+            let as_sample = |(_, _, qdd): (Coords, Coords, Coords)| {
+                let mut s = samples[i];
+                s.segment = k;
+                s.t_s = samples[first].t_s + t;
+                s.platform_acceleration = qdd.fixed_rows::<3>(0).into_owned();
+                s.qdd = qdd.fixed_rows::<6>(3).into_owned();
+                s
+            };
+            self.check_acceleration_step(tally, i, &as_sample(before), &as_sample(after));
         }
     }
 
@@ -725,6 +848,18 @@ impl Checks<'_> {
             mid.qd = qd.fixed_rows::<6>(3).into_owned();
             mid.t_s = state.t_s + 0.5 * (t_b - t_a);
             self.check_motion_limits(tally, i, &mid, &tau);
+            if limits.jerk_limited() && matches!(segment.motion, SegmentMotion::Line { .. }) {
+                self.check_line_jerk(data, tally, i, &state, t_a, &sample.q);
+                self.check_line_jerk(data, tally, i, &mid, 0.5 * (t_a + t_b), &sample.q);
+                if i + 1 == last {
+                    let mut end = samples[last];
+                    end.segment = k;
+                    self.check_line_jerk(data, tally, last, &end, tf, &sample.q);
+                }
+            }
+        }
+        if limits.jerk_limited() {
+            self.check_profile_steps(data, tally, samples, k);
         }
         // A speed profile also at its knots and the middles between them.
         let mut q_prev = samples[first].q;
@@ -882,6 +1017,7 @@ mod tests {
             options: job.planner(),
             summaries: &plan.segments,
             world: &world,
+            sample_count: plan.samples.len(),
         };
         let split = checks.check_states(&plan.samples, &boundary_starts);
         let mut data = model.create_data();

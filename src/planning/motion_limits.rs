@@ -1,5 +1,5 @@
-//! The robot's motion limits on a plan ([`MotionLimits`]): platform speed and acceleration,
-//! yaw rate and acceleration, joint velocities and joint torques — at every state the
+//! The robot's motion limits on a plan ([`MotionLimits`]): platform speed, acceleration and
+//! jerk, yaw rate and acceleration, joint velocities, jerks and torques — at every state the
 //! feasibility pass checks and, for the polynomial platform and arm moves, certified between
 //! the samples.
 
@@ -68,6 +68,30 @@ pub fn state_excess(
     }
 }
 
+/// Report the jerk limits a jerk `[x⃛, y⃛, θ⃛, q⃛_1..q⃛_6]` exceeds through
+/// `f(check, excess, detail)`, as [`state_excess`] does.
+pub fn jerk_excess(
+    limits: &MotionLimits,
+    jerk: &nalgebra::SVector<f64, 9>,
+    mut f: impl FnMut(Check, f64, &dyn Fn() -> String),
+) {
+    let platform = jerk.fixed_rows::<2>(0).norm();
+    if platform > limits.platform_jerk_m_s3 {
+        let limit = limits.platform_jerk_m_s3;
+        f(Check::PlatformJerk, platform - limit, &|| {
+            format!("{platform:.3} > {limit}")
+        });
+    }
+    for i in 0..N_JOINTS {
+        let (value, limit) = (jerk[3 + i].abs(), limits.joint_jerk_rad_s3[i]);
+        if value > limit {
+            f(Check::JointJerk, value - limit, &|| {
+                format!("joint {}: {value:.3} > {limit}", i + 1)
+            });
+        }
+    }
+}
+
 /// Certified bounds of the kinematic rates a polynomial segment reaches over a time interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RateBound {
@@ -76,12 +100,27 @@ pub struct RateBound {
     pub yaw_rate_rad_s: f64,
     pub yaw_acceleration_rad_s2: f64,
     pub joint_velocity_rad_s: Vector6<f64>,
+    /// |(x⃛, y⃛)| of the platform [m/s³].
+    pub platform_jerk_m_s3: f64,
+    /// |q⃛_i| of the joints [rad/s³].
+    pub joint_jerk_rad_s3: Vector6<f64>,
 }
 
-/// The rates of `segment` over `[t_a, t_b]` are at most these: `q̇ = q'·ṡ` and
-/// `q̈ = q''·ṡ² + q'·s̈` (chain rule (4.10)) evaluated in interval arithmetic on the Bernstein
-/// ranges of the path's derivatives and the time law's ranges of ṡ and s̈. `None` for task lines, whose joint motion is
-/// no polynomial.
+/// `value / limit`, 0 where the limit is unbounded (so that an unbounded jerk of a law with
+/// acceleration steps asks nothing of a robot without jerk limits).
+fn ratio(value: f64, limit: f64) -> f64 {
+    if limit.is_finite() {
+        value / limit
+    } else {
+        0.0
+    }
+}
+
+/// The rates of `segment` over `[t_a, t_b]` are at most these: `q̇ = q'·ṡ`,
+/// `q̈ = q''·ṡ² + q'·s̈` (chain rule (4.10)) and `q⃛ = q'''·ṡ³ + 3 q''·ṡ s̈ + q'·s⃛`, evaluated
+/// in interval arithmetic on the Bernstein ranges of the path's derivatives and the time
+/// law's ranges of ṡ, s̈ and s⃛ (a jerk is infinite across a step of s̈). `None` for task
+/// lines, whose joint motion is no polynomial.
 pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
     let law = &segment.time_law;
     let (s_a, s_b) = (law.eval(t_a).0, law.eval(t_b).0);
@@ -100,27 +139,49 @@ pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
         let (b_lo, b_hi) = mul(d1_lo, d1_hi, r.sdd_min, r.sdd_max);
         (a_lo + b_lo).abs().max((a_hi + b_hi).abs())
     };
+    let (sd3_lo, sd3_hi) = (r.sd_min.powi(3), r.sd_max.powi(3));
+    let (sdsdd_lo, sdsdd_hi) = mul(r.sd_min, r.sd_max, r.sdd_min, r.sdd_max);
+    let jerk = |(d1_lo, d1_hi): (f64, f64), (d2_lo, d2_hi): (f64, f64), (d3_lo, d3_hi)| {
+        if !(r.sddd_min.is_finite() && r.sddd_max.is_finite()) {
+            return f64::INFINITY;
+        }
+        let (a_lo, a_hi) = mul(d3_lo, d3_hi, sd3_lo, sd3_hi);
+        let (b_lo, b_hi) = mul(d2_lo, d2_hi, 3.0 * sdsdd_lo, 3.0 * sdsdd_hi);
+        let (c_lo, c_hi) = mul(d1_lo, d1_hi, r.sddd_min, r.sddd_max);
+        (a_lo + b_lo + c_lo).abs().max((a_hi + b_hi + c_hi).abs())
+    };
     match &segment.motion {
         SegmentMotion::Platform { path, .. } => {
             let ((l1, h1), (l2, h2)) = path.derivative_ranges_on(s_a, s_b);
+            let (l3, h3) = path.third_derivative_range_on(s_a, s_b);
             let d1 = l1.abs().sup(&h1.abs());
             let acc = Vector3::from_fn(|i, _| accel((l1[i], h1[i]), (l2[i], h2[i])));
+            let jerk =
+                Vector3::from_fn(|i, _| jerk((l1[i], h1[i]), (l2[i], h2[i]), (l3[i], h3[i])));
             Some(RateBound {
                 platform_speed_m_s: d1.xy().norm() * sd,
                 platform_acceleration_m_s2: acc.xy().norm(),
                 yaw_rate_rad_s: d1.z * sd,
                 yaw_acceleration_rad_s2: acc.z,
                 joint_velocity_rad_s: Vector6::zeros(),
+                platform_jerk_m_s3: jerk.xy().norm(),
+                joint_jerk_rad_s3: Vector6::zeros(),
             })
         }
         SegmentMotion::Arm { path, .. } => {
-            let (d1, _) = path.derivative_bounds_on(s_a, s_b);
+            let ((l1, h1), (l2, h2)) = path.derivative_ranges_on(s_a, s_b);
+            let (l3, h3) = path.third_derivative_range_on(s_a, s_b);
+            let d1 = l1.abs().sup(&h1.abs());
             Some(RateBound {
                 platform_speed_m_s: 0.0,
                 platform_acceleration_m_s2: 0.0,
                 yaw_rate_rad_s: 0.0,
                 yaw_acceleration_rad_s2: 0.0,
                 joint_velocity_rad_s: d1 * sd,
+                platform_jerk_m_s3: 0.0,
+                joint_jerk_rad_s3: Vector6::from_fn(|i, _| {
+                    jerk((l1[i], h1[i]), (l2[i], h2[i]), (l3[i], h3[i]))
+                }),
             })
         }
         SegmentMotion::Line { .. } => None,
@@ -129,7 +190,8 @@ pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
 
 /// The smallest uniform slow-down `k` (see [`super::scaled`]) after which [`rate_bound`] keeps
 /// every kinematic limit on each of the `n − 1` equal time intervals of the segment: rate
-/// bounds scale by `1/k`, acceleration bounds by `1/k²`. Below 1 where the limits leave room.
+/// bounds scale by `1/k`, acceleration bounds by `1/k²`, jerk bounds by `1/k³`. Below 1
+/// where the limits leave room.
 pub fn kinematic_scale(limits: &MotionLimits, segment: &Segment, n: usize) -> f64 {
     let tf = segment.time_law.duration_s();
     let mut k = 0.0f64;
@@ -153,8 +215,10 @@ fn interval_scale(limits: &MotionLimits, segment: &Segment, t_a: f64, t_b: f64, 
         .max(b.yaw_rate_rad_s / limits.platform_yaw_rate_rad_s)
         .max((b.platform_acceleration_m_s2 / limits.platform_acceleration_m_s2).sqrt())
         .max((b.yaw_acceleration_rad_s2 / limits.platform_yaw_acceleration_rad_s2).sqrt());
+    k = k.max(ratio(b.platform_jerk_m_s3, limits.platform_jerk_m_s3).cbrt());
     for j in 0..N_JOINTS {
         k = k.max(b.joint_velocity_rad_s[j] / limits.joint_velocity_rad_s[j]);
+        k = k.max(ratio(b.joint_jerk_rad_s3[j], limits.joint_jerk_rad_s3[j]).cbrt());
     }
     if k > 1.0 && depth < MAX_RATE_REFINEMENTS {
         let mid = 0.5 * (t_a + t_b);
@@ -197,8 +261,9 @@ fn certify_rates_at(
         return;
     };
     let mut excess: Vec<(Check, f64, String)> = Vec::new();
+    // An unbounded jerk is an acceleration step, which `Check::AccelerationStep` reports.
     let mut one = |check, value: f64, limit: f64, what: String| {
-        if value > limit {
+        if value > limit && value.is_finite() {
             excess.push((check, value - limit, what));
         }
     };
@@ -226,11 +291,23 @@ fn certify_rates_at(
         limits.platform_yaw_acceleration_rad_s2,
         String::new(),
     );
+    one(
+        Check::PlatformJerk,
+        b.platform_jerk_m_s3,
+        limits.platform_jerk_m_s3,
+        String::new(),
+    );
     for i in 0..N_JOINTS {
         one(
             Check::JointVelocity,
             b.joint_velocity_rad_s[i],
             limits.joint_velocity_rad_s[i],
+            format!("joint {}", i + 1),
+        );
+        one(
+            Check::JointJerk,
+            b.joint_jerk_rad_s3[i],
+            limits.joint_jerk_rad_s3[i],
             format!("joint {}", i + 1),
         );
     }

@@ -271,7 +271,7 @@ pub fn task_arm_segments(
             platform: *stop,
             path: QuarticPath::new(from, to, Vector6::zeros()),
         },
-        time_law: TimeLaw::linear(arm_tf),
+        time_law: TimeLaw::for_limits(&model.limits, arm_tf, 0.0),
     };
     let line = |kind, outward| Segment {
         task: task_index,
@@ -280,7 +280,7 @@ pub fn task_arm_segments(
             line: config.line,
             outward,
         },
-        time_law: TimeLaw::linear(line_tf),
+        time_law: TimeLaw::for_limits(&model.limits, line_tf, 0.0),
     };
     [
         arm(SegmentKind::ArmToTask, model.q_rest, config.q_start),

@@ -2,13 +2,14 @@
 //! of `T`. Then `q̇ → q̇/k` and `q̈ → q̈/k²`, and because the Newton–Euler forces (4.33) are
 //! `M(q) q̈ + C(q, q̇) + g(q)` with `C` quadratic in `q̇`, `τ(k) = g + (τ − g)/k²` exactly; the
 //! wheel normal forces of (A.1), linear in the floor wrench, scale the same way. So the
-//! smallest admissible `k` follows in closed form from each state of the segment.
+//! smallest admissible `k` follows in closed form from each state of the segment; jerks scale
+//! by `1/k³`.
 
 use super::PlanError;
 use crate::dynamics::{Coords, edge_normal_forces, rnea};
 use crate::job::Job;
 use crate::robot::{N_JOINTS, RobotData};
-use crate::trajectory::{Segment, SegmentMotion, TaskLineError, segment_state};
+use crate::trajectory::{Segment, SegmentMotion, TaskLineError, segment_jerk, segment_state};
 use nalgebra::Vector6;
 use rayon::prelude::*;
 
@@ -46,8 +47,8 @@ fn largest_rate(static_value: f64, dynamic: f64, lo: f64, hi: f64) -> f64 {
 /// The smallest factor `k` (any positive value: below 1 the segment runs faster) by which
 /// the segment's duration can be scaled so that at `2n − 1` instants uniform in time (its
 /// `n` samples and the middles between them), and at the knots of a speed profile and the
-/// middles between them, every motion limit of the robot and the tipping
-/// margin hold, each limit used to [`LIMIT_USE`].
+/// middles between them, every motion limit of the robot (jerk limits included) and the
+/// tipping margin hold, each limit used to [`LIMIT_USE`].
 pub fn min_time_scale(
     job: &Job,
     data: &mut RobotData,
@@ -64,6 +65,8 @@ pub fn min_time_scale(
     // Largest admissible 1/k² and smallest k from the first-order (velocity) limits.
     let mut u_max = f64::INFINITY;
     let mut k_velocity = 0.0f64;
+    // Smallest k from the jerk limits (jerks scale by 1/k³).
+    let mut k_jerk = 0.0f64;
     // The uniform instants, then (for a speed profile) its knots and the middles between
     // them, where a profile that hurries through part of the path peaks.
     // Each pass runs forward in time from the configuration before the segment, so that a
@@ -77,6 +80,15 @@ pub fn min_time_scale(
     for (restart, t) in uniform.chain(knots) {
         if restart {
             q_prev = *q_hint;
+        }
+        if limits.jerk_limited() {
+            let jerk = segment_jerk(model, data, segment, t, &q_prev)?;
+            let platform = jerk.fixed_rows::<2>(0).norm();
+            k_jerk = k_jerk.max((platform / (limits.platform_jerk_m_s3 * LIMIT_USE)).cbrt());
+            for i in 0..N_JOINTS {
+                let limit = limits.joint_jerk_rad_s3[i] * LIMIT_USE;
+                k_jerk = k_jerk.max((jerk[3 + i].abs() / limit).cbrt());
+            }
         }
         let (q, qd, qdd) = segment_state(model, data, segment, t, &q_prev)?;
         q_prev = q.fixed_rows::<6>(3).into_owned();
@@ -110,7 +122,7 @@ pub fn min_time_scale(
         u_max = u_max.min(limits.platform_acceleration_m_s2 * LIMIT_USE / acc);
         u_max = u_max.min(limits.platform_yaw_acceleration_rad_s2 * LIMIT_USE / qdd[2].abs());
     }
-    Ok(k_velocity.max(1.0 / u_max.sqrt()))
+    Ok(k_velocity.max(1.0 / u_max.sqrt()).max(k_jerk))
 }
 
 /// The segment with its duration scaled by `k` (same path, same time-law shape).

@@ -241,6 +241,10 @@ fn max_x(rows: &[Row]) -> Option<f64> {
 
 /// The time-optimal law of `segment` along its path (its current time law is ignored);
 /// `q_hint` is the arm configuration before the segment (task-line branch continuity).
+///
+/// Where the robot states a jerk limit, the fastest law is the smooth law of the segment's
+/// shape (f = 0 for another law) at the shortest duration that keeps every limit: a speed
+/// profile's path acceleration steps at its knots, which no jerk limit allows.
 pub fn time_optimal_law(
     job: &Job,
     data: &mut RobotData,
@@ -248,6 +252,11 @@ pub fn time_optimal_law(
     q_hint: &Vector6<f64>,
 ) -> Result<TimeLaw, ToppError> {
     let model = job.robot().as_ref();
+    if model.limits.jerk_limited() {
+        let fraction = segment.time_law.smooth_parts().map_or(0.0, |(_, f)| f);
+        let law = TimeLaw::smooth(segment.time_law.duration_s(), fraction);
+        return certified(job, data, segment, law, q_hint, true);
+    }
     let n = PROFILE_INTERVALS;
     let ds = 1.0 / n as f64;
     let mut point: Vec<Vec<Row>> = Vec::with_capacity(n + 1);
@@ -308,7 +317,7 @@ pub fn time_optimal_law(
     let law = SpeedProfile::new(x)
         .map(TimeLaw::profile)
         .ok_or(ToppError::NoProfile)?;
-    certified(job, data, segment, law, q_hint)
+    certified(job, data, segment, law, q_hint, false)
 }
 
 /// Rounds of [`certified`].
@@ -319,16 +328,20 @@ const CERTIFY_ROUNDS: usize = 4;
 /// too. Torques and tipping are checked at the samples and the middles between them
 /// ([`super::min_time_scale`]), the kinematic limits by their certified bounds over each
 /// sample interval ([`super::motion_limits::kinematic_scale`]).
+///
+/// With `tight`, the law is also sped up where the limits leave room (`k < 1`): a smooth law
+/// starts from an arbitrary duration, a profile is at its limits by construction.
 fn certified(
     job: &Job,
     data: &mut RobotData,
     segment: &Segment,
     mut law: TimeLaw,
     q_hint: &Vector6<f64>,
+    tight: bool,
 ) -> Result<TimeLaw, ToppError> {
     let n = job.planner().samples_per_segment();
     let limits = job.robot().limits;
-    for _ in 0..CERTIFY_ROUNDS {
+    for round in 0..CERTIFY_ROUNDS {
         let mut seg = *segment;
         seg.time_law = law;
         let k_dynamics =
@@ -339,7 +352,8 @@ fn certified(
         let k = k_dynamics
             .max(super::motion_limits::kinematic_scale(&limits, &seg, n))
             .max(0.0);
-        if k <= 1.0 {
+        let first_tight = tight && round == 0 && k > 0.0 && k.is_finite();
+        if k <= 1.0 && !first_tight {
             return Ok(law);
         }
         law = law.scaled(k * (1.0 + 1e-6));

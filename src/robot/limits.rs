@@ -1,5 +1,5 @@
-//! The robot's motion limits: platform speed and acceleration (translation and rotation),
-//! joint velocities and joint torques. Every limit is optional in the robot document; an
+//! The robot's motion limits: platform speed, acceleration and jerk (translation), yaw rate
+//! and acceleration, joint velocities, jerks and torques. Every limit is optional in the robot document; an
 //! omitted limit is unbounded, because the thesis states none (Appendix B gives only the
 //! joint position limits of Table B.3, and tipping is the only dynamic limit it applies).
 
@@ -34,6 +34,16 @@ pub struct MotionLimitsSpec {
     /// `null` (default): unbounded.
     #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub joint_torque_n_m: Option<Vec<f64>>,
+    /// Largest |q⃛_i| of joints 1..6 [rad/s³], six values > 0; `null` (default): unbounded.
+    /// A stated jerk limit (this or [`Self::platform_jerk_m_s3`]) makes every plan's
+    /// accelerations continuous: every segment then follows the smooth time law, which leaves
+    /// and reaches rest with zero acceleration.
+    #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
+    pub joint_jerk_rad_s3: Option<Vec<f64>>,
+    /// Largest jerk of the platform centre over the floor, |(x⃛, y⃛)| [m/s³], > 0; `null`
+    /// (default): unbounded.
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
+    pub platform_jerk_m_s3: Option<f64>,
 }
 
 impl MotionLimitsSpec {
@@ -52,6 +62,8 @@ pub struct MotionLimits {
     pub platform_yaw_acceleration_rad_s2: f64,
     pub joint_velocity_rad_s: [f64; N_JOINTS],
     pub joint_torque_n_m: [f64; N_JOINTS],
+    pub joint_jerk_rad_s3: [f64; N_JOINTS],
+    pub platform_jerk_m_s3: f64,
 }
 
 impl MotionLimits {
@@ -63,6 +75,8 @@ impl MotionLimits {
         platform_yaw_acceleration_rad_s2: f64::INFINITY,
         joint_velocity_rad_s: [f64::INFINITY; N_JOINTS],
         joint_torque_n_m: [f64::INFINITY; N_JOINTS],
+        joint_jerk_rad_s3: [f64::INFINITY; N_JOINTS],
+        platform_jerk_m_s3: f64::INFINITY,
     };
 
     /// The limits of a spec that [`check_limits_spec`] accepted.
@@ -79,6 +93,8 @@ impl MotionLimits {
             platform_yaw_acceleration_rad_s2: one(spec.platform_yaw_acceleration_rad_s2),
             joint_velocity_rad_s: six(&spec.joint_velocity_rad_s),
             joint_torque_n_m: six(&spec.joint_torque_n_m),
+            joint_jerk_rad_s3: six(&spec.joint_jerk_rad_s3),
+            platform_jerk_m_s3: one(spec.platform_jerk_m_s3),
         }
     }
 
@@ -92,15 +108,23 @@ impl MotionLimits {
             platform_yaw_acceleration_rad_s2: self.platform_yaw_acceleration_rad_s2 * fraction,
             joint_velocity_rad_s: six(self.joint_velocity_rad_s),
             joint_torque_n_m: six(self.joint_torque_n_m),
+            joint_jerk_rad_s3: six(self.joint_jerk_rad_s3),
+            platform_jerk_m_s3: self.platform_jerk_m_s3 * fraction,
         }
     }
 
-    /// Whether any velocity, acceleration or torque limit is finite.
+    /// Whether a jerk limit is stated: plans must then have continuous accelerations.
+    pub fn jerk_limited(&self) -> bool {
+        self.platform_jerk_m_s3.is_finite() || self.joint_jerk_rad_s3.iter().any(|j| j.is_finite())
+    }
+
+    /// Whether any velocity, acceleration, jerk or torque limit is finite.
     pub fn any(&self) -> bool {
         *self != Self::UNBOUNDED
     }
 
-    /// The document names of the limits left unbounded (empty when every limit is stated).
+    /// The document names of the limits left unbounded among the six a fastest motion needs
+    /// (empty when all of them are stated; the jerk limits are optional).
     /// Without all of them a fastest motion is not physical: an unbounded platform speed, yaw
     /// rate or joint velocity lets a move take no time, and with no torque or acceleration
     /// limit only the tipping margin bounds how hard a drive pushes.
@@ -145,6 +169,7 @@ pub fn check_limits_spec(v: &mut Validator, spec: &MotionLimitsSpec) {
             "platform_yaw_acceleration_rad_s2",
             spec.platform_yaw_acceleration_rad_s2,
         ),
+        ("platform_jerk_m_s3", spec.platform_jerk_m_s3),
     ] {
         if let Some(x) = value {
             v.positive(format!("limits.{name}"), x);
@@ -153,6 +178,7 @@ pub fn check_limits_spec(v: &mut Validator, spec: &MotionLimitsSpec) {
     for (name, values) in [
         ("joint_velocity_rad_s", &spec.joint_velocity_rad_s),
         ("joint_torque_n_m", &spec.joint_torque_n_m),
+        ("joint_jerk_rad_s3", &spec.joint_jerk_rad_s3),
     ] {
         if let Some(values) = values {
             let field = format!("limits.{name}");
@@ -177,6 +203,18 @@ pub(crate) fn realistic_limits() -> MotionLimitsSpec {
         platform_yaw_acceleration_rad_s2: Some(2.0),
         joint_velocity_rad_s: Some(vec![2.0, 2.0, 2.0, 3.0, 3.0, 3.0]),
         joint_torque_n_m: Some(vec![10.0, 30.0, 12.0, 3.0, 3.0, 2.0]),
+        ..Default::default()
+    }
+}
+
+/// [`realistic_limits`] with jerk limits: joints 20, 20, 20, 40, 40, 40 rad/s³ and the
+/// platform 5 m/s³.
+#[cfg(test)]
+pub(crate) fn realistic_jerk_limits() -> MotionLimitsSpec {
+    MotionLimitsSpec {
+        joint_jerk_rad_s3: Some(vec![20.0, 20.0, 20.0, 40.0, 40.0, 40.0]),
+        platform_jerk_m_s3: Some(5.0),
+        ..realistic_limits()
     }
 }
 
@@ -217,6 +255,8 @@ mod tests {
             platform_yaw_rate_rad_s: Some(f64::NAN),
             joint_velocity_rad_s: Some(vec![1.0; 5]),
             joint_torque_n_m: Some(vec![1.0, 1.0, -1.0, 1.0, 1.0, 1.0]),
+            joint_jerk_rad_s3: Some(vec![1.0, 1.0, 1.0, 1.0, 1.0, f64::INFINITY]),
+            platform_jerk_m_s3: Some(-2.0),
             ..Default::default()
         };
         let mut v = Validator::new();
@@ -227,6 +267,8 @@ mod tests {
             "limits.platform_yaw_rate_rad_s",
             "limits.joint_velocity_rad_s",
             "limits.joint_torque_n_m[2]",
+            "limits.joint_jerk_rad_s3[5]",
+            "limits.platform_jerk_m_s3",
         ] {
             assert!(fields.iter().any(|x| x == f), "{f} not in {fields:?}");
         }

@@ -2,6 +2,7 @@
 //! task (4.4.1), their continuous form, and the sampled trajectory with its power and energy.
 
 mod duration;
+mod jerk;
 mod line_table;
 mod motion;
 mod path;
@@ -14,6 +15,7 @@ pub use duration::{
     MIN_MOVE_DURATION_S, arm_move_duration_s, platform_move_duration_s, rest_to_rest_duration_s,
     task_line_duration_s,
 };
+pub use jerk::segment_jerk;
 pub use line_table::{LINE_TABLE_INTERVALS, LineTable};
 pub use motion::{
     MotionFormError, MotionPath, MotionSegment, QuarticCoefficients, TimeLawForm, motion_of,
@@ -26,4 +28,4 @@ pub use segment::{
     segment_state_with, walk_segment, walk_segment_with,
 };
 pub use task_line::{JointMotion, TaskLine, TaskLineError};
-pub use time_law::{PROFILE_INTERVALS, RateRanges, SpeedProfile, TimeLaw};
+pub use time_law::{PROFILE_INTERVALS, RateRanges, SmoothLaw, SpeedProfile, TimeLaw};

@@ -119,6 +119,10 @@ pub enum TimeLawForm {
         speed_squared_per_s2: Vec<f64>,
         knot_times_s: Vec<f64>,
     },
+    /// The smooth law of jerk-limited robots: with `τ = t / duration_s`,
+    /// `σ = 3τ² − 2τ³` and `f = fraction` (in [−1, 1]), `s = (1 − f) σ + f σ²`; ṡ, s̈ and
+    /// s⃛ are its derivatives in t. It leaves and reaches rest with ṡ = 0.
+    Smooth { duration_s: f64, fraction: f64 },
 }
 
 /// Why a continuous form cannot be read back into segments.
@@ -143,6 +147,12 @@ fn matrix_of(pose: &Pose) -> [[f64; 4]; 4] {
 }
 
 fn time_law_of(law: &TimeLaw) -> TimeLawForm {
+    if let Some((duration_s, fraction)) = law.smooth_parts() {
+        return TimeLawForm::Smooth {
+            duration_s,
+            fraction,
+        };
+    }
     match (law.quadratic_parts(), law.speed_profile()) {
         (Some((duration_s, b2_per_s, b3_per_s2)), _) => TimeLawForm::Quadratic {
             duration_s,
@@ -153,7 +163,7 @@ fn time_law_of(law: &TimeLaw) -> TimeLawForm {
             speed_squared_per_s2: p.speeds_squared().to_vec(),
             knot_times_s: p.knot_times_s().to_vec(),
         },
-        (None, None) => unreachable!("a time law is quadratic or a profile"),
+        (None, None) => unreachable!("a time law is quadratic, a profile or smooth"),
     }
 }
 
@@ -339,6 +349,16 @@ fn law_of(form: &TimeLawForm) -> Result<TimeLaw, String> {
                 .ok_or_else(|| {
                     "needs finite squared speeds ≥ 0 and knot times rising from 0".into()
                 })
+        }
+        TimeLawForm::Smooth {
+            duration_s,
+            fraction,
+        } => {
+            let valid =
+                *duration_s > 0.0 && duration_s.is_finite() && (-1.0..=1.0).contains(fraction);
+            valid
+                .then(|| TimeLaw::smooth(*duration_s, *fraction))
+                .ok_or_else(|| "needs a positive duration and a fraction in [−1, 1]".into())
         }
     }
 }

@@ -32,7 +32,11 @@ fn through_json(form: &MotionSegment) -> MotionSegment {
 
 #[test]
 fn a_segment_comes_back_bit_for_bit_from_its_form_through_json() {
-    for law in [TimeLaw::new(2.3, 0.4), scaled_profile()] {
+    for law in [
+        TimeLaw::new(2.3, 0.4),
+        scaled_profile(),
+        TimeLaw::smooth(1.9, -0.35),
+    ] {
         let segment = platform_move(law);
         let form = MotionSegment::of(&segment, 4.25);
         let back = through_json(&form);

@@ -149,6 +149,35 @@ impl<const N: usize> QuarticPath<N> {
         )
     }
 
+    /// d³q/ds³ at `s`.
+    #[inline]
+    pub fn third_derivative(&self, s: f64) -> SVector<f64, N> {
+        let c = self.monomials();
+        c[3] * 6.0 + c[4] * (24.0 * s) + c[5] * (60.0 * s * s)
+    }
+
+    /// Certified range `(lo, hi)` of d³q/ds³ per coordinate over `s ∈ [s_a, s_b]`.
+    pub fn third_derivative_range_on(
+        &self,
+        s_a: f64,
+        s_b: f64,
+    ) -> (SVector<f64, N>, SVector<f64, N>) {
+        let c = self.monomials();
+        let zero = SVector::<f64, N>::zeros();
+        let d3 = [c[3] * 6.0, c[4] * 24.0, c[5] * 60.0, zero, zero, zero];
+        bernstein_range(&d3, s_a, s_b)
+    }
+
+    /// The jerk in time for `s(t)` with `ṡ`, `s̈`, `s⃛`:
+    /// `q⃛ = q''' ṡ³ + 3 q'' ṡ s̈ + q' s⃛` (chain rule on (4.10)).
+    #[inline]
+    pub fn jerk_time(&self, s: f64, s_dot: f64, s_ddot: f64, s_dddot: f64) -> SVector<f64, N> {
+        let (_, dq, ddq) = self.eval(s);
+        self.third_derivative(s) * (s_dot * s_dot * s_dot)
+            + ddq * (3.0 * s_dot * s_ddot)
+            + dq * s_dddot
+    }
+
     /// Certified bounds of `|dq/ds|` and `|d²q/ds²|` per coordinate over `s ∈ [s_a, s_b]`.
     pub fn derivative_bounds_on(&self, s_a: f64, s_b: f64) -> (SVector<f64, N>, SVector<f64, N>) {
         let (r1, r2) = self.derivative_ranges_on(s_a, s_b);
@@ -172,7 +201,7 @@ impl<const N: usize> QuarticPath<N> {
 /// Certified bounds `(lo, hi)` per coordinate of the quintic `Σ c_j s^j` over
 /// `s ∈ [s_a, s_b]`: the extreme Bernstein coefficients on that interval (convex-hull
 /// property), widened by the rounding of their computation.
-fn bernstein_range<const N: usize>(
+pub(super) fn bernstein_range<const N: usize>(
     c: &[SVector<f64, N>; 6],
     s_a: f64,
     s_b: f64,
@@ -241,6 +270,31 @@ mod tests {
             let (m, _, _) = path.eval(0.5);
             let (mc, _, _) = cubic.eval(0.5);
             prop_assert!(((m - mc) - Vector3::from(p5) * 0.0625).abs().max() < 1e-10);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_third_derivative_is_the_slope_of_the_second_and_its_range_holds_it(
+            q0 in proptest::array::uniform3(-5.0f64..5.0),
+            qf in proptest::array::uniform3(-5.0f64..5.0),
+            p5 in proptest::array::uniform3(-40.0f64..40.0),
+            c in -3.0f64..3.0,
+            s in 0.001f64..0.999,
+            w in 0.0f64..0.2,
+        ) {
+            let path = QuarticPath::with_shape(
+                Vector3::from(q0), Vector3::from(qf), Vector3::from(p5), c);
+            let h = 1e-5;
+            let fd = (path.eval(s + h).2 - path.eval(s - h).2) / (2.0 * h);
+            let d3 = path.third_derivative(s);
+            prop_assert!((fd - d3).abs().max() < 1e-5 * (1.0 + d3.abs().max()), "{fd} {d3}");
+            let (a, b) = (s, (s + w).min(1.0));
+            let (lo, hi) = path.third_derivative_range_on(a, b);
+            for k in 0..=20 {
+                let v = path.third_derivative(a + (b - a) * k as f64 / 20.0);
+                prop_assert!((v - lo).min() >= 0.0 && (hi - v).min() >= 0.0);
+            }
         }
     }
 

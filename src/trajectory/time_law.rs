@@ -1,4 +1,7 @@
-//! The time law `s(t) = b2 t + b3 t²` of a segment (4.22)–(4.25).
+//! The time law `s(t)` of a segment: the thesis' `s(t) = b2 t + b3 t²` (4.22)–(4.25), a
+//! speed profile (time-optimal parametrisation), or the smooth law for jerk-limited robots.
+
+use crate::robot::MotionLimits;
 
 /// Intervals of the path coordinate in a [`SpeedProfile`]: `s_i = i / PROFILE_INTERVALS`.
 pub const PROFILE_INTERVALS: usize = 100;
@@ -14,6 +17,9 @@ pub struct RateRanges {
     pub sd_max: f64,
     pub sdd_min: f64,
     pub sdd_max: f64,
+    /// Range of the path jerk s⃛; infinite across a step of s̈ (a profile's knot).
+    pub sddd_min: f64,
+    pub sddd_max: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +112,9 @@ impl SpeedProfile {
             sd_max: sd_a.max(sd_b),
             sdd_min: f64::INFINITY,
             sdd_max: f64::NEG_INFINITY,
+            // s̈ is constant within an interval and steps at its knots.
+            sddd_min: if ia == ib { 0.0 } else { f64::NEG_INFINITY },
+            sddd_max: if ia == ib { 0.0 } else { f64::INFINITY },
         };
         let ds = 1.0 / PROFILE_INTERVALS as f64;
         // ṡ is linear within an interval: its extremes are at t_a, t_b or the knots between.
@@ -135,6 +144,70 @@ enum Law {
         b3: f64,
     },
     Profile(SpeedProfile),
+    /// `s = (1 − f) σ + f σ²` with `σ = 3τ² − 2τ³`, `τ = t / duration_s` ([`SmoothLaw`]).
+    Smooth(SmoothLaw),
+}
+
+/// The smooth time law `s(τ) = (1 − f) σ(τ) + f σ(τ)²` with `σ = 3τ² − 2τ³` and
+/// `τ = t / T` — beyond the thesis, for robots with jerk limits. Its path speed
+/// `ṡ = σ'(τ) ((1 − f) + 2 f σ) / T` vanishes at both ends, so on the zero-slope paths of
+/// (4.12) and (4.20) `q̈ = q'' ṡ² + q' s̈` is 0 when a segment leaves and reaches rest: the
+/// accelerations of consecutive segments meet continuously, and the jerk
+/// `q⃛ = q''' ṡ³ + 3 q'' ṡ s̈ + q' s⃛` is bounded (0 at the ends too). `f ∈ [−1, 1]` keeps
+/// `ṡ ≥ 0` (as (4.25) does for b3) and shifts the motion later (f > 0) or earlier (f < 0);
+/// f = 0 is the rest-to-rest cubic `σ` itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmoothLaw {
+    duration_s: f64,
+    fraction: f64,
+}
+
+impl SmoothLaw {
+    /// Monomial coefficients in τ of `s'(τ)`, `s''(τ)` and `s'''(τ)`, degree ≤ 5 each.
+    fn derivative_monomials(&self) -> [[f64; 6]; 3] {
+        let f = self.fraction;
+        let g = 1.0 - f;
+        [
+            [0.0, 6.0 * g, -6.0 * g, 36.0 * f, -60.0 * f, 24.0 * f],
+            [6.0 * g, -12.0 * g, 108.0 * f, -240.0 * f, 120.0 * f, 0.0],
+            [-12.0 * g, 216.0 * f, -720.0 * f, 480.0 * f, 0.0, 0.0],
+        ]
+    }
+
+    /// `(s, ṡ, s̈, s⃛)` at `t_s`, clamped to `[0, T]`.
+    fn eval(&self, t_s: f64) -> (f64, f64, f64, f64) {
+        let tf = self.duration_s;
+        let tau = (t_s / tf).clamp(0.0, 1.0);
+        let sigma = tau * tau * (3.0 - 2.0 * tau);
+        let s = (1.0 - self.fraction) * sigma + self.fraction * sigma * sigma;
+        let [d1, d2, d3] = self.derivative_monomials().map(|c| horner(&c, tau));
+        (s, d1 / tf, d2 / (tf * tf), d3 / (tf * tf * tf))
+    }
+
+    /// Certified ranges of ṡ, s̈ and s⃛ over `[t_a, t_b]`: the Bernstein enclosures of the
+    /// derivative polynomials in τ, scaled by `1/T`, `1/T²`, `1/T³`.
+    fn rate_ranges(&self, t_a: f64, t_b: f64) -> RateRanges {
+        let tf = self.duration_s;
+        let (tau_a, tau_b) = ((t_a / tf).clamp(0.0, 1.0), (t_b / tf).clamp(0.0, 1.0));
+        let [r1, r2, r3] = self.derivative_monomials().map(|c| {
+            let c = c.map(nalgebra::Vector1::new);
+            let (lo, hi) = super::path::bernstein_range(&c, tau_a, tau_b);
+            (lo.x, hi.x)
+        });
+        RateRanges {
+            sd_min: (r1.0 / tf).max(0.0),
+            sd_max: r1.1 / tf,
+            sdd_min: r2.0 / (tf * tf),
+            sdd_max: r2.1 / (tf * tf),
+            sddd_min: r3.0 / (tf * tf * tf),
+            sddd_max: r3.1 / (tf * tf * tf),
+        }
+    }
+}
+
+/// `Σ c_j x^j`.
+fn horner(c: &[f64; 6], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, c| acc * x + c)
 }
 
 /// The time law `s(t)` of a segment: the thesis' `s(t) = b2 t + b3 t²` on `[0, tf]` with
@@ -165,6 +238,63 @@ impl TimeLaw {
         Self::new(duration_s, 0.0)
     }
 
+    /// The smooth law ([`SmoothLaw`]) of duration `duration_s` > 0 with shift `fraction`,
+    /// clamped to [−1, 1] so that the law is always monotone.
+    pub fn smooth(duration_s: f64, fraction: f64) -> Self {
+        TimeLaw {
+            law: Law::Smooth(SmoothLaw {
+                duration_s,
+                fraction: fraction.clamp(-1.0, 1.0),
+            }),
+        }
+    }
+
+    /// The law of the family a robot asks for: the smooth law where it states a jerk limit
+    /// (`smooth`), else the thesis' quadratic law, with duration `duration_s` and shape
+    /// `fraction` (b3 in units of `1/tf²`, or the smooth law's shift).
+    pub fn of_family(smooth: bool, duration_s: f64, fraction: f64) -> Self {
+        if smooth {
+            Self::smooth(duration_s, fraction)
+        } else {
+            Self::new(duration_s, fraction)
+        }
+    }
+
+    /// The law of the family `limits` ask for ([`Self::of_family`]: smooth where a jerk
+    /// limit is stated).
+    pub fn for_limits(limits: &MotionLimits, duration_s: f64, fraction: f64) -> Self {
+        Self::of_family(limits.jerk_limited(), duration_s, fraction)
+    }
+
+    /// The law of the same family and duration with shape `fraction`: a smooth law stays
+    /// smooth, any other law becomes the quadratic law with that b3 fraction.
+    pub fn with_fraction(&self, fraction: f64) -> Self {
+        Self::of_family(self.is_smooth(), self.duration_s(), fraction)
+    }
+
+    /// `(duration_s, fraction)` of the smooth law; `None` for another law.
+    pub fn smooth_parts(&self) -> Option<(f64, f64)> {
+        match self.law {
+            Law::Smooth(l) => Some((l.duration_s, l.fraction)),
+            _ => None,
+        }
+    }
+
+    /// Whether the law is the smooth law, whose accelerations are continuous.
+    pub fn is_smooth(&self) -> bool {
+        matches!(self.law, Law::Smooth(_))
+    }
+
+    /// The law's shape parameter: b3 in units of `1/tf²` for the quadratic law, the shift of
+    /// the smooth law, 0 for a profile.
+    pub fn shape_fraction(&self) -> f64 {
+        match self.law {
+            Law::Quadratic { duration_s, b3, .. } => b3 * duration_s * duration_s,
+            Law::Smooth(l) => l.fraction,
+            Law::Profile(_) => 0.0,
+        }
+    }
+
     /// A time law following `profile`.
     pub fn profile(profile: SpeedProfile) -> Self {
         TimeLaw {
@@ -186,7 +316,7 @@ impl TimeLaw {
     pub fn quadratic_parts(&self) -> Option<(f64, f64, f64)> {
         match self.law {
             Law::Quadratic { duration_s, b2, b3 } => Some((duration_s, b2, b3)),
-            Law::Profile(_) => None,
+            _ => None,
         }
     }
 
@@ -194,7 +324,7 @@ impl TimeLaw {
     pub fn speed_profile(&self) -> Option<&SpeedProfile> {
         match &self.law {
             Law::Profile(p) => Some(p),
-            Law::Quadratic { .. } => None,
+            _ => None,
         }
     }
 
@@ -207,14 +337,15 @@ impl TimeLaw {
         match &self.law {
             Law::Quadratic { duration_s, .. } => *duration_s,
             Law::Profile(p) => p.duration_s(),
+            Law::Smooth(l) => l.duration_s,
         }
     }
 
-    /// b3 of (4.22) [1/s²]; 0 for a profile.
+    /// b3 of (4.22) [1/s²]; 0 for another law.
     pub fn b3(&self) -> f64 {
         match &self.law {
             Law::Quadratic { b3, .. } => *b3,
-            Law::Profile(_) => 0.0,
+            _ => 0.0,
         }
     }
 
@@ -226,11 +357,13 @@ impl TimeLaw {
                 TimeLaw::new(duration_s * k, b3 * duration_s * duration_s)
             }
             Law::Profile(p) => TimeLaw::profile(p.scaled(k)),
+            Law::Smooth(l) => TimeLaw::smooth(l.duration_s * k, l.fraction),
         }
     }
 
-    /// The ranges of ṡ and s̈ over `[t_a, t_b]`: for the quadratic law ṡ is linear in t and
-    /// s̈ constant; a profile's ṡ is piecewise linear and its s̈ piecewise constant.
+    /// The ranges of ṡ, s̈ and s⃛ over `[t_a, t_b]`: for the quadratic law ṡ is linear in t
+    /// and s̈ constant; a profile's ṡ is piecewise linear and its s̈ piecewise constant; the
+    /// smooth law's are polynomials in t ([`SmoothLaw`]).
     pub fn rate_ranges(&self, t_a: f64, t_b: f64) -> RateRanges {
         match &self.law {
             Law::Quadratic { .. } => {
@@ -241,9 +374,12 @@ impl TimeLaw {
                     sd_max: sd_a.max(sd_b),
                     sdd_min: sdd,
                     sdd_max: sdd,
+                    sddd_min: 0.0,
+                    sddd_max: 0.0,
                 }
             }
             Law::Profile(p) => p.rate_ranges(t_a, t_b),
+            Law::Smooth(l) => l.rate_ranges(t_a, t_b),
         }
     }
 
@@ -252,7 +388,7 @@ impl TimeLaw {
     pub fn knot_times(&self) -> impl Iterator<Item = f64> + '_ {
         let t: &[f64] = match &self.law {
             Law::Profile(p) => &p.t,
-            Law::Quadratic { .. } => &[],
+            _ => &[],
         };
         t.windows(2)
             .flat_map(|w| [w[0], 0.5 * (w[0] + w[1])])
@@ -274,6 +410,19 @@ impl TimeLaw {
                 (b2 * t + b3 * t * t, b2 + 2.0 * b3 * t, 2.0 * b3)
             }
             Law::Profile(p) => p.eval(t_s),
+            Law::Smooth(l) => {
+                let (s, sd, sdd, _) = l.eval(t_s);
+                (s, sd, sdd)
+            }
+        }
+    }
+
+    /// The path jerk s⃛ at `t_s` ∈ [0, tf]: 0 for the quadratic law and within a profile's
+    /// intervals (whose s̈ steps at the knots and at the ends).
+    pub fn jerk(&self, t_s: f64) -> f64 {
+        match &self.law {
+            Law::Smooth(l) => l.eval(t_s).3,
+            _ => 0.0,
         }
     }
 }
@@ -297,6 +446,62 @@ mod tests {
                 last = s;
             }
         }
+    }
+
+    proptest! {
+        #[test]
+        fn the_smooth_law_rises_from_rest_to_rest_and_its_rates_are_its_derivatives(
+            tf in 0.05f64..20.0,
+            f in -1.0f64..1.0,
+            tau in 0.0f64..1.0,
+            width in 0.0f64..0.3,
+        ) {
+            let law = TimeLaw::smooth(tf, f);
+            let (s0, sd0, _) = law.eval(0.0);
+            let (s1, sd1, _) = law.eval(tf);
+            prop_assert!(s0.abs() < 1e-15 && (s1 - 1.0).abs() < 1e-12);
+            prop_assert!(sd0.abs() < 1e-15 && sd1.abs() < 1e-12);
+            // Central differences of s, ṡ and s̈ give ṡ, s̈ and s⃛.
+            let t = (tau * tf).clamp(1e-3 * tf, 0.999 * tf);
+            let h = 1e-6 * tf;
+            let (a, b) = (law.eval(t - h), law.eval(t + h));
+            let (_, sd, sdd) = law.eval(t);
+            let sddd = law.jerk(t);
+            let scale = 1.0 / tf.powi(3);
+            prop_assert!(((b.0 - a.0) / (2.0 * h) - sd).abs() < 1e-6 / tf);
+            prop_assert!(((b.1 - a.1) / (2.0 * h) - sdd).abs() < 1e-6 / (tf * tf));
+            prop_assert!(((b.2 - a.2) / (2.0 * h) - sddd).abs() < 1e-5 * scale);
+            // The certified ranges hold every sampled value of the interval.
+            let (t_a, t_b) = (tau * tf, ((tau + width) * tf).min(tf));
+            let r = law.rate_ranges(t_a, t_b);
+            let mut last = law.eval(t_a).0;
+            for k in 0..=50 {
+                let t = t_a + (t_b - t_a) * k as f64 / 50.0;
+                let (s, sd, sdd) = law.eval(t);
+                let sddd = law.jerk(t);
+                prop_assert!(sd >= -1e-12 / tf && s >= last - 1e-15, "ṡ {sd}, s {s} after {last}");
+                last = s;
+                let eps = 1e-12;
+                prop_assert!(sd >= r.sd_min - eps / tf && sd <= r.sd_max + eps / tf);
+                prop_assert!(sdd >= r.sdd_min - eps * scale * tf && sdd <= r.sdd_max + eps * scale * tf);
+                prop_assert!(sddd >= r.sddd_min - eps * scale && sddd <= r.sddd_max + eps * scale);
+            }
+        }
+    }
+
+    #[test]
+    fn the_smooth_law_at_no_shift_is_the_rest_to_rest_cubic_and_scales_like_it() {
+        let law = TimeLaw::smooth(2.0, 0.0);
+        // σ(½) = ½, σ'(½) = 3/2 per unit τ, σ''(0) = 6, σ''' = −12.
+        let (s, sd, sdd) = law.eval(1.0);
+        assert!((s - 0.5).abs() < 1e-15 && (sd - 0.75).abs() < 1e-15 && sdd.abs() < 1e-15);
+        assert!((law.eval(0.0).2 - 1.5).abs() < 1e-15);
+        assert!((law.jerk(0.3) + 1.5).abs() < 1e-15);
+        let slow = law.scaled(2.0);
+        assert_eq!(slow.smooth_parts(), Some((4.0, 0.0)));
+        assert!(TimeLaw::of_family(true, 1.0, 0.3).is_smooth());
+        assert!(!TimeLaw::of_family(false, 1.0, 0.3).is_smooth());
+        assert_eq!(TimeLaw::smooth(1.0, 3.0).shape_fraction(), 1.0);
     }
 
     #[test]

@@ -220,7 +220,7 @@ fn initial_segments(
                         path: QuarticPath::new(from, to, p5),
                         q: model.q_rest,
                     },
-                    time_law: TimeLaw::linear(tf),
+                    time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
                 });
             }
         }

@@ -275,7 +275,7 @@ impl<'a> Stage1<'a> {
                     platform: *stop,
                     path: QuarticPath::new(from, to, Vector6::zeros()),
                 },
-                time_law: TimeLaw::linear(tf),
+                time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
             };
             e += segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &from)
                 .ok()?
@@ -300,7 +300,7 @@ impl<'a> Stage1<'a> {
                 path: *path,
                 q: model.q_rest,
             },
-            time_law: TimeLaw::linear(tf),
+            time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
         };
         segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &model.q_rest)
             .ok()

@@ -16,7 +16,7 @@ use crate::optimize::{Evaluation, Problem, VariableSpec};
 use crate::planning::state_excess;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{
-    LINE_TABLE_INTERVALS, LineTable, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
+    LINE_TABLE_INTERVALS, LineTable, QuarticPath, Segment, SegmentKind, SegmentMotion,
     walk_segment_with,
 };
 use nalgebra::Point3;
@@ -523,9 +523,8 @@ impl<'a> SegmentProblem<'a> {
     /// The segment for variable values `x`.
     pub fn decode(&self, x: &[f64]) -> Segment {
         let mut seg = self.template;
-        let tf = seg.time_law.duration_s();
         let b3 = *x.last().expect("at least the time-law variable");
-        seg.time_law = TimeLaw::new(tf, b3);
+        seg.time_law = seg.time_law.with_fraction(b3);
         match &mut seg.motion {
             SegmentMotion::Platform { path, .. } => {
                 let (q0, qf) = (path.eval(0.0).0, path.eval(1.0).0);
@@ -621,6 +620,7 @@ mod tests {
     use super::*;
     use crate::job::JobLimits;
     use crate::kinematics::forward_kinematics;
+    use crate::trajectory::TimeLaw;
     use std::f64::consts::FRAC_PI_2;
 
     fn case1(clearance_m: f64) -> Job {
