@@ -6,7 +6,7 @@
 //! segment draws less than its physical lower bound. Where the benchmark plan is feasible within the cycle time, so is
 //! every mode's plan.
 
-use crate::common::{realistic_limits, with_realistic_limits};
+use crate::common::{realistic_jerk_limits, realistic_limits, with_realistic_limits};
 use mmplan::job::{Job, JobLimits};
 use mmplan::planning::{Plan, PlanControl, SampleRate, plan, sample_at_rate};
 use serde_json::Value;
@@ -110,6 +110,51 @@ fn same_energy_at_both_sample_counts(doc: &Value, what: &str) {
     );
 }
 
+/// The jerk of the plan's motion at 1000 Hz from its continuous form, as the finite
+/// differences of its accelerations (each the mean jerk over 1 ms, so at most the largest
+/// jerk there): within the robot's jerk limits everywhere, segment ends included, and the
+/// accelerations 0 where the plan starts and ends at rest.
+fn jerk_within_limits_at_1000_hz(job: &Job, p: &Plan, what: &str) {
+    let limits = job.robot().limits;
+    let rate = SampleRate::new(1000.0).unwrap();
+    let samples = sample_at_rate(job.robot(), p, rate).unwrap();
+    for s in [&samples[0], samples.last().unwrap()] {
+        let a = s.qdd.abs().max().max(s.platform_acceleration.abs().max());
+        assert!(
+            a < 1e-6,
+            "{what}: acceleration {a} at rest at t = {}",
+            s.t_s
+        );
+    }
+    let mut worst = (0.0f64, String::new());
+    for w in samples.windows(2) {
+        let dt = w[1].t_s - w[0].t_s;
+        let platform = (w[1].platform_acceleration - w[0].platform_acceleration)
+            .xy()
+            .norm()
+            / dt;
+        let mut ratios = vec![(platform / limits.platform_jerk_m_s3, "platform".to_string())];
+        for i in 0..6 {
+            let jerk = (w[1].qdd[i] - w[0].qdd[i]).abs() / dt;
+            ratios.push((
+                jerk / limits.joint_jerk_rad_s3[i],
+                format!("joint {}", i + 1),
+            ));
+        }
+        for (r, name) in ratios {
+            if r > worst.0 {
+                worst = (r, format!("{name} at t = {:.4} s", w[1].t_s));
+            }
+        }
+    }
+    assert!(
+        worst.0 <= 1.0 + 1e-6,
+        "{what}: jerk at {:.4} of its limit, {}",
+        worst.0,
+        worst.1
+    );
+}
+
 fn check_case(n: u32, limits: Option<&Value>, modes: &[(Mode, &str)]) {
     let base = case(n, limits);
     let benchmark_s = run(&with_mode(base.clone(), Mode::Benchmark, "benchmark", 0.0)).duration_s;
@@ -125,7 +170,12 @@ fn check_case(n: u32, limits: Option<&Value>, modes: &[(Mode, &str)]) {
                 "without limits"
             }
         );
-        same_energy_at_both_sample_counts(&with_mode(base.clone(), mode, kind, benchmark_s), &what);
+        let doc = with_mode(base.clone(), mode, kind, benchmark_s);
+        same_energy_at_both_sample_counts(&doc, &what);
+        if limits.is_some_and(|l| l.get("joint_jerk_rad_s3").is_some()) {
+            let (job, p) = run_job(&doc);
+            jerk_within_limits_at_1000_hz(&job, &p, &what);
+        }
     }
 }
 
@@ -156,5 +206,28 @@ fn the_optimizer_reports_the_energy_of_its_motion_in_every_mode() {
     for n in [2, 4] {
         check_case(n, None, &modes);
         check_case(n, Some(&limits), &modes);
+    }
+}
+
+/// Under jerk limits, every mode of both planners gives a feasible plan whose jerk keeps the
+/// limits between its samples and whose accelerations are continuous.
+#[test]
+fn jerk_limited_plans_keep_their_jerk_limits_between_samples_in_every_mode() {
+    let limits = realistic_jerk_limits();
+    let benchmark = [
+        (Mode::Benchmark, "benchmark"),
+        (Mode::Takt, "benchmark"),
+        (Mode::Fastest, "benchmark"),
+    ];
+    for n in 1..=6 {
+        check_case(n, Some(&limits), &benchmark);
+    }
+    let optimized = [
+        (Mode::Optimized, "optimized"),
+        (Mode::Takt, "optimized"),
+        (Mode::Fastest, "optimized"),
+    ];
+    for n in [2, 4] {
+        check_case(n, Some(&limits), &optimized);
     }
 }

@@ -118,6 +118,7 @@ fn limits_below_the_unlimited_peaks_are_kept_by_both_planners() {
                 .map(|i| third(p.tau[i]).max(2.0 * p.tau_static[i]).max(1.5))
                 .collect(),
         ),
+        ..Default::default()
     };
     let robot = RobotSpec {
         limits: limits.clone(),

@@ -264,22 +264,22 @@ impl Context<'_> {
     }
 
     /// `arm` when its arm moves keep the clearance, the joint limits and the tipping margin.
+    /// The robot's motion limits do not decide: every segment is stretched to them
+    /// afterwards ([`super::stretch_all`]), so that a stop is not chosen by how near its
+    /// sampled peaks come to a limit at the rule's duration.
     fn arm_moves_feasible(&mut self, arm: [Segment; 4]) -> Result<[Segment; 4], String> {
         let n = self.job.planner().samples_per_segment();
         let arm_moves =
             |s: &&Segment| matches!(s.kind, SegmentKind::ArmToTask | SegmentKind::ArmToRest);
         for seg in arm.iter().filter(arm_moves) {
             let q_hint = self.model().q_rest;
-            let c = check_segment(self.job, self.world, &mut self.data, seg, n, &q_hint);
+            let mut c = check_segment(self.job, self.world, &mut self.data, seg, n, &q_hint);
+            c.motion_limit_excess = 0.0;
             if c.penalty() > 0.0 {
                 return Err(format!(
-                    "the arm's {:?} move is infeasible (collision {:.3} m, joint-limit penalty \
-                     {:.3}, tipping deficit {:.1} N, motion-limit excess {:.3})",
-                    seg.kind,
-                    c.collision_depth_m,
-                    c.joint_limit_penalty,
-                    c.tipping_deficit_n,
-                    c.motion_limit_excess
+                    "the arm's {} move is infeasible (collision {:.3} m, joint-limit penalty \
+                     {:.3}, tipping deficit {:.1} N)",
+                    seg.kind, c.collision_depth_m, c.joint_limit_penalty, c.tipping_deficit_n,
                 ));
             }
         }

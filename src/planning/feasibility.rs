@@ -1034,6 +1034,67 @@ mod tests {
         assert_eq!(split, whole);
     }
 
+    /// Thesis case 1 on the built-in robot stating the realistic limits with jerk limits.
+    fn case1_with_jerk_limits() -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let robot = crate::robot::RobotSpec {
+            limits: crate::robot::realistic_jerk_limits(),
+            ..crate::robot::RobotSpec::vincitech()
+        };
+        doc["robot"] = serde_json::to_value(robot).unwrap();
+        Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    fn worst(plan: &crate::planning::Plan, check: Check) -> Option<&Violation> {
+        plan.feasibility
+            .violations
+            .iter()
+            .find(|v| v.check == check)
+    }
+
+    #[test]
+    fn under_jerk_limits_a_quadratic_law_steps_its_acceleration_and_the_smooth_law_does_not() {
+        let job = case1_with_jerk_limits();
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let (a, b) = (Vector3::new(-0.5, 1.5, 0.0), Vector3::new(0.1, 1.6, 0.2));
+        // Slow enough for every limit: 0.6 m in 6 s.
+        let linear = platform_move(model, a, b, TimeLaw::linear(6.0));
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[linear], &world).unwrap();
+        let step = worst(&plan, Check::AccelerationStep).expect("the linear law steps");
+        // q̈ = q''(0) ṡ² = 6 Δx / T² at the start: 0.1 m/s² along x.
+        assert!((step.amount - 0.1).abs() < 1e-9, "{step:?}");
+        assert!(step.detail.contains("platform x"), "{}", step.detail);
+        let smooth = platform_move(model, a, b, TimeLaw::smooth(6.0, 0.3));
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[smooth], &world).unwrap();
+        assert!(plan.feasible, "{}", plan.feasibility.describe());
+    }
+
+    #[test]
+    fn a_move_too_quick_for_the_jerk_limit_is_refused_between_its_samples() {
+        // The smooth law at f = 0 on the cubic path is x = d c(c(τ)), c = 3τ² − 2τ³, whose
+        // jerk peaks at 58.5 d / T³ (τ = ½): 10.4 m/s³ for 0.6 m in 1.5 s, 5.4 over the limit.
+        let job = case1_with_jerk_limits();
+        let model = job.robot().as_ref();
+        let world = job.collision_world();
+        let (a, b) = (Vector3::new(-0.5, 1.5, 0.0), Vector3::new(0.1, 1.5, 0.0));
+        let quick = platform_move(model, a, b, TimeLaw::smooth(1.5, 0.0));
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[quick], &world).unwrap();
+        let jerk = worst(&plan, Check::PlatformJerk).expect("over the 5 m/s³ limit");
+        let exact = 58.5 * 0.6 / 1.5f64.powi(3) - 5.0;
+        assert!(
+            jerk.amount >= exact - 1e-9 && jerk.amount < exact + 0.05,
+            "{jerk:?}"
+        );
+        // Twice as long: 1.3 m/s³, within the limit.
+        let slow = platform_move(model, a, b, TimeLaw::smooth(3.0, 0.0));
+        let plan = assemble_plan(&job, PlannerKind::Benchmark, &[slow], &world).unwrap();
+        assert!(worst(&plan, Check::PlatformJerk).is_none());
+        assert!(worst(&plan, Check::AccelerationStep).is_none());
+    }
+
     /// A rest-to-rest platform move of `d` m along x whose law has squared path speed `x` at
     /// the profile's grid points.
     fn platform_move_with_profile(model: &RobotModel, d: f64, x: impl Fn(usize) -> f64) -> Segment {

@@ -55,6 +55,7 @@ pub use takt::{
     fastest_cycle_s, pareto_curve, pareto_for, retime,
 };
 pub use time_scaling::{
-    LIMIT_USE, ScalingError, min_time_scale, q_hints, scaled, stretch_all, stretch_to_limits,
+    LIMIT_USE, ScalingError, TIMING_SAMPLES, min_time_scale, q_hints, scaled, stretch_all,
+    stretch_to_limits,
 };
 pub use topp::{ToppError, time_optimal_all, time_optimal_law};

@@ -18,7 +18,7 @@
 //! fall with time keeps its shortest duration, so a plan never spends time that costs energy:
 //! the cycle may end before the takt.
 
-use super::{PlanError, min_time_scale, q_hints, scaled, time_optimal_law};
+use super::{PlanError, TIMING_SAMPLES, min_time_scale, q_hints, scaled, time_optimal_law};
 use crate::dynamics::ScaledEnergy;
 use crate::job::Job;
 use crate::robot::RobotData;
@@ -55,7 +55,6 @@ impl DurationLaws {
         hint: &Vector6<f64>,
         k: usize,
     ) -> Result<Self, PlanError> {
-        let n = job.planner().samples_per_segment();
         let named = |reason: String| PlanError::Segment {
             segment: k,
             task: segment.task,
@@ -72,7 +71,7 @@ impl DurationLaws {
             let fastest = time_optimal(data)?;
             (fastest, fastest.time_law.duration_s(), fastest)
         } else {
-            let scale = min_time_scale(job, data, segment, n, hint)
+            let scale = min_time_scale(job, data, segment, TIMING_SAMPLES, hint)
                 .map_err(|e| named(format!("no duration keeps the robot's limits: {e}")))?;
             // The time-optimal law only where every limit is stated: elsewhere nothing bounds
             // its speed where a path leaves or reaches its ends, and the fastest law is the

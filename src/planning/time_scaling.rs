@@ -17,6 +17,12 @@ use rayon::prelude::*;
 /// stay within the limit the feasibility pass certifies.
 pub const LIMIT_USE: f64 = 0.998;
 
+/// Samples per segment of the grid on which durations are fitted to the limits
+/// ([`min_time_scale`], [`super::motion_limits::kinematic_scale`]), whatever the plan's
+/// `samples_per_segment`: the same job sampled more densely has the same durations (and so
+/// the same cycle time), and [`LIMIT_USE`] leaves room for the peaks between its instants.
+pub const TIMING_SAMPLES: usize = 101;
+
 /// Why no time scaling makes a segment admissible.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScalingError {
@@ -141,8 +147,7 @@ pub fn stretch_to_limits(
     segment: &Segment,
     q_hint: &Vector6<f64>,
 ) -> Result<Segment, ScalingError> {
-    let n = job.planner().samples_per_segment();
-    let k = min_time_scale(job, data, segment, n, q_hint)?;
+    let k = min_time_scale(job, data, segment, TIMING_SAMPLES, q_hint)?;
     Ok(if k > 1.0 {
         scaled(segment, k)
     } else {

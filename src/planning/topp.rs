@@ -18,7 +18,7 @@
 //! acceleration and tipping rows bound it. The law is therefore physical only for a robot
 //! that states every limit, and the planners use it only then ([`crate::robot::MotionLimits::unstated`]).
 
-use super::time_scaling::LIMIT_USE;
+use super::time_scaling::{LIMIT_USE, TIMING_SAMPLES};
 use crate::dynamics::{Coords, edge_normal_forces, rnea};
 use crate::job::Job;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
@@ -339,18 +339,22 @@ fn certified(
     q_hint: &Vector6<f64>,
     tight: bool,
 ) -> Result<TimeLaw, ToppError> {
-    let n = job.planner().samples_per_segment();
     let limits = job.robot().limits;
     for round in 0..CERTIFY_ROUNDS {
         let mut seg = *segment;
         seg.time_law = law;
-        let k_dynamics =
-            super::min_time_scale(job, data, &seg, n, q_hint).map_err(|e| match e {
+        let k_dynamics = super::min_time_scale(job, data, &seg, TIMING_SAMPLES, q_hint).map_err(
+            |e| match e {
                 super::ScalingError::Line(e) => ToppError::Line(e),
                 _ => ToppError::StaticInfeasible,
-            })?;
+            },
+        )?;
         let k = k_dynamics
-            .max(super::motion_limits::kinematic_scale(&limits, &seg, n))
+            .max(super::motion_limits::kinematic_scale(
+                &limits,
+                &seg,
+                TIMING_SAMPLES,
+            ))
             .max(0.0);
         let first_tight = tight && round == 0 && k > 0.0 && k.is_finite();
         if k <= 1.0 && !first_tight {

@@ -19,9 +19,9 @@ mod model;
 mod spec;
 
 pub use data::RobotData;
-#[cfg(test)]
-pub(crate) use limits::realistic_limits;
 pub use limits::{MotionLimits, MotionLimitsSpec, check_limits_spec};
+#[cfg(test)]
+pub(crate) use limits::{realistic_jerk_limits, realistic_limits};
 pub use model::{Body, DhJoint, LinkGeometry, ModelError, Platform, RobotModel};
 pub use spec::{DhRowSpec, JointLimitSpec, LinkSpec, PlatformSpec, RobotSpec};
 

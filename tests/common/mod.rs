@@ -190,6 +190,15 @@ pub fn realistic_limits() -> Value {
     })
 }
 
+/// [`realistic_limits`] with jerk limits: joints 20, 20, 20, 40, 40, 40 rad/s³, the
+/// platform 5 m/s³.
+pub fn realistic_jerk_limits() -> Value {
+    let mut limits = realistic_limits();
+    limits["joint_jerk_rad_s3"] = json!([20.0, 20.0, 20.0, 40.0, 40.0, 40.0]);
+    limits["platform_jerk_m_s3"] = json!(5.0);
+    limits
+}
+
 /// `doc` with the built-in robot stating [`realistic_limits`].
 pub fn with_realistic_limits(mut doc: Value) -> Value {
     doc["robot"] = serde_json::to_value(mmplan::robot::RobotSpec::vincitech()).unwrap();
