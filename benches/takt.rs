@@ -5,7 +5,9 @@
 //! only with `--limits`); the planning wall time of the takt plan against the plain optimized
 //! plan (durations by the thesis' rule). `--limits` gives the built-in robot a realistic limit
 //! set (joint velocities 2, 2, 2, 3, 3, 3 rad/s; joint torques 10, 30, 12, 3, 3, 2 N·m;
-//! platform 1 m/s, 1 m/s², 1 rad/s, 2 rad/s²). Run it on a quiet machine, in the package root.
+//! platform 1 m/s, 1 m/s², 1 rad/s, 2 rad/s²); `--jerk` adds jerk limits to it (joints 20,
+//! 20, 20, 40, 40, 40 rad/s³, platform 5 m/s³: every plan with continuous accelerations). Run
+//! it on a quiet machine, in the package root.
 
 use clap::Parser;
 use mmplan::job::{Job, JobLimits};
@@ -31,6 +33,9 @@ struct BenchArgs {
     /// Give the robot the realistic limit set (see the module doc).
     #[arg(long)]
     limits: bool,
+    /// With `--limits`, add the jerk limits (see the module doc).
+    #[arg(long, requires = "limits")]
+    jerk: bool,
     /// Passed by `cargo bench`; ignored.
     #[arg(long, hide = true)]
     bench: bool,
@@ -68,6 +73,11 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
                 "joint_velocity_rad_s": [2.0, 2.0, 2.0, 3.0, 3.0, 3.0],
                 "joint_torque_n_m": [10.0, 30.0, 12.0, 3.0, 3.0, 2.0]
             });
+            if args.jerk {
+                base["robot"]["limits"]["joint_jerk_rad_s3"] =
+                    serde_json::json!([20.0, 20.0, 20.0, 40.0, 40.0, 40.0]);
+                base["robot"]["limits"]["platform_jerk_m_s3"] = serde_json::json!(5.0);
+            }
         }
         let with = |options: Value| {
             let mut doc = base.clone();
