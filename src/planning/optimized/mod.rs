@@ -409,8 +409,12 @@ fn optimize_segment(
             control.report(&Progress::segment_optimization(e, k, n))
         })
     };
+    // The search resolution does not grow with the plan's `samples_per_segment`, so that a
+    // job sampled more densely is searched as it is at the default and comes out the same
+    // wherever that plan passes the full-resolution check.
+    let search_base = problem.samples().min(super::TIMING_SAMPLES);
     let coarse = SegmentProblem::new(job, input.world, *template, input.hints[k])
-        .with_samples(search_samples(template.kind, problem.samples()));
+        .with_samples(search_samples(template.kind, search_base));
     // One attempt: the search at the coarse samples, on at full resolution where its best
     // fails there.
     let attempt = |key: StreamKey| -> Result<OptimizationResult, PlanError> {
