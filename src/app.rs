@@ -1,5 +1,6 @@
-//! `mmplan serve` and its `Application`: the store, the rayon pool, the workers and the HTTP server, built from
-//! [`ServeArgs`] and a [`PlanEngine`]. `build` binds the listener (port 0 picks a free one);
+//! `mmplan serve` and its `Application`: the store, the workers (each running job on a
+//! rayon pool of its own) and the HTTP server, built from [`ServeArgs`] and a
+//! [`PlanEngine`]. `build` binds the listener (port 0 picks a free one);
 //! `run_until_stopped` serves until SIGTERM, Ctrl-C or [`ShutdownHandle::shutdown`], then
 //! drains: readiness fails and new jobs get 503, event streams close, running jobs get the
 //! drain period to finish and are then re-queued, and the server exits (within 25 s with the
@@ -46,7 +47,7 @@ impl ShutdownHandle {
 }
 
 impl Application {
-    /// Open the database (re-queueing jobs a crash left running), build the rayon pool and
+    /// Open the database (re-queueing jobs a crash left running), set up the workers and
     /// bind the listener.
     pub async fn build(config: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<Self> {
         // Before anything is opened: refuse a non-loopback address without tokens.
@@ -73,17 +74,11 @@ impl Application {
             );
         }
         let threads = config.resolved_worker_threads();
-        let priority = config.planner_priority;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("mmplan-plan-{i}"))
-            .start_handler(move |_| priority.apply_to_current_thread())
-            .build()
-            .context("building the planning thread pool")?;
         let worker = Arc::new(Worker {
             store: store.clone(),
             engine: engine.clone(),
-            pool: Arc::new(pool),
+            job_threads: threads,
+            priority: config.planner_priority,
             running: Arc::new(RunningJobs::new()),
             owner: format!("{}-{}", std::process::id(), uuid::Uuid::new_v4()),
             config: WorkerConfig {

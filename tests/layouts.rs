@@ -516,6 +516,7 @@ fn run(l: &Layout) -> Outcome {
         PlanControl {
             cancel: None,
             progress: None,
+            clock: None,
         },
     ) {
         Err(mmplan::planning::PlanError::Task { task, reason }) => Outcome::Failed {

@@ -43,6 +43,8 @@ mod deploy_manifests;
 mod examples;
 #[path = "layouts.rs"]
 mod layouts;
+#[path = "load_determinism.rs"]
+mod load_determinism;
 #[path = "loadtest.rs"]
 mod loadtest;
 #[path = "model_cli.rs"]

@@ -81,6 +81,7 @@ fn cancellation_stops_the_optimizer() {
     let control = PlanControl {
         cancel: Some(&token),
         progress: None,
+        clock: None,
     };
     let err = plan_optimized(&job, control).unwrap_err();
     assert_eq!(err, mmplan::planning::PlanError::Cancelled);

@@ -3,7 +3,9 @@
 
 use crate::job::{InitialSolution, Job, JobLimits, PlannerKind};
 use crate::planning::optimized::ConvergenceHistory;
-use crate::planning::{Plan, PlanControl, PlanError, SampleRate, plan, plan_at_rate};
+use crate::planning::{
+    JobPool, Plan, PlanControl, PlanError, PlanResult, SampleRate, plan_at_rate,
+};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -132,9 +134,17 @@ pub fn plan_job(job: &Job) -> Result<Plan, String> {
     plan_job_with_history(job).map(|(plan, _)| plan)
 }
 
+/// Plan `job` as `mmplan plan` does: on a pool of its own of `RAYON_NUM_THREADS` or one
+/// thread per core, its time budget measured on the pool's CPU time. `Err` is the error of
+/// the planner, or (outer) why no pool could be started.
+pub fn plan_on_own_pool(job: &Job) -> Result<Result<PlanResult, PlanError>, String> {
+    let pool = JobPool::new(0, "mmplan-plan", || {}).map_err(|e| format!("thread pool: {e}"))?;
+    Ok(pool.plan(job, PlanControl::default()))
+}
+
 /// Plan a job; the optimizer also returns its convergence histories.
 pub fn plan_job_with_history(job: &Job) -> Result<(Plan, Option<ConvergenceHistory>), String> {
-    let result = plan(job, PlanControl::default()).map_err(|e| e.to_string())?;
+    let result = plan_on_own_pool(job)?.map_err(|e| e.to_string())?;
     Ok(match job.planner().kind() {
         PlannerKind::Benchmark => (result.plan, None),
         PlannerKind::Optimized => (result.plan, Some(result.history)),
@@ -173,6 +183,12 @@ pub fn summary_table(plan: &Plan) -> String {
             );
         } else if let Some(why) = &o.benchmark_unavailable {
             let _ = writeln!(s, "benchmark      none, no saving: {why}");
+        }
+        if let Some(t) = &o.truncated {
+            let _ = writeln!(s, "TRUNCATED      {}", t.describe());
+        }
+        if let Some(why) = &o.fallback {
+            let _ = writeln!(s, "fallback       {why}");
         }
     }
     let _ = writeln!(
@@ -261,13 +277,14 @@ pub fn rate_of(args: &PlanArgs) -> Result<Option<SampleRate>, PlanCommandError> 
 pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
     let rate = rate_of(args)?;
     let job = load_job(args).map_err(PlanCommandError::InvalidDocument)?;
-    let result = match plan(&job, PlanControl::default()) {
+    let result = match plan_on_own_pool(&job).map_err(PlanCommandError::Internal)? {
         Ok(result) => result,
         Err(
             e @ (PlanError::Task { .. }
             | PlanError::Blocked { .. }
             | PlanError::Segment { .. }
-            | PlanError::CycleTime { .. }),
+            | PlanError::CycleTime { .. }
+            | PlanError::TimeBudget(_)),
         ) => {
             return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
         }
@@ -342,6 +359,7 @@ mod tests {
             saving: None,
             benchmark_unavailable: Some("tasks[1]: no feasible benchmark stop".into()),
             fallback: None,
+            truncated: None,
             wall_time_s: 0.0,
             stage1_wall_time_s: 0.0,
         });

@@ -17,12 +17,13 @@ use crate::fleet::vda5050::{
 };
 use crate::fleet::{ControlPoint, Nurbs};
 use crate::job::{
-    InitialSolution, JobDocument, Objective, ObstacleDoc, PlannerKind, PlannerOptionsDoc,
-    Stage1Cost, StartDoc, TaskDoc, WorkspaceDoc,
+    InitialSolution, JobDocument, Objective, ObstacleDoc, OnTimeBudget, PlannerKind,
+    PlannerOptionsDoc, Stage1Cost, StartDoc, TaskDoc, WorkspaceDoc,
 };
-use crate::optimize::{HistoryEntry, TerminationReason};
+use crate::optimize::{ClockKind, HistoryEntry, TerminationReason};
 use crate::planning::optimized::{
     ConvergenceHistory, OptimizationReport, SegmentHistory, SegmentOptimization, StageReport,
+    Truncation, TruncationReason,
 };
 use crate::planning::{
     Check, EnergyTotals, FeasibilityReport, ParetoCurve, ParetoPoint, PlanSummary, SegmentEnergy,
@@ -140,6 +141,7 @@ pub mod schemas {
     InitialSolution,
     Stage1Cost,
     Objective,
+    OnTimeBudget,
     RobotSpec,
     MotionLimitsSpec,
     PlanBody,
@@ -159,6 +161,9 @@ pub mod schemas {
     StageReport,
     SegmentOptimization,
     TerminationReason,
+    Truncation,
+    TruncationReason,
+    ClockKind,
     PlanSummary,
     EnergyTotals,
     SegmentEnergy,

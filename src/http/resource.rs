@@ -38,6 +38,12 @@ pub struct JobResource {
     /// The structured failure of a failed job; `null` otherwise.
     #[schema(value_type = Option<JobFailure>)]
     pub failure: Option<Value>,
+    /// Set on a succeeded job whose plan the time budget (`planner.time_budget_s`) cut short:
+    /// why, in which stage and after how much of the budget; its plan says the same
+    /// (`optimization.truncated`). `null` for a plan that was not cut, which is the same bit
+    /// for bit on any host and under any load.
+    #[schema(value_type = Option<crate::planning::optimized::Truncation>)]
+    pub truncated: Option<Value>,
     /// When the job was accepted (RFC 3339, UTC).
     #[schema(format = DateTime)]
     pub created_at: String,
@@ -88,6 +94,7 @@ impl JobResource {
             progress: progress.or(record.progress.as_ref()).cloned(),
             failure_reason: record.failure_reason.clone(),
             failure: record.failure.clone(),
+            truncated: record.truncated.clone(),
             created_at: record.created_at.clone(),
             started_at: record.started_at.clone(),
             finished_at: record.finished_at.clone(),

@@ -59,6 +59,7 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             stage1_cost: Some(p.stage1_cost),
             cycle_time_s: p.cycle_time_s,
             objective: p.objective,
+            on_time_budget: p.on_time_budget,
             pareto_points: p.pareto_points,
         }
     }

@@ -5,7 +5,7 @@
 //! Every struct rejects unknown fields so that a misspelt option is an error, not a silent
 //! default.
 
-use super::domain::{InitialSolution, Objective, PlannerKind, Stage1Cost};
+use super::domain::{InitialSolution, Objective, OnTimeBudget, PlannerKind, Stage1Cost};
 use crate::robot::RobotSpec;
 use serde::{Deserialize, Serialize};
 
@@ -126,7 +126,11 @@ pub struct PlannerOptionsDoc {
     pub seed: u64,
     /// Initial solution of the optimizer (Table 5.7): `fixed` or `random`; default `fixed`.
     pub initial: InitialSolution,
-    /// Wall-clock budget [s], in (0, 3600]; default 60.
+    /// Time budget [s], in (0, 3600]; default 60: a safety cap on the job's cost, measured
+    /// in CPU time of the job's own planning threads (the service, `mmplan plan`). The
+    /// iteration caps and convergence rules end every search in normal operation, so the same
+    /// job and seed give the same plan however busy the host; a plan the budget cuts short
+    /// is marked `truncated` (see `on_time_budget`).
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 3600.0))]
     pub time_budget_s: f64,
     /// The parameter a_max of the thesis' duration rule (4.29)–(4.31) [m/s²]: each move's
@@ -191,6 +195,12 @@ pub struct PlannerOptionsDoc {
     #[serde(skip_serializing_if = "is_zero")]
     #[cfg_attr(feature = "service", schema(minimum = 0, maximum = 50))]
     pub pareto_points: u32,
+    /// What the job gets when `time_budget_s` runs out before its searches end: `truncate`
+    /// (default) the best plan found within the budget — the benchmark's where that is
+    /// better — marked `truncated` on the job and the plan; `fail`: no plan, the job fails
+    /// with `time-budget-exceeded`.
+    #[serde(skip_serializing_if = "OnTimeBudget::is_truncate")]
+    pub on_time_budget: OnTimeBudget,
 }
 
 fn is_zero(x: &u32) -> bool {
@@ -215,6 +225,7 @@ impl Default for PlannerOptionsDoc {
             stage1_cost: None,
             cycle_time_s: None,
             objective: Objective::Energy,
+            on_time_budget: OnTimeBudget::Truncate,
             pareto_points: 0,
         }
     }

@@ -75,6 +75,25 @@ impl Objective {
     }
 }
 
+/// What a job gets when `planner.time_budget_s` runs out before its searches end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum OnTimeBudget {
+    /// The best plan found within the budget (the benchmark's where that is better), marked
+    /// `truncated`.
+    #[default]
+    Truncate,
+    /// No plan: the job fails with `time-budget-exceeded`.
+    Fail,
+}
+
+impl OnTimeBudget {
+    pub fn is_truncate(&self) -> bool {
+        *self == OnTimeBudget::Truncate
+    }
+}
+
 /// What stage 1 minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -290,6 +309,7 @@ pub struct PlannerOptions {
     pub(super) stage1_cost: Stage1Cost,
     pub(super) cycle_time_s: Option<f64>,
     pub(super) objective: Objective,
+    pub(super) on_time_budget: OnTimeBudget,
     pub(super) pareto_points: u32,
 }
 
@@ -303,7 +323,8 @@ impl PlannerOptions {
     pub fn initial(&self) -> InitialSolution {
         self.initial
     }
-    /// Wall-clock budget [s], in (0, [`super::MAX_TIME_BUDGET_S`]].
+    /// Time budget [s], in (0, [`super::MAX_TIME_BUDGET_S`]]: a safety cap on the job's
+    /// cost, measured on the clock the caller plans with ([`crate::planning::PlanControl`]).
     pub fn time_budget_s(&self) -> f64 {
         self.time_budget_s
     }
@@ -351,6 +372,10 @@ impl PlannerOptions {
     /// What the plan minimises.
     pub fn objective(&self) -> Objective {
         self.objective
+    }
+    /// What the job gets when its time budget runs out.
+    pub fn on_time_budget(&self) -> OnTimeBudget {
+        self.on_time_budget
     }
     /// Points of the energy–cycle-time curve to store with the result (0: none).
     pub fn pareto_points(&self) -> u32 {

@@ -182,6 +182,7 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             }),
             cycle_time_s: d.cycle_time_s,
             objective: d.objective,
+            on_time_budget: d.on_time_budget,
             pareto_points: d.pareto_points,
         })
     }

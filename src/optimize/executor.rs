@@ -1,13 +1,16 @@
 //! Runs a [`GeneticSolver`] on a [`Problem`] until a stopping criterion holds (argmin's
 //! `Executor`): convergence after `n_stop` unchanged feasible iterations, the iteration cap
-//! `n_max` (`n_max_infeasible` while the best is penalized), a wall-clock deadline, or a
+//! `n_max` (`n_max_infeasible` while the best is penalized), a time budget, or a
 //! cancellation token.
 //!
 //! Order of the checks per iteration: cancellation before the iteration starts; after it,
-//! convergence, then the cap, then the deadline. Time only decides *when* to stop, never what
-//! is searched, so a run that is not cut by its deadline is bit-identical on any machine.
+//! convergence, then the cap, then the budgets. Time only decides *when* to stop, never what
+//! is searched, so a run that is not cut by a budget is bit-identical on any machine and
+//! under any load. A budget is a safety cap: a run it stops ends in
+//! [`TerminationReason::TimeBudget`], which the caller reports as a cut-short result.
 
 use super::cancel::CancelToken;
+use super::clock::WorkClock;
 use super::config::InitialSolution;
 use super::crew::Crew;
 use super::error::OptimizeError;
@@ -20,7 +23,7 @@ use super::speculate::Speculation;
 use super::termination::{ExecutorConfig, TerminationReason};
 use super::variables::Candidate;
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The outcome of a run. All numbers are finite.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,7 +56,7 @@ pub struct Executor<'a, P: Problem> {
     config: ExecutorConfig,
     initial: InitialSolution,
     key: StreamKey,
-    deadline: Option<Instant>,
+    budget: Option<(&'a dyn WorkClock, Duration)>,
     cancel: Option<CancelToken>,
     observers: Vec<Box<dyn Observer + 'a>>,
     crew: bool,
@@ -67,7 +70,7 @@ impl<'a, P: Problem> Executor<'a, P> {
             config: ExecutorConfig::default(),
             initial: InitialSolution::default(),
             key: StreamKey::default(),
-            deadline: None,
+            budget: None,
             cancel: None,
             observers: Vec::new(),
             crew: false,
@@ -90,10 +93,11 @@ impl<'a, P: Problem> Executor<'a, P> {
         self
     }
 
-    /// An absolute deadline (e.g. a job's overall budget); combined with
-    /// [`ExecutorConfig::time_budget`], the earlier one applies.
-    pub fn deadline(mut self, deadline: Instant) -> Self {
-        self.deadline = Some(deadline);
+    /// A budget on another clock (e.g. a job's CPU time, [`super::ThreadsCpuClock`]): the
+    /// run stops after the iteration at which `clock` reads `limit` or more. Checked
+    /// besides [`ExecutorConfig::time_budget`] (wall time of this run).
+    pub fn budget(mut self, clock: &'a dyn WorkClock, limit: Duration) -> Self {
+        self.budget = Some((clock, limit));
         self
     }
 
@@ -150,10 +154,11 @@ impl<'a, P: Problem> Executor<'a, P> {
         crew: Option<(&Crew, &Speculation<P>)>,
     ) -> Result<OptimizationResult, OptimizeError> {
         let start = Instant::now();
-        let budget_end = self.config.time_budget.and_then(|b| start.checked_add(b));
-        let deadline = match (self.deadline, budget_end) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
+        let deadline = self.config.time_budget.and_then(|b| start.checked_add(b));
+        let budget = self.budget;
+        let out_of_time = || {
+            deadline.is_some_and(|d| Instant::now() >= d)
+                || budget.is_some_and(|(clock, limit)| clock.elapsed() >= limit)
         };
         if self.config.n_max == 0 {
             let mut v = crate::validation::Validator::new();
@@ -214,7 +219,7 @@ impl<'a, P: Problem> Executor<'a, P> {
             if report.iteration >= cap {
                 break TerminationReason::IterationCap;
             }
-            if deadline.is_some_and(|d| Instant::now() >= d) {
+            if out_of_time() {
                 break TerminationReason::TimeBudget;
             }
         };

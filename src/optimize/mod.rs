@@ -44,6 +44,7 @@
 
 mod breed;
 mod cancel;
+mod clock;
 mod config;
 mod crew;
 mod error;
@@ -63,6 +64,7 @@ mod variables;
 mod variation;
 
 pub use cancel::{CancelReason, CancelToken};
+pub use clock::{ClockKind, ThreadsCpuClock, WallClock, WorkClock};
 pub use config::{
     DEFAULT_VARIABLES_PER_VARIATION, DEFAULT_VARIATION_FRACTION, InitialSolution, SolverConfig,
 };

@@ -20,8 +20,8 @@ pub enum TerminationReason {
     /// `n_max_infeasible`) — in the thesis' use, no feasible solution was found ("the
     /// algorithm has to stop searching after n_max iterations").
     IterationCap,
-    /// The wall-clock deadline passed (checked after every iteration; at least one
-    /// iteration always runs).
+    /// A time budget ran out (checked after every iteration; at least one iteration
+    /// always runs): the run was cut short.
     TimeBudget,
     /// The cancellation token was set (checked once per iteration, before it starts).
     Cancelled,

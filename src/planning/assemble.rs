@@ -44,6 +44,10 @@ pub enum PlanError {
          on the chosen paths, {fastest_s:.3} s"
     )]
     CycleTime { cycle_time_s: f64, fastest_s: f64 },
+    /// The time budget cut the optimization short and the job asks to fail then
+    /// (`planner.on_time_budget = fail`), or no plan was found within it.
+    #[error("time budget exceeded: {}", .0.describe())]
+    TimeBudget(super::optimized::Truncation),
     #[error("plan cancelled")]
     Cancelled,
 }

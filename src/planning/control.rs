@@ -2,7 +2,7 @@
 //! cancellation token. [`Progress`] serialises as the job status of the service
 //! (`GET /v1/jobs/{id}` and its event stream).
 
-use crate::optimize::{CancelToken, HistoryEntry};
+use crate::optimize::{CancelToken, HistoryEntry, WorkClock};
 use serde::{Deserialize, Serialize};
 
 /// The step a job is in.
@@ -75,11 +75,16 @@ pub trait ProgressSink: Send + Sync {
     fn report(&self, progress: &Progress);
 }
 
-/// Cancellation and progress for a run; the default neither cancels nor reports.
+/// Cancellation, progress and the clock of the time budget for a run; the default neither
+/// cancels nor reports, and measures the budget in wall time from the start of the plan.
 #[derive(Default, Clone, Copy)]
 pub struct PlanControl<'a> {
     pub cancel: Option<&'a CancelToken>,
     pub progress: Option<&'a dyn ProgressSink>,
+    /// The clock `planner.time_budget_s` is measured on: the CPU time of the job's own pool
+    /// ([`super::JobPool`]), as `mmplan plan` and the service measure it. `None`: wall time
+    /// from the start of the plan.
+    pub clock: Option<&'a dyn WorkClock>,
 }
 
 impl PlanControl<'_> {

@@ -68,6 +68,8 @@ pub enum FailureKind {
     /// The takt time is shorter than the fastest feasible plan (`amount`: that plan's
     /// cycle time).
     CycleTimeTooShort,
+    /// The time budget ran out (`amount`: the budget).
+    TimeBudgetExceeded,
 }
 
 /// A failure with the task, the check and the amount where they are known.
@@ -137,6 +139,14 @@ impl PlanError {
                 task: None,
                 check: Some("cycle_time".into()),
                 amount: Some(*fastest_s),
+                unit: Some("s".into()),
+            },
+            PlanError::TimeBudget(t) => PlanFailureReport {
+                kind: FailureKind::TimeBudgetExceeded,
+                detail,
+                task: None,
+                check: None,
+                amount: Some(t.budget_s),
                 unit: Some("s".into()),
             },
             PlanError::Cancelled => return None,

@@ -7,6 +7,7 @@ mod continuous;
 mod control;
 mod failure;
 mod feasibility;
+mod job_pool;
 mod motion_limits;
 pub mod optimized;
 mod plan;
@@ -34,6 +35,7 @@ pub use continuous::{
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use failure::{BlockingCheck, FailureKind, PlanFailureReport};
 pub use feasibility::{BoundaryStart, Check, FeasibilityReport, Violation, check_samples};
+pub use job_pool::JobPool;
 pub use motion_limits::{RateBound, certify_rates, rate_bound, state_excess};
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};

@@ -95,6 +95,7 @@ mod tests {
         let control = PlanControl {
             cancel: None,
             progress: Some(&sink),
+            clock: None,
         };
         let result = plan(&job, control).unwrap();
         assert_eq!(result.plan, plan_benchmark(&job).unwrap());
@@ -113,6 +114,7 @@ mod tests {
         let control = PlanControl {
             cancel: Some(&token),
             progress: None,
+            clock: None,
         };
         assert_eq!(plan(&case1(), control), Err(PlanError::Cancelled));
     }

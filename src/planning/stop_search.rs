@@ -274,6 +274,7 @@ mod tests {
             let control = PlanControl {
                 cancel: None,
                 progress: None,
+                clock: None,
             };
             let result = plan(&j, control).unwrap_or_else(|e| panic!("{tasks:?}: {e}"));
             assert!(

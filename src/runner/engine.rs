@@ -2,7 +2,7 @@
 //! a [`PlanEngine`] validates job documents and plans them. This file is on the numerical side
 //! and imports neither axum nor sqlx.
 
-use crate::optimize::CancelToken;
+use crate::optimize::{CancelToken, WorkClock};
 use crate::planning::{PlanControl, Progress, ProgressSink};
 use crate::render::PlanRecord;
 use crate::validation::ValidationErrors;
@@ -115,15 +115,21 @@ pub enum PlanFailure {
     },
     #[error("cancelled")]
     Cancelled,
+    /// The time budget ran out and the job asks to fail then, or no plan was found within
+    /// it.
+    #[error("{0}")]
+    TimeBudgetExceeded(String),
     #[error("internal error: {0}")]
     Internal(String),
 }
 
-/// What a running job sees of the service: a progress sink, a cancel token and its budget.
+/// What a running job sees of the service: a progress sink, a cancel token, its budget and
+/// the clock its planner's time budget is measured on.
 pub struct PlanContext {
     sink: Arc<dyn ProgressSink>,
     cancel: CancelToken,
     time_budget: Duration,
+    clock: Option<Arc<dyn WorkClock>>,
 }
 
 impl PlanContext {
@@ -132,7 +138,14 @@ impl PlanContext {
             sink,
             cancel,
             time_budget,
+            clock: None,
         }
+    }
+    /// The same context with `planner.time_budget_s` measured on `clock` (the CPU time of
+    /// the job's pool) instead of wall time.
+    pub fn with_clock(mut self, clock: Arc<dyn WorkClock>) -> Self {
+        self.clock = Some(clock);
+        self
     }
     /// A context that discards progress and is never cancelled (CLI use, tests).
     pub fn detached(time_budget: Duration) -> Self {
@@ -150,6 +163,7 @@ impl PlanContext {
         PlanControl {
             cancel: Some(&self.cancel),
             progress: Some(self.sink.as_ref()),
+            clock: self.clock.as_deref(),
         }
     }
     /// True once the job should stop; the engine then returns `Err(PlanFailure::Cancelled)`.

@@ -51,6 +51,7 @@ impl PlannerEngine {
 fn failure(e: PlanError) -> PlanFailure {
     match e {
         PlanError::Cancelled => PlanFailure::Cancelled,
+        e @ PlanError::TimeBudget(_) => PlanFailure::TimeBudgetExceeded(e.to_string()),
         other => PlanFailure::Infeasible {
             reason: other.to_string(),
             failure: other.failure().map(Box::new),

@@ -1,16 +1,19 @@
 //! Runs one queued job at a time per call of [`Worker::process_next_job`]: claim with a lease,
-//! plan on the rayon pool (through `spawn_blocking` + `pool.install`, inside `catch_unwind` so
-//! a panic fails only that job), heartbeat and enforce the time budget meanwhile, then store
-//! the outcome guarded by the lease. The result is checked and compressed for storage on the
+//! plan on a rayon pool of the job's own ([`JobPool`], through `spawn_blocking` +
+//! `pool.install`, inside `catch_unwind` so a panic fails only that job), heartbeat and
+//! enforce the service's time budget meanwhile, then store the outcome guarded by the lease.
+//! The job's pool runs only its work, and its CPU time is the clock of the planner's own
+//! budget (`planner.time_budget_s`). The result is checked and compressed for storage on the
 //! same planning thread, at its lowered priority: that is tens of milliseconds of CPU per
 //! plan (megabytes of trajectory), which would otherwise compete at normal priority with the
 //! threads answering requests. The loops that call it live in `dispatch.rs`.
 
 use crate::optimize::CancelReason;
-use crate::planning::Progress;
+use crate::planning::{JobPool, Progress};
 use crate::render::RecordError;
 use crate::runner::engine::{PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use crate::runner::progress::RunningJobs;
+use crate::runner::thread_priority::PlannerPriority;
 use crate::store::JobId;
 use crate::store::{HeartbeatOutcome, JobState, Lease, Store, StoreError, StoredResult};
 use std::panic::AssertUnwindSafe;
@@ -92,7 +95,10 @@ type Planned = Result<Result<StoredResult, RecordError>, PlanFailure>;
 pub struct Worker {
     pub store: Store,
     pub engine: Arc<dyn PlanEngine>,
-    pub pool: Arc<rayon::ThreadPool>,
+    /// Threads of each running job's pool.
+    pub job_threads: usize,
+    /// How the planning threads are scheduled.
+    pub priority: PlannerPriority,
     pub running: Arc<RunningJobs>,
     /// Lease owner name of this process.
     pub owner: String,
@@ -136,8 +142,18 @@ impl Worker {
             seed: claim.seed,
             planner: claim.planner.clone(),
         };
-        let (engine, pool) = (self.engine.clone(), self.pool.clone());
+        let (engine, threads, priority) = (self.engine.clone(), self.job_threads, self.priority);
         let mut task = tokio::task::spawn_blocking(move || {
+            let pool = match JobPool::new(threads, "mmplan-plan", move || {
+                priority.apply_to_current_thread()
+            }) {
+                Ok(pool) => pool,
+                Err(e) => {
+                    let reason = format!("no thread pool for the job: {e}");
+                    return Ok(Err(PlanFailure::Internal(reason)));
+                }
+            };
+            let ctx = ctx.with_clock(pool.shared_clock());
             pool.install(|| {
                 std::panic::catch_unwind(AssertUnwindSafe(|| {
                     engine
@@ -201,6 +217,9 @@ impl Worker {
         }
         let (kind, failure) = match result {
             Ok(Ok(Ok(Ok(stored)))) => {
+                if let Some(t) = stored.truncated() {
+                    tracing::warn!(job = %id, "plan cut short: {}", t.describe());
+                }
                 let store = &self.store;
                 let stored = &stored;
                 match while_unavailable(store, || {
@@ -208,7 +227,15 @@ impl Worker {
                 })
                 .await
                 {
-                    Ok(true) => return Ok(JobOutcome::Succeeded(id)),
+                    Ok(true) => {
+                        if let Some(t) = stored.truncated() {
+                            let reason = serde_json::to_value(t.reason).unwrap_or_default();
+                            let reason = reason.as_str().unwrap_or_default().to_string();
+                            metrics::counter!("mmplan_plans_truncated_total", "reason" => reason)
+                                .increment(1);
+                        }
+                        return Ok(JobOutcome::Succeeded(id));
+                    }
                     Ok(false) => return Ok(JobOutcome::Lost(id)),
                     Err(StoreError::NonFinite(what)) => (
                         INTERNAL,
@@ -270,6 +297,9 @@ impl Worker {
                 let text = format!("infeasible: {reason}");
                 let report = serde_json::to_value(&report).unwrap_or_default();
                 return self.fail(lease, id, &text, &report, progress).await;
+            }
+            Ok(Ok(Err(PlanFailure::TimeBudgetExceeded(detail)))) => {
+                ("time-budget-exceeded", detail)
             }
             Ok(Ok(Err(failure @ PlanFailure::Infeasible { .. }))) => {
                 ("infeasible-plan", failure.to_string())

@@ -64,6 +64,8 @@ pub struct JobRecord {
     pub updated_at: String,
     /// Name of the token that submitted the job; None when access control was off.
     pub owner: Option<String>,
+    /// How the time budget cut a succeeded job's plan short, if it did.
+    pub truncated: Option<serde_json::Value>,
 }
 
 #[derive(sqlx::FromRow)]
@@ -82,10 +84,12 @@ pub(super) struct JobRow {
     finished_at: Option<String>,
     updated_at: String,
     owner: Option<String>,
+    truncated: Option<String>,
 }
 
 pub(super) const JOB_COLUMNS: &str = "id, state, planner, seed, attempts, cancel_requested, \
-     progress, failure_reason, failure, created_at, started_at, finished_at, updated_at, owner";
+     progress, failure_reason, failure, created_at, started_at, finished_at, updated_at, owner, \
+     truncated";
 
 fn corrupt(detail: impl std::fmt::Display) -> StoreError {
     StoreError::Corrupt {
@@ -119,6 +123,10 @@ impl TryFrom<JobRow> for JobRecord {
             finished_at: r.finished_at,
             updated_at: r.updated_at,
             owner: r.owner,
+            truncated: match r.truncated {
+                Some(t) => Some(serde_json::from_str(&t).map_err(corrupt)?),
+                None => None,
+            },
         })
     }
 }

@@ -7,6 +7,7 @@ use super::backend::BeginWrite;
 use super::queue::Lease;
 use super::{JobId, Store, StoreError, StoreResult, now_text};
 use crate::planning::Progress;
+use crate::planning::optimized::Truncation;
 use crate::render::{EnergySummary, PlanRecord, RecordError, energy_summary};
 
 /// Serialise progress for storage, refusing NaN/∞ (they would be written as `null`).
@@ -25,6 +26,7 @@ pub(super) fn finite_json(progress: &Progress, what: &str) -> StoreResult<String
 pub struct StoredResult {
     record_gzip: Vec<u8>,
     energy: EnergySummary,
+    truncated: Option<Truncation>,
 }
 
 impl StoredResult {
@@ -33,7 +35,18 @@ impl StoredResult {
         Ok(StoredResult {
             record_gzip: record.encode()?.gzip,
             energy: energy_summary(&record.result),
+            truncated: record
+                .result
+                .plan
+                .optimization
+                .as_ref()
+                .and_then(|o| o.truncated.clone()),
         })
+    }
+
+    /// How the time budget cut the plan short, if it did.
+    pub fn truncated(&self) -> Option<&Truncation> {
+        self.truncated.as_ref()
     }
 
     /// Bytes this result adds to the database (the record; the metrics row is a few more).
@@ -54,6 +67,13 @@ impl Store {
         progress: Option<&Progress>,
     ) -> StoreResult<bool> {
         let progress = progress.map(|p| finite_json(p, "progress")).transpose()?;
+        let truncated = match &result.truncated {
+            Some(t) if !(t.used_s.is_finite() && t.budget_s.is_finite()) => {
+                return Err(StoreError::NonFinite(format!("truncated = {t:?}")));
+            }
+            Some(t) => Some(serde_json::to_string(t).expect("a truncation serialises")),
+            None => None,
+        };
         let now = now_text();
         let id = lease.id.to_string();
         let e = &result.energy;
@@ -67,7 +87,7 @@ impl Store {
             let owned = sqlx::query(
                 "UPDATE jobs SET state = 'succeeded', finished_at = $1, updated_at = $1, \
                  lease_owner = NULL, lease_expires_at = NULL, failure_reason = NULL, \
-                 progress = COALESCE($5, progress) \
+                 progress = COALESCE($5, progress), truncated = $6 \
                  WHERE id = $2 AND attempts = $3 AND state = 'running' AND lease_owner = $4",
             )
             .bind(&now)
@@ -75,6 +95,7 @@ impl Store {
             .bind(i64::from(lease.attempt))
             .bind(lease.owner)
             .bind(&progress)
+            .bind(&truncated)
             .execute(&mut *tx)
             .await?
             .rows_affected()

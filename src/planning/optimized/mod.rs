@@ -4,6 +4,7 @@
 //! the benchmark and compared with the benchmark plan of the same job.
 
 mod anchors;
+mod budget;
 mod geometry;
 mod penalty;
 mod report;
@@ -17,6 +18,7 @@ pub use geometry::TaskGeometry;
 pub use penalty::PenaltyScale;
 pub use report::{
     ConvergenceHistory, OptimizationReport, SegmentHistory, SegmentOptimization, StageReport,
+    Truncation, TruncationReason,
 };
 pub use stage1::{Stage1, Stage1Block, Stage1Decoded, VARS_PER_TASK};
 pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
@@ -34,15 +36,17 @@ use super::planner::{PlanResult, energy_saving};
 use super::stops::arm_segments_at_stop;
 use super::{Plan, PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
-use crate::job::{InitialSolution as InitialKind, Job, PlannerKind};
+use crate::job::{InitialSolution as InitialKind, Job, OnTimeBudget, PlannerKind};
 use crate::optimize::{
     DEFAULT_N_STOP, Executor, ExecutorConfig, GeneticSolver, HistoryEntry, InitialSolution,
-    OptimizationResult, SolverConfig, StreamKey, TerminationReason, seed_stream, uniform_below,
+    OptimizationResult, SolverConfig, StreamKey, TerminationReason, WallClock, seed_stream,
+    uniform_below,
 };
 use crate::trajectory::{
     MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
     platform_move_duration_s,
 };
+use budget::JobBudget;
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -99,29 +103,35 @@ pub const STAGE2_STALL: crate::optimize::StallRule = crate::optimize::StallRule 
 };
 
 /// The stopping parameters of stage 1 and of each stage-2 segment: `planner.max_iterations`,
-/// searching on up to [`FEASIBILITY_ITERATIONS`] while the best candidate is penalized.
-fn executor_config(job: &Job, budget: Duration) -> ExecutorConfig {
+/// searching on up to [`FEASIBILITY_ITERATIONS`] while the best candidate is penalized. No
+/// time enters them: the job's budget is checked on its own clock ([`JobBudget`]).
+fn executor_config(job: &Job) -> ExecutorConfig {
     ExecutorConfig {
         n_max: u64::from(job.planner().max_iterations()),
         n_max_infeasible: Some(FEASIBILITY_ITERATIONS),
         n_stop: DEFAULT_N_STOP,
-        time_budget: Some(budget),
+        time_budget: None,
         stall: None,
     }
 }
 
 /// Iterations a search spends at least while its best candidate is still penalized (the
 /// default `planner.max_iterations`): a small cap bounds how far a feasible plan is
-/// optimized, not the search for one, which the time budget still bounds.
+/// optimized, not the search for one.
 pub const FEASIBILITY_ITERATIONS: u64 = 400;
 
-/// Run `exec` with `control`'s cancellation token, reporting every iteration.
+/// Run `exec`, a search of `stage`, with `control`'s cancellation token and the job's
+/// budget, reporting every iteration. A search the budget ends is recorded as a cut; with
+/// `planner.on_time_budget = fail` that ends the plan.
 fn run_executor<'a, P: crate::optimize::Problem>(
     exec: Executor<'a, P>,
     control: PlanControl<'_>,
+    (budget, stage): (&'a JobBudget<'a>, u8),
     report: impl Fn(&HistoryEntry) + Sync + 'a,
 ) -> Result<OptimizationResult, PlanError> {
-    let mut exec = exec.observer(move |e: &HistoryEntry| report(e));
+    let mut exec = exec
+        .observer(move |e: &HistoryEntry| report(e))
+        .budget(budget.clock(), budget.limit(stage));
     if let Some(c) = control.cancel {
         exec = exec.cancel_token(c.clone());
     }
@@ -132,7 +142,33 @@ fn run_executor<'a, P: crate::optimize::Problem>(
     if result.termination == TerminationReason::Cancelled {
         return Err(PlanError::Cancelled);
     }
+    budget.note(stage, &result);
+    fail_if_cut(budget)?;
     Ok(result)
+}
+
+/// `PlanError::TimeBudget` when the budget has cut a search and the job asks to fail then.
+fn fail_if_cut(budget: &JobBudget<'_>) -> Result<(), PlanError> {
+    match budget.truncation() {
+        Some(t) if budget.on_cut() == OnTimeBudget::Fail => Err(PlanError::TimeBudget(t)),
+        _ => Ok(()),
+    }
+}
+
+/// A plan that ended before the optimizer's plan was assembled: why, and stage 1's result
+/// if stage 1 had ended.
+struct Unfinished {
+    error: PlanError,
+    stage1: Option<Box<OptimizationResult>>,
+}
+
+impl From<PlanError> for Unfinished {
+    fn from(error: PlanError) -> Self {
+        Unfinished {
+            error,
+            stage1: None,
+        }
+    }
 }
 
 /// Stage 1: the platform stops and paths, and per task whether its path into the stop is to
@@ -141,8 +177,8 @@ fn run_stage1(
     job: &Job,
     world: &CollisionWorld,
     control: PlanControl<'_>,
-    budget: Duration,
-) -> Result<(Stage1Decoded, OptimizationResult, Vec<bool>), PlanError> {
+    budget: &JobBudget<'_>,
+) -> Result<(Stage1Decoded, OptimizationResult, Vec<bool>), Unfinished> {
     let mut problem = Stage1::new(job, world);
     // The stops are the same for C(i,F) and C(i,R): only stage 2 starts at random (5.6).
     let seed = seed::stage1_seed(job, world, &mut problem);
@@ -150,15 +186,20 @@ fn run_stage1(
     let key = StreamKey::new(job.planner().seed(), 1, 0);
     // A stage-1 generation is a dozen short evaluations: a crew evaluates them.
     let exec = Executor::new(&problem, GeneticSolver::new(SolverConfig::stage1()))
-        .config(executor_config(job, budget))
+        .config(executor_config(job))
         .initial(initial)
         .stream(key)
         .crew(true);
-    let result = run_executor(exec, control, |e| {
+    let result = run_executor(exec, control, (budget, 1), |e| {
         control.report(&Progress::stop_optimization(e))
     })?;
-    let routed = require_feasible_stage1(&problem, &result, &seed.no_stop)?;
-    Ok((problem.decode(&result.best_x), result, routed))
+    match require_feasible_stage1(&problem, &result, &seed.no_stop) {
+        Ok(routed) => Ok((problem.decode(&result.best_x), result, routed)),
+        Err(error) => Err(Unfinished {
+            error,
+            stage1: Some(Box::new(result)),
+        }),
+    }
 }
 
 /// The segments of a plan through `stops` with stage-1 path coefficients, before stage 2.
@@ -345,7 +386,7 @@ struct Stage2Input<'a> {
     world: &'a CollisionWorld,
     templates: &'a [Segment],
     hints: &'a [Vector6<f64>],
-    budget: Duration,
+    budget: &'a JobBudget<'a>,
 }
 
 /// Samples per segment of stage 2's search for a segment of `kind`: every other one of the
@@ -395,17 +436,15 @@ fn optimize_segment(
     let n = input.templates.len();
     let problem = SegmentProblem::new(job, input.world, *template, input.hints[k]);
     let initial = segment_initial_solution(job, &problem, template, k);
-    let started = Instant::now();
-    // The refining search gets what the first one left of the budget.
     let search = |problem: &SegmentProblem<'_>, initial: InitialSolution, key: StreamKey| {
         let exec = Executor::new(problem, GeneticSolver::new(SolverConfig::stage2()))
             .config(ExecutorConfig {
                 stall: Some(STAGE2_STALL),
-                ..executor_config(job, input.budget.saturating_sub(started.elapsed()))
+                ..executor_config(job)
             })
             .initial(initial)
             .stream(key);
-        run_executor(exec, control, |e| {
+        run_executor(exec, control, (input.budget, 2), |e| {
             control.report(&Progress::segment_optimization(e, k, n))
         })
     };
@@ -433,10 +472,13 @@ fn optimize_segment(
     // A search that ends penalized starts again from the same initial solution on other
     // random streams (stage numbers 3, 4, …): deterministic, and only where it failed.
     for restart in 1..=STAGE2_RESTARTS {
-        if result.is_feasible()
-            || result.termination == TerminationReason::Cancelled
-            || started.elapsed() >= input.budget
-        {
+        if result.is_feasible() || result.termination == TerminationReason::Cancelled {
+            break;
+        }
+        if input.budget.exhausted(2) {
+            // A restart left out for the budget: the segment's search was cut short.
+            input.budget.record_cut(2);
+            fail_if_cut(input.budget)?;
             break;
         }
         let key = StreamKey::new(job.planner().seed(), 2 + restart, k as u32);
@@ -584,6 +626,7 @@ fn optimization_report(
         saving: benchmark_j.map(|b| energy_saving(b, total_j)),
         benchmark_unavailable: benchmark.err().map(str::to_string),
         fallback: None,
+        truncated: None,
         wall_time_s: 0.0,
         stage1_wall_time_s: 0.0,
     }
@@ -593,27 +636,64 @@ fn optimization_report(
 const FALLBACK_ROUNDS: usize = 4;
 
 /// Stages 1 and 2 and the assembled plan of their segments.
-fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError> {
+fn optimize(
+    job: &Job,
+    control: PlanControl<'_>,
+    budget: &JobBudget<'_>,
+) -> Result<Optimized, Unfinished> {
     let started = Instant::now();
-    let budget = Duration::from_secs_f64(job.planner().time_budget_s());
     let world = job.collision_world();
-    let (decoded, stage1, mut routed) = run_stage1(job, &world, control, budget / 2)?;
+    let (decoded, stage1, routed) = run_stage1(job, &world, control, budget)?;
     let stage1_s = started.elapsed().as_secs_f64();
-    let mut templates = initial_segments(job, &world, &decoded, &routed)?;
+    match optimize_segments(job, control, budget, &world, &decoded, routed) {
+        Ok((plan, segments, reports, histories)) => Ok(Optimized {
+            plan,
+            segments,
+            stage1,
+            stage1_s,
+            reports,
+            histories,
+        }),
+        Err(error) => Err(Unfinished {
+            error,
+            stage1: Some(Box::new(stage1)),
+        }),
+    }
+}
+
+/// What stage 2 makes of the plan: the plan, its segments, and per segment the report and
+/// the history of its search.
+type Stage2Plan = (
+    Plan,
+    Vec<Segment>,
+    Vec<SegmentOptimization>,
+    Vec<SegmentHistory>,
+);
+
+/// Stage 2 on the stops and paths `decoded` by stage 1, and the plan assembled from it.
+fn optimize_segments(
+    job: &Job,
+    control: PlanControl<'_>,
+    budget: &JobBudget<'_>,
+    world: &CollisionWorld,
+    decoded: &Stage1Decoded,
+    mut routed: Vec<bool>,
+) -> Result<Stage2Plan, PlanError> {
+    let mut templates = initial_segments(job, world, decoded, &routed)?;
     super::stretch_all(job, &mut templates)?;
     // Stage 1 checks its paths at fewer samples with a midpoint rule between them; a path
     // that stage 2's check finds within the clearance is routed instead, so that stage 2
     // starts every platform move from a feasible one.
     // (A route changes where the next path starts: checked again until none is left.)
     loop {
-        let unclear = unclear_paths(job, &world, &templates, &routed);
+        let unclear = unclear_paths(job, world, &templates, &routed);
         if unclear.is_empty() {
             break;
         }
         for task in unclear {
             routed[task] = true;
         }
-        templates = initial_segments(job, &world, &decoded, &routed)?;
+        templates = initial_segments(job, world, decoded, &routed)?;
         super::stretch_all(job, &mut templates)?;
     }
     let time_objective = job.planner().objective() == crate::job::Objective::Time;
@@ -623,10 +703,10 @@ fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError>
     }
     let hints = super::q_hints(job, &templates)?;
     let input = Stage2Input {
-        world: &world,
+        world,
         templates: &templates,
         hints: &hints,
-        budget: budget.saturating_sub(started.elapsed()),
+        budget,
     };
     let outcomes = run_stage2(job, &input, control)?;
     let n = outcomes.len();
@@ -655,7 +735,7 @@ fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError>
     if retimed {
         segments = super::retime(job, segments)?;
     }
-    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+    let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, world)?;
     // Stage 2 checks its candidates at fewer samples than the plan: a shape it accepted that
     // the plan's checks refuse is given back for its template (same path class, same
     // duration), as often as that removes a failing segment.
@@ -679,16 +759,9 @@ fn optimize(job: &Job, control: PlanControl<'_>) -> Result<Optimized, PlanError>
         if retimed {
             segments = super::retime(job, segments)?;
         }
-        plan = assemble_plan(job, PlannerKind::Optimized, &segments, &world)?;
+        plan = assemble_plan(job, PlannerKind::Optimized, &segments, world)?;
     }
-    Ok(Optimized {
-        plan,
-        segments,
-        stage1,
-        stage1_s,
-        reports,
-        histories,
-    })
+    Ok((plan, segments, reports, histories))
 }
 
 /// The optimizer's part of a plan: the optimized segments assembled into a plan, with what
@@ -702,37 +775,106 @@ struct Optimized {
     histories: Vec<SegmentHistory>,
 }
 
+/// The benchmark's waypoints retimed as the job asks (takt, fastest), as the plan of an
+/// optimizer job, with their segments; `None` when that plan is not feasible.
+fn benchmark_instead(job: &Job) -> Option<(Plan, Vec<Segment>)> {
+    let (plan, segments) = super::benchmark::retimed_benchmark(job).ok()?;
+    plan.feasible.then(|| {
+        let plan = Plan {
+            planner: PlannerKind::Optimized,
+            ..plan
+        };
+        (plan, segments)
+    })
+}
+
+/// Whether `a` is better than `b` by the job's objective: less energy, or for the fastest
+/// plan a shorter cycle.
+fn better_than(job: &Job, a: &Plan, b: &Plan) -> bool {
+    match job.planner().objective() {
+        crate::job::Objective::Time => a.duration_s < b.duration_s,
+        crate::job::Objective::Energy => a.energy.total_j() < b.energy.total_j(),
+    }
+}
+
 /// Plan `job` with the two-stage optimizer: stage 1 on half the time budget, stage 2 on
-/// what is left, then the plan assembled and checked and compared with the benchmark plan.
+/// the rest of it, then the plan assembled and checked and compared with the benchmark plan.
 /// The benchmark plan does not depend on the optimizer and is planned alongside it, by
 /// whichever worker is free.
+///
+/// The budget is measured on `control.clock` (wall time from now without one). Where it
+/// cuts a search short the plan records it (`optimization.truncated`) and is never worse
+/// than the benchmark's feasible plan, retimed as the job asks, which it is then replaced
+/// by; with `planner.on_time_budget = fail` the plan ends in [`PlanError::TimeBudget`].
 pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
     let started = Instant::now();
-    let (benchmark, optimized) = rayon::join(|| feasible_benchmark(job), || optimize(job, control));
-    let Optimized {
-        mut plan,
-        mut segments,
-        stage1,
-        stage1_s,
-        reports,
-        histories,
-    } = optimized?;
+    let wall = WallClock::start();
+    let limit = Duration::from_secs_f64(job.planner().time_budget_s());
+    let budget = JobBudget::new(
+        control.clock.unwrap_or(&wall),
+        limit,
+        job.planner().on_time_budget(),
+    );
+    let (benchmark, optimized) = rayon::join(
+        || feasible_benchmark(job),
+        || optimize(job, control, &budget),
+    );
+    let truncated = budget.truncation();
+    let (mut plan, mut segments, stage1, stage1_s, reports, histories, mut fallback) =
+        match optimized {
+            Ok(o) => (
+                o.plan,
+                o.segments,
+                o.stage1,
+                o.stage1_s,
+                o.reports,
+                o.histories,
+                None,
+            ),
+            // A search cut before the optimizer had a plan: the benchmark's, if feasible.
+            Err(Unfinished {
+                error,
+                stage1: Some(stage1),
+            }) if truncated.is_some()
+                && !matches!(error, PlanError::Cancelled | PlanError::TimeBudget(_)) =>
+            {
+                let Some((plan, segments)) = benchmark_instead(job) else {
+                    return Err(PlanError::TimeBudget(truncated.expect("checked above")));
+                };
+                let why = format!(
+                    "the time budget cut the optimization short before it had a plan ({error})"
+                );
+                (
+                    plan,
+                    segments,
+                    *stage1,
+                    0.0,
+                    Vec::new(),
+                    Vec::new(),
+                    Some(why),
+                )
+            }
+            Err(Unfinished { error, .. }) => return Err(error),
+        };
     // A plan called feasible is certified: where the optimizer's fails its checks and the
     // benchmark's waypoints, retimed as the job asks (takt, fastest), pass them, the job
-    // gets those, with the reason in the report.
-    let mut fallback = None;
-    if !plan.feasible
-        && let Ok((retimed, retimed_segments)) = super::benchmark::retimed_benchmark(job)
-        && retimed.feasible
+    // gets those, with the reason in the report. A plan cut short by the budget gets them
+    // too where they are better.
+    if fallback.is_none()
+        && (!plan.feasible || truncated.is_some())
+        && let Some((retimed, retimed_segments)) = benchmark_instead(job)
+        && (!plan.feasible || better_than(job, &retimed, &plan))
     {
-        fallback = Some(format!(
-            "the optimized plan fails its checks: {}",
-            plan.feasibility.describe()
-        ));
-        plan = super::Plan {
-            planner: PlannerKind::Optimized,
-            ..retimed
-        };
+        fallback = Some(if plan.feasible {
+            "the time budget cut the optimization short and the benchmark's plan is better"
+                .to_string()
+        } else {
+            format!(
+                "the optimized plan fails its checks: {}",
+                plan.feasibility.describe()
+            )
+        });
+        plan = retimed;
         segments = retimed_segments;
     }
     plan.pareto = super::pareto_for(job, &segments, &plan, benchmark.as_ref().ok())?;
@@ -744,8 +886,12 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         benchmark.as_ref().map_err(String::as_str),
         total_j,
     );
+    if let Some(t) = &truncated {
+        tracing::warn!(seed = job.planner().seed(), "{}", t.describe());
+    }
     plan.optimization = Some(OptimizationReport {
         fallback,
+        truncated,
         wall_time_s: started.elapsed().as_secs_f64(),
         stage1_wall_time_s: stage1_s,
         ..report
@@ -790,6 +936,7 @@ mod tests {
         let control = PlanControl {
             cancel: None,
             progress: None,
+            clock: None,
         };
         let result = plan_optimized(&job, control).unwrap();
         let plan = &result.plan;
@@ -801,6 +948,57 @@ mod tests {
             .count();
         assert!(moves_into_task_1 > 1, "{moves_into_task_1} platform moves");
         assert!(plan.feasibility.min_clearance_m.unwrap() >= 0.02);
+    }
+
+    /// A clock past any budget: every search is cut after its first iteration.
+    struct Spent;
+    impl crate::optimize::WorkClock for Spent {
+        fn elapsed(&self) -> Duration {
+            Duration::from_secs(4000)
+        }
+        fn kind(&self) -> crate::optimize::ClockKind {
+            crate::optimize::ClockKind::Cpu
+        }
+    }
+
+    fn case1_optimized(on_time_budget: &str) -> Job {
+        let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["planner"]["kind"] = "optimized".into();
+        doc["planner"]["on_time_budget"] = on_time_budget.into();
+        Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn a_plan_cut_short_by_its_budget_says_so_and_is_no_worse_than_the_benchmark() {
+        let job = case1_optimized("truncate");
+        let control = PlanControl {
+            clock: Some(&Spent),
+            ..PlanControl::default()
+        };
+        let result = plan_optimized(&job, control).unwrap();
+        let report = result.plan.optimization.as_ref().unwrap();
+        let cut = report.truncated.as_ref().expect("marked as cut");
+        assert_eq!((cut.stage, cut.reason), (1, TruncationReason::TimeBudget));
+        assert_eq!(cut.clock, crate::optimize::ClockKind::Cpu);
+        assert_eq!(report.stage1.termination, TerminationReason::TimeBudget);
+        assert!(result.plan.feasible);
+        let benchmark = result.benchmark.as_ref().unwrap().energy.total_j();
+        assert!(result.plan.energy.total_j() <= benchmark);
+    }
+
+    #[test]
+    fn a_job_that_asks_to_fail_when_cut_fails_with_the_budget() {
+        let job = case1_optimized("fail");
+        let control = PlanControl {
+            clock: Some(&Spent),
+            ..PlanControl::default()
+        };
+        match plan_optimized(&job, control) {
+            Err(PlanError::TimeBudget(t)) => assert_eq!((t.stage, t.searches), (1, 1)),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

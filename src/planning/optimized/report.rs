@@ -3,7 +3,7 @@
 //! convergence histories per stage and segment.
 
 use crate::job::InitialSolution;
-use crate::optimize::{HistoryEntry, TerminationReason};
+use crate::optimize::{ClockKind, HistoryEntry, TerminationReason};
 use crate::trajectory::SegmentKind;
 use serde::{Deserialize, Serialize};
 
@@ -84,10 +84,62 @@ pub struct OptimizationReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub fallback: Option<String>,
+    /// Set when the time budget cut the optimization short (`null`/absent otherwise): the
+    /// plan is then the best found within the budget, or the benchmark's (`fallback` says
+    /// so) where that is better, and may differ from the plan of a run with more time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Truncation))]
+    pub truncated: Option<Truncation>,
     /// Wall time of the optimization [s] (informational; not part of the deterministic plan).
     pub wall_time_s: f64,
     /// Wall time of stage 1 alone [s] (informational).
     pub stage1_wall_time_s: f64,
+}
+
+/// Why a plan was cut short.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub enum TruncationReason {
+    /// `planner.time_budget_s` ran out before the iteration caps or the convergence rules
+    /// ended every search.
+    TimeBudget,
+}
+
+/// How an optimization was cut short: the first search the budget ended and how many it
+/// ended or left out in all.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct Truncation {
+    pub reason: TruncationReason,
+    /// The stage of the first search cut: 1 (platform stops and paths, on half the budget)
+    /// or 2 (the segments, on the rest).
+    pub stage: u8,
+    /// The budget, `planner.time_budget_s` [s].
+    pub budget_s: f64,
+    /// What the budget is measured on: `cpu` (the CPU time of the job's own planning
+    /// threads) or `wall`.
+    pub clock: ClockKind,
+    /// What that clock read when the first search was cut [s].
+    pub used_s: f64,
+    /// Searches the budget ended early or left out (stage 1, stage-2 segments and their
+    /// restarts).
+    pub searches: u32,
+}
+
+impl Truncation {
+    /// One line for logs and failure reasons.
+    pub fn describe(&self) -> String {
+        let clock = match self.clock {
+            ClockKind::Cpu => "CPU",
+            ClockKind::Wall => "wall-clock",
+        };
+        format!(
+            "planner.time_budget_s = {} s of {clock} time ran out in stage {} after {:.3} s; \
+             {} search(es) cut short",
+            self.budget_s, self.stage, self.used_s, self.searches
+        )
+    }
 }
 
 impl OptimizationReport {

@@ -1,4 +1,5 @@
-//! Benchmarks of the work behind the service's hot requests: `cargo bench --bench service`.
+//! Benchmarks of the work behind the service's hot requests: `cargo bench --bench service --
+//! --micro`.
 //! * `validate_case4`: `POST /v1/jobs` validation of thesis case 4 (parse, rules, reach and
 //!   start-collision checks), which runs on a blocking thread per submission;
 //! * `encode_result_case4`: checking and gzip-compressing a case 4 benchmark plan record for
@@ -8,13 +9,20 @@
 //! * `prepare_trajectory_json_case4`: rendering, hashing and compressing the JSON download
 //!   (once per job and format; later downloads come from the cache).
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use mmplan::render::{PlanRecord, TrajectoryFormat};
 use mmplan::runner::engine::{PlanContext, PlanEngine, ServiceLimits};
 use mmplan::runner::planner_engine::PlannerEngine;
 use mmplan::store::StoredResult;
 use std::hint::black_box;
 use std::time::Duration;
+
+/// Run the micro benchmarks with criterion's defaults.
+pub fn run() {
+    let mut c = Criterion::default();
+    benches(&mut c);
+    c.final_summary();
+}
 
 fn benches(c: &mut Criterion) {
     let limits = ServiceLimits {
@@ -52,6 +60,3 @@ fn benches(c: &mut Criterion) {
     });
     group.finish();
 }
-
-criterion_group!(service, benches);
-criterion_main!(service);
