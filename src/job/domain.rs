@@ -324,7 +324,7 @@ impl PlannerOptions {
         self.initial
     }
     /// Time budget [s], in (0, [`super::MAX_TIME_BUDGET_S`]]: a safety cap on the job's
-    /// cost, measured on the clock the caller plans with ([`crate::planning::PlanControl`]).
+    /// cost, measured on the clock the caller plans with (the CPU time of the job's pool).
     pub fn time_budget_s(&self) -> f64 {
         self.time_budget_s
     }
