@@ -93,6 +93,8 @@ impl Application {
         let concurrency = config.concurrent_jobs.unwrap_or(threads);
         let drain = Duration::from_secs_f64(config.drain_s);
         let metrics = http::metrics::handle();
+        // Exported from the start, so that a dashboard sees 0 rather than no series.
+        metrics::counter!("mmplan_plans_truncated_total", "reason" => "time_budget").increment(0);
         let state = AppState::new(
             store,
             engine,

@@ -886,9 +886,6 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         benchmark.as_ref().map_err(String::as_str),
         total_j,
     );
-    if let Some(t) = &truncated {
-        tracing::warn!(seed = job.planner().seed(), "{}", t.describe());
-    }
     plan.optimization = Some(OptimizationReport {
         fallback,
         truncated,
