@@ -3,7 +3,11 @@
 //! 60 µs each). Rayon hands every generation out afresh: a worker that found nothing to do
 //! for a few dozen µs parks, and waking it and the waiting caller costs about as much as a
 //! child. Crew members instead wait for the next generation spinning, for at most
-//! [`SPIN_LIMIT`], and park only after that.
+//! [`SPIN_LIMIT`], and park only after that. Spinning threads yield their core every few
+//! dozen spins (and the caller waiting for the last child after a few hundred), so that on
+//! a host with more runnable threads than cores — several jobs, each with its own pool —
+//! a waiting crew hands its core to the work of another thread instead of holding it
+//! (four concurrent case-6 jobs on two cores: 15–16 s instead of 20–22 s).
 //!
 //! [`Crew::with`] spawns one member per other worker of the current pool into a rayon scope;
 //! a worker that is busy elsewhere joins when it is free, and the caller evaluates whatever
@@ -205,7 +209,7 @@ impl<'i> Crew<'i> {
         let mut spins = 0u32;
         while self.pending.load(Ordering::Acquire) > 0 {
             spins = spins.saturating_add(1);
-            if spins < 1 << 12 {
+            if spins < 1 << 8 {
                 std::hint::spin_loop();
             } else {
                 std::thread::yield_now();
@@ -310,8 +314,12 @@ impl<'i> Crew<'i> {
             while self.epoch.load(Ordering::Acquire) == seen {
                 std::hint::spin_loop();
                 spins = spins.wrapping_add(1);
-                if spins.is_multiple_of(64) && started.elapsed() >= SPIN_LIMIT {
-                    break;
+                if spins.is_multiple_of(64) {
+                    if started.elapsed() >= SPIN_LIMIT {
+                        break;
+                    }
+                    // A thread of another job (or program) waiting for this core gets it.
+                    std::thread::yield_now();
                 }
             }
             let mut shift = self.lock();
