@@ -7,7 +7,7 @@
 //! dozen spins (and the caller waiting for the last child after a few hundred), so that on
 //! a host with more runnable threads than cores — several jobs, each with its own pool —
 //! a waiting crew hands its core to the work of another thread instead of holding it
-//! (four concurrent case-6 jobs on two cores: 15–16 s instead of 20–22 s).
+//! (thesis cases 6, 4, 5 and 3 at once on two cores: 15–16 s instead of 20–22 s).
 //!
 //! [`Crew::with`] spawns one member per other worker of the current pool into a rayon scope;
 //! a worker that is busy elsewhere joins when it is free, and the caller evaluates whatever
