@@ -58,11 +58,11 @@ pub struct ServeArgs {
     /// Threads of the rayon pool that runs planning jobs (0: one per core).
     #[arg(long, env = "MMPLAN_WORKER_THREADS", default_value_t = 0)]
     pub worker_threads: usize,
-    /// CPU priority of the planning threads: `idle` (Linux SCHED_IDLE: planning uses only the
-    /// cores request handling leaves free and yields them at once) or a nice value 0–19
-    /// (normal scheduling; 0 keeps the default priority, e.g. on a host shared with other
-    /// busy programs, where idle planning could starve).
-    #[arg(long, env = "MMPLAN_PLANNER_PRIORITY", default_value = "idle")]
+    /// CPU priority of the planning threads: a nice value 0–19 (normal scheduling; the
+    /// default 1 keeps planning a fair share of a host shared with other busy programs while
+    /// request handling, at 0, wins every tie for a core) or `idle` (Linux SCHED_IDLE:
+    /// planning uses only the cores everything else leaves free; on a busy host it starves).
+    #[arg(long, env = "MMPLAN_PLANNER_PRIORITY", default_value = "1")]
     pub planner_priority: PlannerPriority,
     /// Jobs planned at the same time (default: the number of worker threads).
     #[arg(long, env = "MMPLAN_CONCURRENT_JOBS")]

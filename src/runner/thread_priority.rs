@@ -1,7 +1,11 @@
 //! The CPU priority of the planning threads. Planning is batch work; answering requests is
 //! not: a POST that waits for a time slice behind an optimizer iteration misses its latency
-//! target although an idle core would have finished the plan as fast. Linux schedules per
-//! thread, so the rayon pool's threads lower their own priority when they start.
+//! target although an idle core would have finished the plan as fast. Planning must still
+//! keep its share of a host shared with other busy programs, or its jobs never end. Linux
+//! schedules per thread, so each job pool's threads lower their own priority when they
+//! start. The default, nice 1 (CFS weight 820 against 1024 at nice 0), gives a planning
+//! thread 44 % of a core beside one CPU-bound program at nice 0 and the request handlers
+//! the edge at every wake-up; `SCHED_IDLE` gives it what no other thread wants.
 
 use std::fmt;
 use std::str::FromStr;
@@ -11,9 +15,11 @@ use std::str::FromStr;
 pub enum PlannerPriority {
     /// `SCHED_IDLE`: a planning thread runs only when no normal thread wants the core, and
     /// gives it up at once when a request handler wakes. Planning still gets every core the
-    /// HTTP side leaves idle; on a host shared with other busy programs it may starve.
+    /// HTTP side leaves idle; on a host shared with other busy programs it starves (jobs
+    /// wait for as long as those programs run).
     Idle,
-    /// Normal scheduling at this nice value (0–19; 0 keeps the default priority).
+    /// Normal scheduling at this nice value (0–19; 0 keeps the default priority; the
+    /// service's default is 1).
     Nice(u8),
 }
 
