@@ -303,6 +303,7 @@ fn the_reference_finds_no_stop_for_a_task_1_5_m_above_the_floor() {
         position_m: [-2.0, 5.05, 1.5],
         heading_rad: FRAC_PI_2,
         approach_distance_m: 0.1,
+        after: vec![],
     })
     .unwrap();
     assert_eq!(ReferenceSearch::new(&job).stop(&task), None);

@@ -116,6 +116,7 @@ fn the_job_document_declares_its_validation_limits_and_defaults() {
         "WorkspaceDoc",
         "ObstacleDoc",
         "StartDoc",
+        "EndDoc",
         "TaskDoc",
         "PlannerOptionsDoc",
         "RobotSpec",

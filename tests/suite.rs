@@ -67,6 +67,8 @@ mod replicas;
 mod storage_faults;
 #[path = "takt.rs"]
 mod takt;
+#[path = "task_order.rs"]
+mod task_order;
 #[path = "two_stage_optimizer.rs"]
 mod two_stage_optimizer;
 #[path = "vda5050_order.rs"]

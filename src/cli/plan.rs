@@ -164,6 +164,10 @@ pub fn summary_table(plan: &Plan) -> String {
         plan.wheel_path_m, plan.centre_path_m
     );
     let _ = writeln!(s, "duration       {:9.2} s", plan.duration_s);
+    if plan.order.iter().enumerate().any(|(k, &i)| k != i) {
+        let tasks: Vec<String> = plan.order.iter().map(|i| (i + 1).to_string()).collect();
+        let _ = writeln!(s, "order          {}", tasks.join(" → "));
+    }
     if let Some(o) = plan.optimization.as_ref() {
         if let Some((b, saving)) = o.benchmark_energy_j.zip(o.saving) {
             let _ = writeln!(
@@ -173,6 +177,13 @@ pub fn summary_table(plan: &Plan) -> String {
             );
         } else if let Some(why) = &o.benchmark_unavailable {
             let _ = writeln!(s, "benchmark      none, no saving: {why}");
+        }
+        if let Some((b, saving)) = o.benchmark_in_order_energy_j.zip(o.saving_in_order) {
+            let _ = writeln!(
+                s,
+                "  in order     {b:9.2} J   (saving {:.1} % at the plan's order)",
+                100.0 * saving
+            );
         }
     }
     let _ = writeln!(
@@ -267,7 +278,8 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
             e @ (PlanError::Task { .. }
             | PlanError::Blocked { .. }
             | PlanError::Segment { .. }
-            | PlanError::CycleTime { .. }),
+            | PlanError::CycleTime { .. }
+            | PlanError::End { .. }),
         ) => {
             return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
         }
@@ -342,6 +354,8 @@ mod tests {
             saving: None,
             benchmark_unavailable: Some("tasks[1]: no feasible benchmark stop".into()),
             fallback: None,
+            benchmark_in_order_energy_j: None,
+            saving_in_order: None,
             wall_time_s: 0.0,
             stage1_wall_time_s: 0.0,
         });

@@ -17,8 +17,8 @@ use crate::fleet::vda5050::{
 };
 use crate::fleet::{ControlPoint, Nurbs};
 use crate::job::{
-    InitialSolution, JobDocument, Objective, ObstacleDoc, PlannerKind, PlannerOptionsDoc,
-    Stage1Cost, StartDoc, TaskDoc, WorkspaceDoc,
+    EndDoc, InitialSolution, JobDocument, Objective, ObstacleDoc, PlannerKind, PlannerOptionsDoc,
+    Stage1Cost, StartDoc, TaskDoc, TaskOrder, WorkspaceDoc,
 };
 use crate::optimize::{HistoryEntry, TerminationReason};
 use crate::planning::optimized::{
@@ -88,7 +88,7 @@ pub mod schemas {
         /// segment cannot be planned; a plan that fails the feasibility pass; the time
         /// budget; attempts that did not finish; an error inside the service; a takt time
         /// (`planner.cycle_time_s`) shorter than the fastest plan, whose cycle time [s] is
-        /// `amount`.
+        /// `amount`; no collision-free route to the job's `end` pose.
         #[serde(rename = "type")]
         kind: FailureKind,
         /// The whole explanation in one line.
@@ -125,6 +125,7 @@ pub mod schemas {
         Abandoned,
         InternalError,
         CycleTimeTooShort,
+        EndUnreachable,
     }
 }
 
@@ -134,12 +135,14 @@ pub mod schemas {
     WorkspaceDoc,
     ObstacleDoc,
     StartDoc,
+    EndDoc,
     TaskDoc,
     PlannerOptionsDoc,
     PlannerKind,
     InitialSolution,
     Stage1Cost,
     Objective,
+    TaskOrder,
     RobotSpec,
     MotionLimitsSpec,
     PlanBody,

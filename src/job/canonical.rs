@@ -3,7 +3,7 @@
 //! has. Validating the canonical document gives the same job again.
 
 use super::document::{
-    JobDocument, ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
+    EndDoc, JobDocument, ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
 };
 use super::domain::{BoxObstacle, Job, PlannerOptions, Task, Workspace};
 use super::validate::JobLimits;
@@ -37,6 +37,7 @@ impl From<&Task> for TaskDoc {
             position_m: [t.position_m.x, t.position_m.y, t.position_m.z],
             heading_rad: t.heading_rad,
             approach_distance_m: t.approach_distance_m,
+            after: Vec::new(),
         }
     }
 }
@@ -60,6 +61,7 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             cycle_time_s: p.cycle_time_s,
             objective: p.objective,
             pareto_points: p.pareto_points,
+            order: p.order,
         }
     }
 }
@@ -84,7 +86,20 @@ impl Job {
                 y_m: start.y,
                 theta_rad: start.z,
             },
-            tasks: self.tasks.iter().map(Into::into).collect(),
+            tasks: self
+                .tasks
+                .iter()
+                .enumerate()
+                .map(|(i, t)| TaskDoc {
+                    after: self.precedence.after(i).to_vec(),
+                    ..t.into()
+                })
+                .collect(),
+            end: self.end_platform.map(|e| EndDoc {
+                x_m: e.x,
+                y_m: e.y,
+                theta_rad: e.z,
+            }),
             robot: Some(self.robot.spec.clone()),
             planner: (&self.planner).into(),
         }

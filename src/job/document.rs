@@ -5,7 +5,7 @@
 //! Every struct rejects unknown fields so that a misspelt option is an error, not a silent
 //! default.
 
-use super::domain::{InitialSolution, Objective, PlannerKind, Stage1Cost};
+use super::domain::{InitialSolution, Objective, PlannerKind, Stage1Cost, TaskOrder};
 use crate::robot::RobotSpec;
 use serde::{Deserialize, Serialize};
 
@@ -16,8 +16,9 @@ pub const DEFAULT_WALL_THICKNESS_M: f64 = 0.1;
 /// the thesis cases reach over without asking the arm for much extra reach.
 pub const DEFAULT_APPROACH_DISTANCE_M: f64 = 0.1;
 
-/// A complete job: the workspace, its obstacles, where the platform starts, the tasks in
-/// execution order, optionally a robot description, and planner options.
+/// A complete job: the workspace, its obstacles, where the platform starts, the tasks (in
+/// execution order unless `planner.order` is `optimize`), optionally where the platform
+/// ends, a robot description, and planner options.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
@@ -30,9 +31,14 @@ pub struct JobDocument {
     pub obstacles: Vec<ObstacleDoc>,
     /// Platform pose at the start.
     pub start: StartDoc,
-    /// Tasks in execution order; at least one.
+    /// The tasks; at least one. Executed in this order unless `planner.order` is
+    /// `optimize`; `tasks[i].after` lists the tasks task i must follow.
     #[cfg_attr(feature = "service", schema(min_items = 1, max_items = 64))]
     pub tasks: Vec<TaskDoc>,
+    /// Platform pose the plan must end at, the arm at rest (after the last task); absent:
+    /// the plan ends where the last task leaves the platform. May equal `start`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<EndDoc>,
     /// Robot description; `null` or absent means the built-in VinciTech robot (Appendix B).
     #[serde(default)]
     pub robot: Option<RobotSpec>,
@@ -92,10 +98,24 @@ pub struct StartDoc {
     pub theta_rad: f64,
 }
 
+/// The platform pose `[x, y, θ]` a plan must end at (footprint centre, heading of the
+/// platform x axis), the arm at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct EndDoc {
+    /// x of the footprint centre in the world [m].
+    pub x_m: f64,
+    /// y of the footprint centre in the world [m].
+    pub y_m: f64,
+    /// Heading of the platform x axis [rad] (reached up to whole turns).
+    pub theta_rad: f64,
+}
+
 /// One task motion (4.1)–(4.2): the tool tip moves in a straight line along the horizontal
 /// approach direction from `approach_distance_m` in front of `position_m` to `position_m`
 /// and back.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TaskDoc {
@@ -108,6 +128,11 @@ pub struct TaskDoc {
     #[serde(default = "default_approach_distance_m")]
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 1.0, default = default_approach_distance_m))]
     pub approach_distance_m: f64,
+    /// Indices (0-based, in `tasks`) of the tasks this task must follow; default none.
+    /// Each names another task, and the relation must leave an order (no cycle); with
+    /// `planner.order` `given` the document's order must keep it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub after: Vec<usize>,
 }
 
 /// Planner options. Every field may be omitted; the defaults are documented per field.
@@ -191,6 +216,11 @@ pub struct PlannerOptionsDoc {
     #[serde(skip_serializing_if = "is_zero")]
     #[cfg_attr(feature = "service", schema(minimum = 0, maximum = 50))]
     pub pareto_points: u32,
+    /// The order of the tasks: `given` (default) — the document's — or `optimize`: the
+    /// order of least energy (of the shortest cycle under `objective` `time`) that keeps
+    /// every `tasks[i].after`.
+    #[serde(skip_serializing_if = "TaskOrder::is_given")]
+    pub order: TaskOrder,
 }
 
 fn is_zero(x: &u32) -> bool {
@@ -216,6 +246,7 @@ impl Default for PlannerOptionsDoc {
             cycle_time_s: None,
             objective: Objective::Energy,
             pareto_points: 0,
+            order: TaskOrder::Given,
         }
     }
 }
@@ -295,11 +326,18 @@ mod tests {
                 position_m: [-2.0, 5.05, 0.7],
                 heading_rad: std::f64::consts::FRAC_PI_2,
                 approach_distance_m: 0.1,
+                after: vec![],
             }],
+            end: Some(EndDoc {
+                x_m: -2.0,
+                y_m: 3.0,
+                theta_rad: 0.0,
+            }),
             robot: Some(RobotSpec::vincitech()),
             planner: PlannerOptionsDoc {
                 kind: PlannerKind::Benchmark,
                 benchmark_safe_distance_m: Some(0.8),
+                order: TaskOrder::Optimize,
                 ..Default::default()
             },
         };

@@ -75,6 +75,25 @@ impl Objective {
     }
 }
 
+/// In which order a plan serves the tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum TaskOrder {
+    /// The document's order.
+    #[default]
+    Given,
+    /// The order the planner chooses: least energy (the shortest cycle under
+    /// `objective: "time"`), keeping every `tasks[i].after`.
+    Optimize,
+}
+
+impl TaskOrder {
+    pub fn is_given(&self) -> bool {
+        *self == TaskOrder::Given
+    }
+}
+
 /// What stage 1 minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -291,6 +310,7 @@ pub struct PlannerOptions {
     pub(super) cycle_time_s: Option<f64>,
     pub(super) objective: Objective,
     pub(super) pareto_points: u32,
+    pub(super) order: TaskOrder,
 }
 
 impl PlannerOptions {
@@ -356,6 +376,10 @@ impl PlannerOptions {
     pub fn pareto_points(&self) -> u32 {
         self.pareto_points
     }
+    /// Whether the tasks are served in the document's order or in the planner's.
+    pub fn order(&self) -> TaskOrder {
+        self.order
+    }
 
     // Options every value of which is valid, so that they can be set without validation.
 
@@ -384,6 +408,11 @@ impl PlannerOptions {
         self.stage1_cost = cost;
         self
     }
+    /// The same options with the task order `order`.
+    pub fn with_order(mut self, order: TaskOrder) -> Self {
+        self.order = order;
+        self
+    }
 }
 
 impl Default for PlannerOptions {
@@ -401,6 +430,10 @@ pub struct Job {
     pub(super) obstacles: Vec<BoxObstacle>,
     pub(super) start_platform: Vector3<f64>,
     pub(super) tasks: Vec<Task>,
+    /// `tasks[i].after`, validated.
+    pub(super) precedence: super::Precedence,
+    /// Platform pose `[x m, y m, θ rad]` the plan must end at, the arm at rest.
+    pub(super) end_platform: Option<Vector3<f64>>,
     pub(super) robot: Arc<RobotModel>,
     pub(super) planner: PlannerOptions,
     /// Distance of the robot, arm at rest, at the start pose from the walls and obstacles
@@ -419,9 +452,39 @@ impl Job {
     pub fn start_platform(&self) -> Vector3<f64> {
         self.start_platform
     }
-    /// Tasks in execution order; never empty.
+    /// The tasks, in the document's order; never empty. The planners serve them in this
+    /// order (see [`Job::in_order`]).
     pub fn tasks(&self) -> &[Task] {
         &self.tasks
+    }
+    /// Which tasks each task must follow (document indices).
+    pub fn precedence(&self) -> &super::Precedence {
+        &self.precedence
+    }
+    /// Platform pose `[x m, y m, θ rad]` the plan must end at, the arm at rest; `None`: the
+    /// plan ends where its last task leaves the platform.
+    pub fn end_platform(&self) -> Option<Vector3<f64>> {
+        self.end_platform
+    }
+    /// The job a planner serves to visit this job's tasks in `order` (document indices, a
+    /// permutation of them): its `tasks()[k]` is this job's `tasks()[order[k]]`, without
+    /// precedence and with `planner.order` given. Planners label what they produce by the
+    /// index in the job they are given; map it back through `order`.
+    ///
+    /// # Panics
+    /// When `order` is not a permutation of the task indices.
+    pub fn in_order(&self, order: &[usize]) -> Job {
+        let mut seen = vec![false; self.tasks.len()];
+        for &i in order {
+            assert!(!std::mem::replace(&mut seen[i], true), "task {i} twice");
+        }
+        assert_eq!(order.len(), self.tasks.len(), "every task once");
+        Job {
+            tasks: order.iter().map(|&i| self.tasks[i]).collect(),
+            precedence: super::Precedence::none(order.len()),
+            planner: self.planner.with_order(TaskOrder::Given),
+            ..self.clone()
+        }
     }
     pub fn robot(&self) -> &Arc<RobotModel> {
         &self.robot

@@ -8,23 +8,27 @@ mod domain;
 mod footprint;
 mod limits;
 mod parts;
+mod precedence;
 mod reach;
 mod validate;
 
 #[cfg(test)]
+mod order_tests;
+#[cfg(test)]
 mod validate_tests;
 
 pub use document::{
-    DEFAULT_APPROACH_DISTANCE_M, DEFAULT_CLEARANCE_M, DEFAULT_WALL_THICKNESS_M, JobDocument,
-    ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
+    DEFAULT_APPROACH_DISTANCE_M, DEFAULT_CLEARANCE_M, DEFAULT_WALL_THICKNESS_M, EndDoc,
+    JobDocument, ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
 };
 pub use domain::{
     BoxObstacle, InitialSolution, Job, Objective, PlannerKind, PlannerOptions, Stage1Cost, Task,
-    Workspace, collision_world,
+    TaskOrder, Workspace, collision_world,
 };
 pub use limits::{
     GEOMETRY_TOLERANCE_M, MAX_CLEARANCE_M, MAX_CYCLE_TIME_S, MAX_ITERATIONS, MAX_OBSTACLES,
     MAX_PARETO_POINTS, MAX_TASKS, MAX_TIME_BUDGET_S, SAMPLES_PER_SEGMENT,
 };
 pub use parts::MAX_APPROACH_DISTANCE_M;
+pub use precedence::Precedence;
 pub use validate::{JobError, JobLimits, default_robot};

@@ -183,6 +183,7 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             cycle_time_s: d.cycle_time_s,
             objective: d.objective,
             pareto_points: d.pareto_points,
+            order: d.order,
         })
     }
 }

@@ -2,9 +2,10 @@
 //! path of the field it concerns, in document order as far as the cross-field checks allow.
 
 use super::document::JobDocument;
-use super::domain::{BoxObstacle, Job, PlannerOptions, Task, Workspace};
+use super::domain::{BoxObstacle, Job, PlannerOptions, Task, TaskOrder, Workspace};
 use super::footprint::{Rect, obstacle_rect, platform_rect, workspace_rect};
 use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
+use super::precedence::Precedence;
 use super::reach::{footprint_fits, reach_shortfall_m};
 use crate::kinematics::forward_kinematics;
 use crate::robot::RobotModel;
@@ -146,31 +147,40 @@ impl Job {
         let obstacles = validate_obstacles(&mut v, &doc, limits, workspace.as_ref(), &start);
         validate_start(&mut v, &doc, room, &start, &obstacles);
         let tasks = validate_tasks(&mut v, &doc, limits, room);
+        let precedence = validate_precedence(&mut v, &doc, tasks.len());
+        let end = validate_end(&mut v, &doc, room, &obstacles);
         let robot = absorb(&mut v, "", robot);
         let planner = absorb(&mut v, "planner", PlannerOptions::try_from(doc.planner));
+        if let (Some(p), Some(precedence)) = (&planner, &precedence) {
+            check_given_order(&mut v, p, precedence);
+        }
         if let (Some(p), Some(ws)) = (&planner, &workspace) {
             check_safe_distance(&mut v, p, ws);
         }
         if let (Some(p), Some(m)) = (&planner, &robot) {
             check_time_needs_limits(&mut v, p, m);
         }
-        match (v.is_ok(), workspace, robot, planner) {
-            (true, Some(workspace), Some(robot), Some(planner)) => {
+        match (v.is_ok(), workspace, robot, planner, precedence) {
+            (true, Some(workspace), Some(robot), Some(planner), Some(precedence)) => {
                 let start_clearance_m = super::domain::start_clearance_m(
                     &workspace,
                     &obstacles,
                     &robot,
                     &start.platform,
                 );
-                Ok(Job {
+                let job = Job {
                     workspace,
                     obstacles,
                     start_platform: start.platform,
                     tasks,
+                    precedence,
+                    end_platform: end,
                     robot,
                     planner,
                     start_clearance_m,
-                })
+                };
+                check_end_clearance(&mut v, &job);
+                v.finish(job)
             }
             _ => Err(ValidationErrors(v.into_errors())),
         }
@@ -300,7 +310,7 @@ fn validate_start(
         ),
     );
     if inside && obstacles.len() == doc.obstacles.len() {
-        check_rest_pose_at_start(v, m, ws, obstacles, &start.platform);
+        check_rest_pose_at(v, "start", m, ws, obstacles, &start.platform);
     }
 }
 
@@ -324,7 +334,7 @@ fn validate_tasks(
         return tasks;
     }
     for (i, t) in doc.tasks.iter().enumerate() {
-        let Some(task) = absorb(v, &format!("tasks[{i}]"), Task::try_from(*t)) else {
+        let Some(task) = absorb(v, &format!("tasks[{i}]"), Task::try_from(t.clone())) else {
             continue;
         };
         if let Some((ws, m)) = room {
@@ -343,6 +353,99 @@ fn validate_tasks(
     tasks
 }
 
+/// `tasks[i].after`: indices of other tasks, without a cycle (`None` when the task list
+/// itself is refused).
+fn validate_precedence(v: &mut Validator, doc: &JobDocument, n: usize) -> Option<Precedence> {
+    if n != doc.tasks.len() {
+        return None;
+    }
+    let lists: Vec<Vec<usize>> = doc.tasks.iter().map(|t| t.after.clone()).collect();
+    absorb(v, "", Precedence::parse(&lists))
+}
+
+/// With `planner.order` given, the document's order must serve every task after the tasks
+/// it must follow.
+fn check_given_order(v: &mut Validator, p: &PlannerOptions, precedence: &Precedence) {
+    if p.order() != TaskOrder::Given {
+        return;
+    }
+    let given: Vec<usize> = (0..precedence.len()).collect();
+    if let Some((i, j)) = precedence.first_violation(&given) {
+        v.fail(
+            format!("tasks[{i}].after"),
+            format!(
+                "tasks[{i}] must follow tasks[{j}], which comes later in the document; with \
+                 planner.order \"given\" the document's order must keep every `after` \
+                 (reorder the tasks or set planner.order to \"optimize\")"
+            ),
+        );
+    }
+}
+
+/// The end pose: finite, the platform footprint inside the workspace and clear of every
+/// obstacle, the arm at rest clear of everything (checked only when every obstacle is valid).
+fn validate_end(
+    v: &mut Validator,
+    doc: &JobDocument,
+    room: Room<'_>,
+    obstacles: &[BoxObstacle],
+) -> Option<Vector3<f64>> {
+    let e = doc.end?;
+    let finite = v.finite("end.x_m", e.x_m)
+        & v.finite("end.y_m", e.y_m)
+        & v.finite("end.theta_rad", e.theta_rad);
+    let pose = Vector3::new(e.x_m, e.y_m, e.theta_rad);
+    let (true, Some((ws, m))) = (finite, room) else {
+        return Some(pose);
+    };
+    let rect = platform_rect(m, &pose);
+    let outside = rect
+        .corners()
+        .iter()
+        .map(|c| ws.distance_outside_xy_m(c.x, c.y))
+        .fold(0.0, f64::max);
+    if !v.check(
+        outside <= GEOMETRY_TOLERANCE_M,
+        "end",
+        format!(
+            "the platform footprint must lie entirely inside the workspace \
+             ({outside:.3} m outside)"
+        ),
+    ) {
+        return Some(pose);
+    }
+    for (i, o) in obstacles.iter().enumerate() {
+        v.check(
+            rect.overlap_m(&obstacle_rect(o)) <= 0.0,
+            "end",
+            format!("the platform at the end pose overlaps obstacles[{i}]"),
+        );
+    }
+    if obstacles.len() == doc.obstacles.len() {
+        check_rest_pose_at(v, "end", m, ws, obstacles, &pose);
+    }
+    Some(pose)
+}
+
+/// The robot at rest at the end pose must keep the clearance the whole plan keeps: its last
+/// state is that pose.
+fn check_end_clearance(v: &mut Validator, job: &Job) {
+    let Some(end) = job.end_platform else {
+        return;
+    };
+    let distance =
+        super::domain::start_clearance_m(&job.workspace, &job.obstacles, &job.robot, &end);
+    let required = job.required_clearance_m();
+    v.check(
+        distance >= required,
+        "end",
+        format!(
+            "the robot at rest at the end pose is {distance:.3} m from the walls and \
+             obstacles, closer than the {required:.3} m the plan keeps (planner.clearance_m)"
+        ),
+    );
+}
+
 impl TryFrom<JobDocument> for Job {
     type Error = ValidationErrors;
     /// Validate with the default [`JobLimits`].
@@ -351,22 +454,24 @@ impl TryFrom<JobDocument> for Job {
     }
 }
 
-/// The arm starts in its rest pose: it must not meet a wall, an obstacle, the floor or the
-/// platform there (the tucked tool hangs outside the footprint of the built-in robot).
-fn check_rest_pose_at_start(
+/// The arm starts (and ends) in its rest pose: it must not meet a wall, an obstacle, the
+/// floor or the platform there (the tucked tool hangs outside the footprint of the built-in
+/// robot). `field` names the pose.
+fn check_rest_pose_at(
     v: &mut Validator,
+    field: &str,
     model: &RobotModel,
     ws: &Workspace,
     obstacles: &[BoxObstacle],
-    start_platform: &Vector3<f64>,
+    platform: &Vector3<f64>,
 ) {
     let world = super::domain::collision_world(ws, obstacles);
     let mut data = model.create_data();
-    forward_kinematics(model, &mut data, start_platform, &model.q_rest);
+    forward_kinematics(model, &mut data, platform, &model.q_rest);
     let p = world.arm_penetration(model, &data);
     if let Some(hit) = p.hit {
         v.fail(
-            "start",
+            field,
             format!(
                 "the arm in its rest pose collides ({}, {:.3} m deep)",
                 hit.describe(model),

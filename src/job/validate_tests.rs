@@ -132,7 +132,7 @@ fn a_job_needs_at_least_one_task() {
 fn task_and_obstacle_counts_are_limited() {
     assert_eq!(
         errors_after(|d| {
-            let t = d.tasks[0];
+            let t = d.tasks[0].clone();
             d.tasks = vec![t; 70];
         }),
         ["tasks: must have at most 64 elements (has 70)"]
@@ -273,6 +273,7 @@ fn the_reach_shortfall_matches_a_brute_force_search_over_shoulder_positions() {
             position_m: position,
             heading_rad: heading,
             approach_distance_m: 0.1,
+            after: vec![],
         })
         .unwrap();
         let (s, c) = heading.sin_cos();

@@ -44,6 +44,9 @@ pub enum PlanError {
          on the chosen paths, {fastest_s:.3} s"
     )]
     CycleTime { cycle_time_s: f64, fastest_s: f64 },
+    /// The platform cannot reach the job's `end` pose from where its last task leaves it.
+    #[error("end: {reason}")]
+    End { reason: String },
     #[error("plan cancelled")]
     Cancelled,
 }
@@ -277,7 +280,7 @@ pub fn assemble_plan(
             }
             _ => None,
         })
-        .collect();
+        .collect::<Vec<Stop>>();
     let (wheel_path_m, centre_path_m) = wheel_and_centre_path(model, &samples);
     let (feasibility, clearances) =
         check_samples(job, &samples, &boundary_starts, segments, &summaries, world);
@@ -293,6 +296,7 @@ pub fn assemble_plan(
         wheel_path_m,
         centre_path_m,
         duration_s: t0,
+        order: stops.iter().map(|s| s.task).collect(),
         stops,
         segments: summaries,
         feasibility,

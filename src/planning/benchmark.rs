@@ -426,6 +426,19 @@ pub fn benchmark_segments(
         segments.extend(visit.segments);
         here = visit.end;
     }
+    if let Some(end) = job.end_platform() {
+        // The arm rests; the platform drives from where the last task left it.
+        let last = job.tasks().len() - 1;
+        let end = Vector3::new(end.x, end.y, here.z + wrap_pi(end.z - here.z));
+        let legs = ctx.moves(&here, &end).map_err(|why| PlanError::End {
+            reason: format!(
+                "{why}: the end pose cannot be reached from where the last task (tasks[{last}]) \
+                 leaves the platform keeping {:.3} m from the walls and obstacles",
+                rules.clearance_m
+            ),
+        })?;
+        segments.extend(ctx.platform_segments(last, &legs));
+    }
     Ok(segments)
 }
 

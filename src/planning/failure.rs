@@ -68,6 +68,8 @@ pub enum FailureKind {
     /// The takt time is shorter than the fastest feasible plan (`amount`: that plan's
     /// cycle time).
     CycleTimeTooShort,
+    /// No collision-free platform route leads from the last task to the job's `end` pose.
+    EndUnreachable,
 }
 
 /// A failure with the task, the check and the amount where they are known.
@@ -138,6 +140,14 @@ impl PlanError {
                 check: Some("cycle_time".into()),
                 amount: Some(*fastest_s),
                 unit: Some("s".into()),
+            },
+            PlanError::End { .. } => PlanFailureReport {
+                kind: FailureKind::EndUnreachable,
+                detail,
+                task: None,
+                check: Some("path".into()),
+                amount: None,
+                unit: None,
             },
             PlanError::Cancelled => return None,
         })

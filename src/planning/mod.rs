@@ -5,6 +5,7 @@ mod assemble;
 mod benchmark;
 mod continuous;
 mod control;
+pub mod estimate;
 mod failure;
 mod feasibility;
 mod motion_limits;
@@ -15,7 +16,9 @@ mod pose_check;
 mod rate;
 mod reach_cache;
 mod reach_map;
+mod relabel;
 mod route;
+pub mod sequence;
 mod stop_search;
 mod stops;
 mod takt;
@@ -44,6 +47,7 @@ pub use rate::{
     plan_at_rate, sample_at_instants, sample_at_rate, sample_segments_at_rate,
 };
 pub use reach_map::{ReachCell, ReachSlice, model_hash, reach_slices};
+pub use relabel::{relabel_error, relabel_history, relabel_plan, relabel_text};
 pub use route::{ROUTE_MARGIN_M, Router, platform_route};
 pub use stop_search::{NoStop, map_stops};
 pub use stops::{

@@ -51,6 +51,12 @@ pub struct Plan {
     /// Path length of the platform centre [m].
     pub centre_path_m: f64,
     pub duration_s: f64,
+    /// The tasks (0-based indices in the job document) in the order the plan serves them:
+    /// the document's with `planner.order` given. Empty in plans stored before it was kept
+    /// (they serve the document's order).
+    #[serde(default)]
+    pub order: Vec<usize>,
+    /// One stop per task, in the order they are served (`order`).
     pub stops: Vec<Stop>,
     pub segments: Vec<SegmentSummary>,
     pub feasibility: FeasibilityReport,
@@ -120,6 +126,20 @@ pub struct PlanSummary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub benchmark_unavailable: Option<String>,
+    /// The tasks (0-based indices in the job document) in the order the plan serves them,
+    /// when that is not the document's (`planner.order` optimize).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<u32>))]
+    pub order: Option<Vec<usize>>,
+    /// Energy of the benchmark plan serving the plan's order [J], when that is not the
+    /// document's (optimized plans only; `benchmark_energy_j` serves the document's order).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
+    pub benchmark_in_order_energy_j: Option<f64>,
+    /// Saving against that benchmark plan, a fraction of its energy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
+    pub saving_in_order: Option<f64>,
 }
 
 /// Energy totals [J].
@@ -156,6 +176,7 @@ impl Plan {
             wheel_path_m,
             centre_path_m,
             duration_s,
+            order,
             stops,
             segments,
             feasibility,
@@ -173,6 +194,7 @@ impl Plan {
             wheel_path_m: *wheel_path_m,
             centre_path_m: *centre_path_m,
             duration_s: *duration_s,
+            order: order.clone(),
             stops: stops.clone(),
             segments: segments.clone(),
             feasibility: feasibility.clone(),
@@ -214,6 +236,17 @@ impl Plan {
                 .optimization
                 .as_ref()
                 .and_then(|o| o.benchmark_unavailable.clone()),
+            order: self
+                .order
+                .iter()
+                .enumerate()
+                .any(|(k, &i)| k != i)
+                .then(|| self.order.clone()),
+            benchmark_in_order_energy_j: self
+                .optimization
+                .as_ref()
+                .and_then(|o| o.benchmark_in_order_energy_j),
+            saving_in_order: self.optimization.as_ref().and_then(|o| o.saving_in_order),
         }
     }
 }

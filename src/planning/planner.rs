@@ -2,8 +2,8 @@
 //! the plan with what the planner records beside it.
 
 use super::control::{PlanControl, Progress};
-use super::optimized::{ConvergenceHistory, plan_optimized};
-use super::{Plan, PlanError};
+use super::optimized::{ConvergenceHistory, plan_optimized, plan_optimized_against};
+use super::{Plan, PlanError, relabel_error, relabel_history, relabel_plan};
 use crate::job::{Job, PlannerKind};
 
 /// A planned job.
@@ -49,13 +49,35 @@ impl PlanResult {
 }
 
 /// Plan `job` with the planner it names: the benchmark planner (5.1) or the two-stage
-/// optimizer (Chapter 4). Reports [`super::Stage::Planning`] first; a job cancelled before
-/// it starts, or while the optimizer runs, ends in [`PlanError::Cancelled`].
+/// optimizer (Chapter 4), serving the tasks in the document's order or, with
+/// `planner.order` optimize, in the order [`super::sequence::execution_order`] chooses.
+/// Reports [`super::Stage::Planning`] first; a job cancelled before it starts, or while the
+/// optimizer runs, ends in [`PlanError::Cancelled`].
 pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError> {
     control.report(&Progress::default());
     if control.is_cancelled() {
         return Err(PlanError::Cancelled);
     }
+    let order = super::sequence::execution_order(job);
+    if order.iter().enumerate().all(|(k, &i)| k == i) {
+        return plan_as_given(job, control);
+    }
+    if control.is_cancelled() {
+        return Err(PlanError::Cancelled);
+    }
+    let served = job.in_order(&order);
+    let planned = match job.planner().kind() {
+        PlannerKind::Benchmark => plan_as_given(&served, control),
+        PlannerKind::Optimized => plan_optimized_against(&served, Some(job), control),
+    };
+    let mut result = planned.map_err(|e| relabel_error(e, &order))?;
+    relabel_plan(&mut result.plan, &order);
+    relabel_history(&mut result.history, &order);
+    Ok(result)
+}
+
+/// Plan `job`'s tasks in its own order with the planner it names.
+fn plan_as_given(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError> {
     match job.planner().kind() {
         PlannerKind::Benchmark => Ok(PlanResult {
             plan: super::benchmark::plan_benchmark_retimed(job)?,

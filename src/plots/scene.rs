@@ -47,7 +47,12 @@ pub struct Scene {
     pub walls: [[Xy; 2]; 4],
     pub obstacles: Vec<[Xy; 4]>,
     pub tasks: Vec<TaskMark>,
+    /// Per task, its place (1-based) in the order the plan serves the tasks, where that is
+    /// not the document's order; empty otherwise.
+    pub visits: Vec<usize>,
     pub start: Option<PlatformMark>,
+    /// The job's end pose, if it has one.
+    pub end: Option<PlatformMark>,
     /// One per stop with a finite pose, with the stop's task index.
     pub stops: Vec<(usize, PlatformMark)>,
     pub centre_path: Vec<Xy>,
@@ -75,6 +80,20 @@ fn platform_mark(job: &Job, pose: &Vector3<f64>) -> Option<PlatformMark> {
         arm_base: world_xy_m(pose, &platform.arm_base_in_platform),
         centre: (pose.x, pose.y),
     })
+}
+
+/// Per task, its place (1-based) in `plan.order` when that is a reordering of the `n`
+/// tasks; empty for the document's order.
+fn visits(plan: &crate::planning::Plan, n: usize) -> Vec<usize> {
+    let reordered = plan.order.len() == n && plan.order.iter().enumerate().any(|(k, &i)| k != i);
+    if !reordered {
+        return Vec::new();
+    }
+    let mut visits = vec![0; n];
+    for (k, &i) in plan.order.iter().enumerate() {
+        visits[i] = k + 1;
+    }
+    visits
 }
 
 fn obstacle_corners(b: &BoxObstacle) -> [Xy; 4] {
@@ -137,7 +156,9 @@ impl Scene {
             ],
             obstacles: job.obstacles().iter().map(obstacle_corners).collect(),
             tasks: job.tasks().iter().map(task_mark).collect(),
+            visits: visits(plan, job.tasks().len()),
             start: platform_mark(job, &job.start_platform()),
+            end: job.end_platform().and_then(|e| platform_mark(job, &e)),
             stops: plan
                 .stops
                 .iter()
@@ -155,7 +176,8 @@ impl Scene {
         for t in &self.tasks {
             all.extend([t.point, t.tail]);
         }
-        for m in self.start.iter().chain(self.stops.iter().map(|(_, m)| m)) {
+        let marks = self.start.iter().chain(&self.end);
+        for m in marks.chain(self.stops.iter().map(|(_, m)| m)) {
             all.extend(m.corners);
         }
         all.extend(&self.centre_path);

@@ -150,10 +150,13 @@ fn draw_scene(chart: &mut Chart<'_, '_>, scene: &Scene) -> Result<(), String> {
     ))
     .map_err(msg)?;
     if let Some(start) = &scene.start {
-        draw_platform(area, start, style::START, None)?;
+        draw_platform(area, start, style::START, "start", false)?;
+    }
+    if let Some(end) = &scene.end {
+        draw_platform(area, end, style::START, "end", false)?;
     }
     for (task, stop) in &scene.stops {
-        draw_platform(area, stop, style::FOOTPRINT, Some(*task))?;
+        draw_platform(area, stop, style::FOOTPRINT, &format!("{}", task + 1), true)?;
     }
     for (i, task) in scene.tasks.iter().enumerate() {
         area.draw(&PathElement::new(
@@ -166,7 +169,11 @@ fn draw_scene(chart: &mut Chart<'_, '_>, scene: &Scene) -> Result<(), String> {
         area.draw(
             &(EmptyElement::at(task.tail)
                 + Text::new(
-                    format!("T{}", i + 1),
+                    match scene.visits.get(i) {
+                        // Served k-th: "T5 #2".
+                        Some(k) => format!("T{} #{k}", i + 1),
+                        None => format!("T{}", i + 1),
+                    },
                     (9, -12),
                     style::font(13).color(&style::TASK),
                 )),
@@ -180,9 +187,10 @@ fn draw_platform(
     area: &PlotArea<'_>,
     mark: &PlatformMark,
     colour: RGBColor,
-    task: Option<usize>,
+    label: &str,
+    filled: bool,
 ) -> Result<(), String> {
-    if task.is_some() {
+    if filled {
         area.draw(&Polygon::new(
             mark.corners.to_vec(),
             colour.mix(0.1).filled(),
@@ -196,12 +204,8 @@ fn draw_platform(
     .map_err(msg)?;
     area.draw(&Circle::new(mark.arm_base, 4, style::ARM_BASE.filled()))
         .map_err(msg)?;
-    let label = match task {
-        Some(t) => format!("{}", t + 1),
-        None => "start".to_string(),
-    };
     area.draw(&Text::new(
-        label,
+        label.to_string(),
         mark.centre,
         style::font(12).color(&colour).pos(style::centred()),
     ))

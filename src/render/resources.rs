@@ -57,7 +57,9 @@ pub struct PlanBody<'a> {
     pub centre_path_m: f64,
     /// Duration of the whole plan [s].
     pub duration_s: f64,
-    /// One stop per task, in task order.
+    /// The tasks (0-based indices in the job document) in the order the plan serves them.
+    pub order: &'a [usize],
+    /// One stop per task, in the order they are served (`order`), each naming its task.
     pub stops: &'a [Stop],
     /// The segments in execution order (4.4.1).
     pub segments: &'a [SegmentSummary],
@@ -88,6 +90,7 @@ impl<'a> PlanBody<'a> {
             wheel_path_m,
             centre_path_m,
             duration_s,
+            order,
             stops,
             segments,
             feasibility,
@@ -105,6 +108,7 @@ impl<'a> PlanBody<'a> {
             wheel_path_m: *wheel_path_m,
             centre_path_m: *centre_path_m,
             duration_s: *duration_s,
+            order,
             stops,
             segments,
             feasibility,

@@ -175,6 +175,7 @@ pub fn record_of(table: &TrajectoryTable, seed: u64) -> PlanRecord {
         wheel_path_m: 4.0 * duration_s,
         centre_path_m: duration_s,
         duration_s,
+        order: Vec::new(),
         stops: Vec::new(),
         segments: segments_of(table),
         feasibility: FeasibilityReport {

@@ -338,6 +338,7 @@ pub fn layout(seed: u64) -> Layout {
             theta_rad: 0.0,
         },
         tasks,
+        end: None,
         robot: None,
         planner: Default::default(),
     };
@@ -401,6 +402,7 @@ fn draw_tasks(
             position_m: [x, y, z],
             heading_rad: heading,
             approach_distance_m: d.range(APPROACH_M),
+            after: Vec::new(),
         });
     }
     (spots, tasks)

@@ -13,7 +13,7 @@ mod stage1;
 mod stage2;
 
 pub use anchors::MapAnchors;
-pub use geometry::TaskGeometry;
+pub use geometry::{TaskGeometry, platform_for};
 pub use penalty::PenaltyScale;
 pub use report::{
     ConvergenceHistory, OptimizationReport, SegmentHistory, SegmentOptimization, StageReport,
@@ -227,7 +227,83 @@ fn initial_segments(
         segments.extend(arm_segments_at_stop(job, world, &mut data, i, &stop)?);
         here = stop;
     }
+    if let Some(end) = job.end_platform() {
+        let last = routed.len() - 1;
+        for (from, to) in end_legs(job, world, &here, &end)? {
+            let tf = platform_move_duration_s(model, &from, &to, a_max);
+            if tf > MIN_MOVE_DURATION_S {
+                segments.push(Segment {
+                    task: last,
+                    kind: SegmentKind::PlatformMove,
+                    motion: SegmentMotion::Platform {
+                        path: QuarticPath::new(from, to, Vector3::zeros()),
+                        q: model.q_rest,
+                    },
+                    time_law: TimeLaw::linear(tf),
+                });
+            }
+        }
+    }
     Ok(segments)
+}
+
+/// The straight platform moves from the last stop `here` to the job's `end` pose (θ turned
+/// the short way), the arm at rest: the straight move where stage 2's check finds it clear,
+/// else a collision-free route of straight moves keeping the clearance.
+fn end_legs(
+    job: &Job,
+    world: &CollisionWorld,
+    here: &Vector3<f64>,
+    end: &Vector3<f64>,
+) -> Result<Vec<(Vector3<f64>, Vector3<f64>)>, PlanError> {
+    let model = job.robot().as_ref();
+    let end = Vector3::new(end.x, end.y, here.z + crate::math::wrap_pi(end.z - here.z));
+    let straight = Segment {
+        task: 0,
+        kind: SegmentKind::PlatformMove,
+        motion: SegmentMotion::Platform {
+            path: QuarticPath::new(*here, end, Vector3::zeros()),
+            q: model.q_rest,
+        },
+        time_law: TimeLaw::linear(platform_move_duration_s(
+            model,
+            here,
+            &end,
+            job.planner().a_max_m_s2(),
+        )),
+    };
+    let problem = SegmentProblem::new(job, world, straight, model.q_rest);
+    if problem
+        .check(&straight, &mut model.create_data())
+        .collision_depth_m
+        <= 0.0
+    {
+        return Ok(vec![(*here, end)]);
+    }
+    let walls = job.workspace().walls();
+    let clearance = job.required_clearance_m() + crate::planning::TIGHTNESS_M;
+    let wide = crate::planning::Router::new(
+        model,
+        world,
+        &walls,
+        clearance + crate::planning::ROUTE_MARGIN_M,
+    )
+    .route(here, &end);
+    let route = wide
+        .or_else(|| crate::planning::Router::new(model, world, &walls, clearance).route(here, &end))
+        .ok_or_else(|| PlanError::End {
+            reason: format!(
+                "no collision-free platform route from the last task's stop ({:.2}, {:.2}) to \
+                 the end pose ({:.2}, {:.2}) keeps planner.clearance_m = {:.3} m from the \
+                 walls and obstacles",
+                here.x,
+                here.y,
+                end.x,
+                end.y,
+                job.required_clearance_m()
+            ),
+        })?;
+    Ok(route.windows(2).map(|w| (w[0], w[1])).collect())
 }
 
 /// The tasks whose (unrouted) platform path into the stop, as stage 2 checks it, comes
@@ -561,15 +637,18 @@ fn feasible_benchmark(job: &Job) -> Result<Plan, String> {
 }
 
 /// The optimizer's record of a plan of total energy `total_j` against `benchmark` (or why
-/// there is no benchmark).
+/// there is no benchmark), and against the benchmark serving the plan's own order where that
+/// is another (`in_order`).
 fn optimization_report(
     job: &Job,
     stage1: &OptimizationResult,
     segments: Vec<SegmentOptimization>,
     benchmark: Result<&Plan, &str>,
+    in_order: Option<&Plan>,
     total_j: f64,
 ) -> OptimizationReport {
     let benchmark_j = benchmark.ok().map(|b| b.energy.total_j());
+    let in_order_j = in_order.map(|b| b.energy.total_j());
     OptimizationReport {
         initial: job.planner().initial(),
         stage1: StageReport {
@@ -584,6 +663,8 @@ fn optimization_report(
         saving: benchmark_j.map(|b| energy_saving(b, total_j)),
         benchmark_unavailable: benchmark.err().map(str::to_string),
         fallback: None,
+        benchmark_in_order_energy_j: in_order_j,
+        saving_in_order: in_order_j.map(|b| energy_saving(b, total_j)),
         wall_time_s: 0.0,
         stage1_wall_time_s: 0.0,
     }
@@ -707,8 +788,26 @@ struct Optimized {
 /// The benchmark plan does not depend on the optimizer and is planned alongside it, by
 /// whichever worker is free.
 pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
+    plan_optimized_against(job, None, control)
+}
+
+/// [`plan_optimized`] of `job`, the tasks of `document` served in another order
+/// ([`Job::in_order`]) when `document` is given: the saving is then measured against the
+/// benchmark plan of `document` (its own order), and also reported against the benchmark
+/// plan serving `job`'s order.
+pub fn plan_optimized_against(
+    job: &Job,
+    document: Option<&Job>,
+    control: PlanControl<'_>,
+) -> Result<OptimizedPlan, PlanError> {
     let started = Instant::now();
-    let (benchmark, optimized) = rayon::join(|| feasible_benchmark(job), || optimize(job, control));
+    let ((benchmark, in_order), optimized) = rayon::join(
+        || {
+            let in_order = document.map(|_| feasible_benchmark(job).ok());
+            (feasible_benchmark(document.unwrap_or(job)), in_order)
+        },
+        || optimize(job, control),
+    );
     let Optimized {
         mut plan,
         mut segments,
@@ -742,6 +841,7 @@ pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPl
         &stage1,
         reports,
         benchmark.as_ref().map_err(String::as_str),
+        in_order.flatten().as_ref(),
         total_j,
     );
     plan.optimization = Some(OptimizationReport {
@@ -828,7 +928,7 @@ mod tests {
             evaluations: 1,
             history: vec![],
         };
-        let report = optimization_report(&job, &stage1, vec![], Err("no plan"), 100.0);
+        let report = optimization_report(&job, &stage1, vec![], Err("no plan"), None, 100.0);
         assert_eq!(report.saving, None);
         assert_eq!(report.benchmark_energy_j, None);
         assert_eq!(report.benchmark_unavailable.as_deref(), Some("no plan"));
@@ -836,7 +936,7 @@ mod tests {
         assert_eq!(json["saving"], serde_json::Value::Null);
         assert_eq!(json["benchmark_unavailable"], "no plan");
         let benchmark = plan_benchmark(&job).unwrap();
-        let report = optimization_report(&job, &stage1, vec![], Ok(&benchmark), 100.0);
+        let report = optimization_report(&job, &stage1, vec![], Ok(&benchmark), None, 100.0);
         assert!(report.saving.is_some());
         let json = serde_json::to_value(&report).unwrap();
         assert!(json.get("benchmark_unavailable").is_none());

@@ -65,8 +65,9 @@ pub struct OptimizationReport {
     pub stage1: StageReport,
     /// Stage 2, per segment in the order of the plan's `segments`.
     pub segments: Vec<SegmentOptimization>,
-    /// Total energy of the benchmark plan of the same job [J]; `null` without a feasible
-    /// benchmark plan.
+    /// Total energy of the benchmark plan of the same job [J], serving the document's order
+    /// (so that, with `planner.order` optimize, `saving` includes what the order bought);
+    /// `null` without a feasible benchmark plan.
     #[cfg_attr(feature = "service", schema(required = true))]
     pub benchmark_energy_j: Option<f64>,
     /// `(benchmark − optimized) / benchmark`; `null` exactly when there is no feasible
@@ -84,6 +85,17 @@ pub struct OptimizationReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub fallback: Option<String>,
+    /// Total energy of the benchmark plan serving the plan's own order [J], when that is not
+    /// the document's (`planner.order` optimize); absent otherwise, and without a feasible
+    /// benchmark plan in that order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
+    pub benchmark_in_order_energy_j: Option<f64>,
+    /// `(benchmark in order − optimized) / benchmark in order`: the saving of the stops and
+    /// the motion alone, at the plan's own order; absent with `benchmark_in_order_energy_j`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = f64))]
+    pub saving_in_order: Option<f64>,
     /// Wall time of the optimization [s] (informational; not part of the deterministic plan).
     pub wall_time_s: f64,
     /// Wall time of stage 1 alone [s] (informational).

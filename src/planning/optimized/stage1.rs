@@ -15,21 +15,16 @@ use crate::optimize::{
     SegmentScore, VariableSpec,
 };
 use crate::planning::TIGHTNESS_M;
+use crate::planning::estimate::{arm_moves_energy_j, platform_path_energy_j};
 use crate::planning::stops::{TaskConfigurationError, TaskMargins, choose_task_configuration};
 use crate::robot::{RobotData, RobotModel};
-use crate::trajectory::{
-    MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
-    arm_move_duration_s, platform_move_duration_s, segment_energy_estimate,
-};
+use crate::trajectory::QuarticPath;
 use nalgebra::{Vector3, Vector6};
 use quick_cache::sync::Cache;
 
 /// Variables per task: o1 (θ_m), o2 (radius), o3 (θ_mrp), then p5 of x, y, θ of the path
 /// leading to the stop (4.4), (4.7), (4.12).
 pub const VARS_PER_TASK: usize = 6;
-
-/// Samples of the energy estimates of `Stage1Cost::Energy`.
-const ESTIMATE_SAMPLES: usize = 41;
 
 /// Gaps beyond the clearance up to which path distances are resolved for the interval rule
 /// [m]: more than the sweep between two of the path's samples.
@@ -263,49 +258,15 @@ impl<'a> Stage1<'a> {
         q_start: &Vector6<f64>,
         data: &mut RobotData,
     ) -> Option<f64> {
-        let model = self.model();
         let a_max = self.job.planner().a_max_m_s2();
-        let tf = arm_move_duration_s(model, &model.q_rest, q_start, a_max);
-        let mut e = 0.0;
-        for (from, to) in [(model.q_rest, *q_start), (*q_start, model.q_rest)] {
-            let seg = Segment {
-                task,
-                kind: SegmentKind::ArmToTask,
-                motion: SegmentMotion::Arm {
-                    platform: *stop,
-                    path: QuarticPath::new(from, to, Vector6::zeros()),
-                },
-                time_law: TimeLaw::linear(tf),
-            };
-            e += segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &from)
-                .ok()?
-                .total_j();
-        }
-        e.is_finite().then_some(e)
+        arm_moves_energy_j(self.model(), a_max, task, stop, q_start, data)
     }
 
     /// Estimated energy of the platform path `path` with the thesis' initial time law [J];
     /// `None` when it cannot be computed.
     fn platform_energy(&self, path: &QuarticPath<3>, data: &mut RobotData) -> Option<f64> {
-        let model = self.model();
-        let (from, to) = (path.eval(0.0).0, path.eval(1.0).0);
-        let tf = platform_move_duration_s(model, &from, &to, self.job.planner().a_max_m_s2());
-        if tf <= MIN_MOVE_DURATION_S {
-            return Some(0.0);
-        }
-        let seg = Segment {
-            task: 0,
-            kind: SegmentKind::PlatformMove,
-            motion: SegmentMotion::Platform {
-                path: *path,
-                q: model.q_rest,
-            },
-            time_law: TimeLaw::linear(tf),
-        };
-        segment_energy_estimate(model, data, &seg, ESTIMATE_SAMPLES, &model.q_rest)
-            .ok()
-            .map(|x| x.total_j())
-            .filter(|e| e.is_finite())
+        let a_max = self.job.planner().a_max_m_s2();
+        platform_path_energy_j(self.model(), a_max, path, data)
     }
 
     /// Distance of the platform with the arm at rest at `pose` from the world and from its
@@ -502,7 +463,32 @@ impl Stage1<'_> {
         } else {
             score.cost = len;
         }
+        if i + 1 == self.geometry.len()
+            && let Some(end) = self.job.end_platform()
+        {
+            score.cost += self.end_leg_cost(stop, &end, data);
+        }
         (score, None)
+    }
+
+    /// The cost of the straight platform move from the last stop to the job's end pose (θ
+    /// turned the short way), as the paths into the stops are costed; stage 2 shapes it and a
+    /// move that does not keep the clearance is routed.
+    fn end_leg_cost(&self, stop: &Vector3<f64>, end: &Vector3<f64>, data: &mut RobotData) -> f64 {
+        let end = Vector3::new(end.x, end.y, stop.z + crate::math::wrap_pi(end.z - stop.z));
+        let path = QuarticPath::new(*stop, end, Vector3::zeros());
+        if self.energy_cost {
+            return self.platform_energy(&path, data).unwrap_or(0.0);
+        }
+        let n = self.path_samples;
+        let mut last = *stop;
+        let mut len = 0.0;
+        for k in 1..n {
+            let p = path.eval(k as f64 / (n - 1) as f64).0;
+            len += path_length_step(self.model(), &last, &p);
+            last = p;
+        }
+        len
     }
 
     /// Per task of candidate `x`, the check that penalizes it (None where it is feasible).
