@@ -247,6 +247,9 @@ fn initial_segments(
     Ok(segments)
 }
 
+/// A straight platform move: from, to.
+type Leg = (Vector3<f64>, Vector3<f64>);
+
 /// The straight platform moves from the last stop `here` to the job's `end` pose (θ turned
 /// the short way), the arm at rest: the straight move where stage 2's check finds it clear,
 /// else a collision-free route of straight moves keeping the clearance.
@@ -255,7 +258,7 @@ fn end_legs(
     world: &CollisionWorld,
     here: &Vector3<f64>,
     end: &Vector3<f64>,
-) -> Result<Vec<(Vector3<f64>, Vector3<f64>)>, PlanError> {
+) -> Result<Vec<Leg>, PlanError> {
     let model = job.robot().as_ref();
     let end = Vector3::new(end.x, end.y, here.z + crate::math::wrap_pi(end.z - here.z));
     let straight = Segment {

@@ -105,8 +105,9 @@ impl CostModel {
         model
     }
 
-    /// A model of given costs (for tests of the order search): `visits[i]` the candidates'
-    /// visit costs of task i, `moves` over the nodes start, candidates in task order, end.
+    /// A model of given costs: `visits[i]` the visit costs of task i's candidates, `moves`
+    /// the move costs between the nodes — the start, the candidates in task order, the end
+    /// when `has_end` — row by row. The nodes' poses are the origin.
     pub fn from_costs(visits: &[Vec<f64>], has_end: bool, moves: Vec<f64>) -> CostModel {
         let mut nodes = vec![Node {
             task: None,
@@ -213,7 +214,7 @@ impl CostModel {
             .flat_map(|a| (a + 1..anchors.len()).map(move |b| (a, b)))
             .filter(|&(a, b)| n <= ALL_PAIRS_TASKS || self.near(&anchors, a, b))
             .collect();
-        let ways: Vec<Option<Vec<Vector3<f64>>>> = pairs
+        let ways: Vec<Way> = pairs
             .par_iter()
             .map(|&(a, b)| {
                 let (u, v) = (anchors[a], anchors[b]);
@@ -221,8 +222,7 @@ impl CostModel {
             })
             .collect();
         // way[a][b]: the waypoints between anchors a and b (in a → b order), when checked.
-        let mut way: Vec<Vec<Option<Option<Vec<Vector3<f64>>>>>> =
-            vec![vec![None; anchors.len()]; anchors.len()];
+        let mut way: Vec<Vec<Option<Way>>> = vec![vec![None; anchors.len()]; anchors.len()];
         for (&(a, b), w) in pairs.iter().zip(ways) {
             way[b][a] = Some(w.as_ref().map(|w| w.iter().rev().copied().collect()));
             way[a][b] = Some(w);
@@ -274,6 +274,10 @@ impl CostModel {
         is_near(a, b) || is_near(b, a)
     }
 }
+
+/// The waypoints of a collision-free path between two places (none for the straight move);
+/// `None` when no route exists.
+type Way = Option<Vec<Vector3<f64>>>;
 
 /// The index and value of the smallest of `costs` (the first of equal ones).
 fn cheapest(costs: impl Iterator<Item = f64>) -> (usize, f64) {

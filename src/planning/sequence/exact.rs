@@ -49,8 +49,8 @@ pub fn best_order(model: &CostModel, precedence: &Precedence) -> Vec<usize> {
                 continue;
             }
             let u = first + s;
-            for j in 0..n {
-                if set & (1 << j) != 0 || required[j] & !(set as u32) != 0 {
+            for (j, &before) in required.iter().enumerate() {
+                if set & (1 << j) != 0 || before & !(set as u32) != 0 {
                     continue;
                 }
                 let next = set | 1 << j;

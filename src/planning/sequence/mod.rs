@@ -7,6 +7,8 @@
 mod cost;
 mod exact;
 mod search;
+#[cfg(test)]
+mod tests;
 
 pub use cost::{ALL_PAIRS_TASKS, CANDIDATES_PER_TASK, CostModel, NEAR_TASKS, NO_ROUTE_COST, Node};
 pub use exact::{EXACT_TASKS, best_order};
