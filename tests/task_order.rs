@@ -34,6 +34,17 @@ fn deterministic(mut p: Plan) -> Plan {
     p
 }
 
+/// The best costs of every history entry (without their wall times).
+fn costs(h: &mmplan::planning::optimized::ConvergenceHistory) -> Vec<(u64, f64, f64)> {
+    let entries = h
+        .stage1
+        .iter()
+        .chain(h.segments.iter().flat_map(|s| &s.entries));
+    entries
+        .map(|e| (e.iteration, e.best_cost, e.best_penalty))
+        .collect()
+}
+
 /// `order` is a permutation of `n` tasks, and the plan serves its tasks in it: its stops and
 /// its segments, each task's segments one run.
 fn assert_serves_in_its_order(p: &Plan, n: usize) {
@@ -67,7 +78,7 @@ fn the_given_order_plans_bit_for_bit_as_without_the_options() {
             deterministic(before.plan),
             "{name}"
         );
-        assert_eq!(after.history, before.history);
+        assert_eq!(costs(&after.history), costs(&before.history), "{name}");
     }
 }
 
@@ -286,14 +297,15 @@ fn a_plan_with_an_end_pose_ends_there_with_the_arm_at_rest() {
 
 #[test]
 fn an_end_pose_no_route_reaches_fails_naming_the_end() {
-    // A pen of four boxes around the end pose, 5 cm from the footprint on every side.
+    // A closed pen of four boxes around the end pose, 0.2 m from the footprint on every
+    // side (the resting arm's tool hangs about 0.1 m beyond it).
     let mut doc = example("thesis-case1");
     doc["end"] = json!({"x_m": 0.0, "y_m": 1.0, "theta_rad": 0.0});
     doc["obstacles"] = json!([
-        {"center_m": [0.0, 1.55], "size_m": [1.2, 0.1, 0.6]},
-        {"center_m": [0.0, 0.45], "size_m": [1.2, 0.1, 0.6]},
-        {"center_m": [0.45, 1.0], "size_m": [0.1, 1.2, 0.6]},
-        {"center_m": [-0.45, 1.0], "size_m": [0.1, 1.2, 0.6]}
+        {"center_m": [0.0, 1.7], "size_m": [1.4, 0.1, 0.6]},
+        {"center_m": [0.0, 0.3], "size_m": [1.4, 0.1, 0.6]},
+        {"center_m": [0.6, 1.0], "size_m": [0.1, 1.5, 0.6]},
+        {"center_m": [-0.6, 1.0], "size_m": [0.1, 1.5, 0.6]}
     ]);
     doc["planner"]["clearance_m"] = json!(0.01);
     let err = plan(&job(&doc), PlanControl::default()).unwrap_err();
