@@ -17,8 +17,8 @@ use crate::fleet::vda5050::{
 };
 use crate::fleet::{ControlPoint, Nurbs};
 use crate::job::{
-    InitialSolution, JobDocument, Objective, ObstacleDoc, OnTimeBudget, PlannerKind,
-    PlannerOptionsDoc, Stage1Cost, StartDoc, TaskDoc, WorkspaceDoc,
+    EndDoc, InitialSolution, JobDocument, Objective, ObstacleDoc, OnTimeBudget, PlannerKind,
+    PlannerOptionsDoc, Stage1Cost, StartDoc, TaskDoc, TaskOrder, WorkspaceDoc,
 };
 use crate::optimize::{ClockKind, HistoryEntry, TerminationReason};
 use crate::planning::optimized::{
@@ -89,7 +89,7 @@ pub mod schemas {
         /// segment cannot be planned; a plan that fails the feasibility pass; the time
         /// budget; attempts that did not finish; an error inside the service; a takt time
         /// (`planner.cycle_time_s`) shorter than the fastest plan, whose cycle time [s] is
-        /// `amount`.
+        /// `amount`; no collision-free route to the job's `end` pose.
         #[serde(rename = "type")]
         kind: FailureKind,
         /// The whole explanation in one line.
@@ -126,6 +126,7 @@ pub mod schemas {
         Abandoned,
         InternalError,
         CycleTimeTooShort,
+        EndUnreachable,
     }
 }
 
@@ -135,6 +136,7 @@ pub mod schemas {
     WorkspaceDoc,
     ObstacleDoc,
     StartDoc,
+    EndDoc,
     TaskDoc,
     PlannerOptionsDoc,
     PlannerKind,
@@ -142,6 +144,7 @@ pub mod schemas {
     Stage1Cost,
     Objective,
     OnTimeBudget,
+    TaskOrder,
     RobotSpec,
     MotionLimitsSpec,
     PlanBody,

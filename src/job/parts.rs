@@ -184,6 +184,7 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             objective: d.objective,
             on_time_budget: d.on_time_budget,
             pareto_points: d.pareto_points,
+            order: d.order,
         })
     }
 }

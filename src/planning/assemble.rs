@@ -48,6 +48,9 @@ pub enum PlanError {
     /// (`planner.on_time_budget = fail`), or no plan was found within it.
     #[error("time budget exceeded: {}", .0.describe())]
     TimeBudget(super::optimized::Truncation),
+    /// The platform cannot reach the job's `end` pose from where its last task leaves it.
+    #[error("end: {reason}")]
+    End { reason: String },
     #[error("plan cancelled")]
     Cancelled,
 }
@@ -281,7 +284,7 @@ pub fn assemble_plan(
             }
             _ => None,
         })
-        .collect();
+        .collect::<Vec<Stop>>();
     let (wheel_path_m, centre_path_m) = wheel_and_centre_path(model, &samples);
     let (feasibility, clearances) =
         check_samples(job, &samples, &boundary_starts, segments, &summaries, world);
@@ -297,6 +300,7 @@ pub fn assemble_plan(
         wheel_path_m,
         centre_path_m,
         duration_s: t0,
+        order: stops.iter().map(|s| s.task).collect(),
         stops,
         segments: summaries,
         feasibility,
