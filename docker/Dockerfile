@@ -20,12 +20,12 @@ WORKDIR /src
 # `demo-server` example under tests/ is neither copied nor built: `cargo build` skips examples,
 # and cargo accepts a missing example whose path is declared.)
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src benches/load \
+RUN mkdir -p src benches/load benches/service \
  && echo 'fn main() {}' > src/main.rs \
  && touch src/lib.rs \
  && echo 'fn main() {}' > benches/model.rs \
  && echo 'fn main() {}' > benches/optimizer.rs \
- && echo 'fn main() {}' > benches/service.rs \
+ && echo 'fn main() {}' > benches/service/main.rs \
  && echo 'fn main() {}' > benches/cases.rs \
  && echo 'fn main() {}' > benches/layouts.rs \
  && echo 'fn main() {}' > benches/takt.rs \

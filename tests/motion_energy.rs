@@ -68,6 +68,9 @@ enum Mode {
 fn with_mode(mut doc: Value, mode: Mode, kind: &str, benchmark_s: f64) -> Value {
     doc["planner"]["kind"] = kind.into();
     doc["planner"]["max_iterations"] = 8.into();
+    // The iteration caps end the searches, not the time budget (a 1001-sample job runs for
+    // about a minute in a test build on a busy host): the same plan whatever the load.
+    doc["planner"]["time_budget_s"] = 3600.into();
     match mode {
         Mode::Benchmark | Mode::Optimized => {}
         Mode::Takt => doc["planner"]["cycle_time_s"] = benchmark_s.into(),
@@ -92,6 +95,8 @@ fn same_energy_at_both_sample_counts(doc: &Value, what: &str) {
             );
         }
         assert!(p.feasible, "{what} at {n}: {}", p.feasibility.describe());
+        let cut = p.optimization.as_ref().and_then(|o| o.truncated.as_ref());
+        assert!(cut.is_none(), "{what} at {n}: cut short: {cut:?}");
         for (k, s) in p.segments.iter().enumerate() {
             let e = s.energy.total_j();
             assert!(
