@@ -174,6 +174,10 @@ pub fn summary_table(plan: &Plan) -> String {
         plan.wheel_path_m, plan.centre_path_m
     );
     let _ = writeln!(s, "duration       {:9.2} s", plan.duration_s);
+    if plan.order.iter().enumerate().any(|(k, &i)| k != i) {
+        let tasks: Vec<String> = plan.order.iter().map(|i| (i + 1).to_string()).collect();
+        let _ = writeln!(s, "order          {}", tasks.join(" → "));
+    }
     if let Some(o) = plan.optimization.as_ref() {
         if let Some((b, saving)) = o.benchmark_energy_j.zip(o.saving) {
             let _ = writeln!(
@@ -189,6 +193,13 @@ pub fn summary_table(plan: &Plan) -> String {
         }
         if let Some(why) = &o.fallback {
             let _ = writeln!(s, "fallback       {why}");
+        }
+        if let Some((b, saving)) = o.benchmark_in_order_energy_j.zip(o.saving_in_order) {
+            let _ = writeln!(
+                s,
+                "  in order     {b:9.2} J   (saving {:.1} % at the plan's order)",
+                100.0 * saving
+            );
         }
     }
     let _ = writeln!(
@@ -284,7 +295,8 @@ pub fn run(args: &PlanArgs) -> Result<(), PlanCommandError> {
             | PlanError::Blocked { .. }
             | PlanError::Segment { .. }
             | PlanError::CycleTime { .. }
-            | PlanError::TimeBudget(_)),
+            | PlanError::TimeBudget(_)
+            | PlanError::End { .. }),
         ) => {
             return Err(PlanCommandError::NoFeasiblePlan(e.to_string()));
         }
@@ -360,6 +372,8 @@ mod tests {
             benchmark_unavailable: Some("tasks[1]: no feasible benchmark stop".into()),
             fallback: None,
             truncated: None,
+            benchmark_in_order_energy_j: None,
+            saving_in_order: None,
             wall_time_s: 0.0,
             stage1_wall_time_s: 0.0,
         });

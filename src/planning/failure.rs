@@ -70,6 +70,8 @@ pub enum FailureKind {
     CycleTimeTooShort,
     /// The time budget ran out (`amount`: the budget).
     TimeBudgetExceeded,
+    /// No collision-free platform route leads from the last task to the job's `end` pose.
+    EndUnreachable,
 }
 
 /// A failure with the task, the check and the amount where they are known.
@@ -148,6 +150,14 @@ impl PlanError {
                 check: None,
                 amount: Some(t.budget_s),
                 unit: Some("s".into()),
+            },
+            PlanError::End { .. } => PlanFailureReport {
+                kind: FailureKind::EndUnreachable,
+                detail,
+                task: None,
+                check: Some("path".into()),
+                amount: None,
+                unit: None,
             },
             PlanError::Cancelled => return None,
         })
