@@ -251,41 +251,46 @@ fn initial_segments(
         } else {
             vec![(here, stop, decoded.path_p5[i])]
         };
-        for (from, to, p5) in legs {
-            let tf = platform_move_duration_s(model, &from, &to, a_max);
-            if tf > MIN_MOVE_DURATION_S {
-                segments.push(Segment {
-                    task: i,
-                    kind: SegmentKind::PlatformMove,
-                    motion: SegmentMotion::Platform {
-                        path: QuarticPath::new(from, to, p5),
-                        q: model.q_rest,
-                    },
-                    time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
-                });
-            }
-        }
+        segments.extend(
+            legs.into_iter()
+                .filter_map(|(from, to, p5)| platform_leg(model, i, from, to, p5, a_max)),
+        );
         segments.extend(arm_segments_at_stop(job, world, &mut data, i, &stop)?);
         here = stop;
     }
     if let Some(end) = job.end_platform() {
         let last = routed.len() - 1;
-        for (from, to) in end_legs(job, world, &here, &end)? {
-            let tf = platform_move_duration_s(model, &from, &to, a_max);
-            if tf > MIN_MOVE_DURATION_S {
-                segments.push(Segment {
-                    task: last,
-                    kind: SegmentKind::PlatformMove,
-                    motion: SegmentMotion::Platform {
-                        path: QuarticPath::new(from, to, Vector3::zeros()),
-                        q: model.q_rest,
-                    },
-                    time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
-                });
-            }
-        }
+        segments.extend(
+            end_legs(job, world, &here, &end)?
+                .into_iter()
+                .filter_map(|(from, to)| {
+                    platform_leg(model, last, from, to, Vector3::zeros(), a_max)
+                }),
+        );
     }
     Ok(segments)
+}
+
+/// The platform move of task `task` from `from` to `to` with free coefficients `p5`, the arm
+/// at rest, at the rule's duration (4.29)–(4.31); `None` for a move too short to make.
+fn platform_leg(
+    model: &crate::robot::RobotModel,
+    task: usize,
+    from: Vector3<f64>,
+    to: Vector3<f64>,
+    p5: Vector3<f64>,
+    a_max: f64,
+) -> Option<Segment> {
+    let tf = platform_move_duration_s(model, &from, &to, a_max);
+    (tf > MIN_MOVE_DURATION_S).then(|| Segment {
+        task,
+        kind: SegmentKind::PlatformMove,
+        motion: SegmentMotion::Platform {
+            path: QuarticPath::new(from, to, p5),
+            q: model.q_rest,
+        },
+        time_law: TimeLaw::for_limits(&model.limits, tf, 0.0),
+    })
 }
 
 /// A straight platform move: from, to.
