@@ -202,8 +202,19 @@ pub fn serve_command(args: ServeArgs) -> anyhow::Result<()> {
 /// stderr in `args.log_format`.
 pub fn serve_with_engine(args: ServeArgs, engine: Arc<dyn PlanEngine>) -> anyhow::Result<()> {
     init_logging(args.log_format);
+    // The threads that answer requests, and those the store creates from this one,
+    // preempt planning at once when they wake (best effort).
+    let _ = crate::runner::thread_priority::set_current_thread_slice(
+        crate::runner::thread_priority::REQUEST_THREAD_SLICE,
+    );
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
+        .on_thread_start(|| {
+            // Request handling preempts planning at once when it wakes (best effort).
+            let _ = crate::runner::thread_priority::set_current_thread_slice(
+                crate::runner::thread_priority::REQUEST_THREAD_SLICE,
+            );
+        })
         .build()?;
     runtime.block_on(async move {
         let app = Application::build(args, engine).await?;

@@ -29,9 +29,13 @@ use std::process::ExitCode;
     about = "Concurrent optimizer jobs on the release service"
 )]
 pub struct Args {
-    /// Jobs posted at once, one case each (`--concurrent-jobs` is the same number).
+    /// Jobs posted at once, one case each.
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
     pub jobs: Vec<usize>,
+    /// `--concurrent-jobs` of the service: `posted` (as many as the jobs posted at once),
+    /// `default` (the service's default, one per worker thread) or a number.
+    #[arg(long = "planned-at-once", default_value = "posted")]
+    pub planned_at_once: String,
     /// CPU-bound programs running beside the service, one case each.
     #[arg(long, value_delimiter = ',', default_value = "0,2")]
     pub neighbours: Vec<usize>,

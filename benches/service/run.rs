@@ -1,6 +1,6 @@
 //! The cases of the service benchmark and their table: per planner priority, number of jobs
 //! posted at once and number of CPU-bound neighbours, a fresh service
-//! (`--concurrent-jobs` = the number of jobs), the jobs posted together, polled to their end,
+//! (`--concurrent-jobs` as `--planned-at-once` says), the jobs posted together, polled to their end,
 //! their plans compared with the solo plans, and idempotent replays of a submission posted
 //! throughout for the POST latency.
 
@@ -211,12 +211,13 @@ pub fn benchmark(args: &Args) -> Result<String, String> {
         for &n in &args.jobs {
             let jobs: Vec<&BenchJob> = all.iter().cycle().take(n).collect();
             for &k in &args.neighbours {
-                let mut service_args = vec![
-                    "--concurrent-jobs".to_string(),
-                    n.to_string(),
-                    "--worker-threads".into(),
-                    args.worker_threads.to_string(),
-                ];
+                let mut service_args =
+                    vec!["--worker-threads".into(), args.worker_threads.to_string()];
+                match args.planned_at_once.as_str() {
+                    "default" => {}
+                    "posted" => service_args.extend(["--concurrent-jobs".into(), n.to_string()]),
+                    k => service_args.extend(["--concurrent-jobs".into(), k.to_string()]),
+                }
                 if priority != "default" {
                     service_args.extend(["--planner-priority".into(), priority.clone()]);
                 }
@@ -241,7 +242,9 @@ pub fn benchmark(args: &Args) -> Result<String, String> {
             }
         }
     }
-    Ok(table(&all, &rows, &quiet_times, client_nice))
+    let mut s = table(&all, &rows, &quiet_times, client_nice);
+    let _ = writeln!(s, "planned at once: {}", args.planned_at_once);
+    Ok(s)
 }
 
 fn table(

@@ -5,7 +5,10 @@
 //! schedules per thread, so each job pool's threads lower their own priority when they
 //! start. The default, nice 1 (CFS weight 820 against 1024 at nice 0), gives a planning
 //! thread 44 % of a core beside one CPU-bound program at nice 0 and the request handlers
-//! the edge at every wake-up; `SCHED_IDLE` gives it what no other thread wants.
+//! the edge at every wake-up; `SCHED_IDLE` gives it what no other thread wants. On Linux
+//! 6.12 and later (EEVDF) the threads that answer requests also ask for a short time slice
+//! ([`REQUEST_THREAD_SLICE`]), which lets a handler that wakes preempt a planning thread at
+//! once rather than at the end of that thread's slice; planning threads keep the default.
 
 use std::fmt;
 use std::str::FromStr;
@@ -63,10 +66,67 @@ pub fn set_current_thread_nice(nice: i32) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Time slice a request-handling thread asks the scheduler for: shorter than the default,
+/// so that under EEVDF (Linux 6.12 and later) a handler that wakes while every core runs
+/// planning threads preempts one at once instead of waiting for its slice to end.
+pub const REQUEST_THREAD_SLICE: std::time::Duration = std::time::Duration::from_micros(100);
+
+/// Time slice of a planning thread: the kernel's default on a few cores.
+pub const PLANNING_THREAD_SLICE: std::time::Duration = std::time::Duration::from_millis(3);
+
+/// Ask for a time slice of `slice` for the calling thread (Linux `sched_setattr` with
+/// `sched_runtime` for a normal thread, keeping its nice value; the kernel clamps it to
+/// 0.1–100 ms). Needs no privileges; kernels without custom slices ignore it or refuse it
+/// (an error, which callers may ignore). A no-op elsewhere.
+pub fn set_current_thread_slice(slice: std::time::Duration) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        /// `struct sched_attr` of `sched_setattr(2)`, its first version (56 bytes).
+        #[repr(C)]
+        struct SchedAttr {
+            size: u32,
+            policy: u32,
+            flags: u64,
+            nice: i32,
+            priority: u32,
+            runtime_ns: u64,
+            deadline_ns: u64,
+            period_ns: u64,
+            util_min: u32,
+            util_max: u32,
+        }
+        // SAFETY: getpriority reads its integer arguments only; `who = 0` is this thread.
+        let nice = unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) };
+        let attr = SchedAttr {
+            size: std::mem::size_of::<SchedAttr>() as u32,
+            policy: libc::SCHED_OTHER as u32,
+            flags: 0,
+            nice,
+            priority: 0,
+            runtime_ns: u64::try_from(slice.as_nanos()).unwrap_or(u64::MAX),
+            deadline_ns: 0,
+            period_ns: 0,
+            util_min: 0,
+            util_max: 0,
+        };
+        // SAFETY: `attr` is a valid `struct sched_attr` that outlives the call, which only
+        // reads it; pid 0 is this thread; flags 0.
+        let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const SchedAttr, 0) };
+        if rc != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = slice;
+    Ok(())
+}
+
 impl PlannerPriority {
     /// Apply to the calling thread; a refusal of the OS is logged, not fatal (planning then
     /// runs at normal priority). Lowering a thread's priority needs no privileges.
     pub fn apply_to_current_thread(self) {
+        // A planning thread takes the default slice, whatever the thread that started it had.
+        let _ = set_current_thread_slice(PLANNING_THREAD_SLICE);
         if let Err(error) = self.try_apply() {
             tracing::warn!(priority = %self, %error, "could not lower the priority of a planning thread");
         }
@@ -99,6 +159,32 @@ impl PlannerPriority {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_thread_gets_the_slice_it_asks_for_and_keeps_its_nice_value() {
+        std::thread::spawn(|| {
+            set_current_thread_nice(3).unwrap();
+            if set_current_thread_slice(std::time::Duration::from_micros(500)).is_err() {
+                return; // a kernel without custom slices (before Linux 6.12)
+            }
+            // SAFETY: getpriority reads its integer arguments only.
+            assert_eq!(unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) }, 3);
+            // The scheduler's own report, where the kernel has one (CONFIG_SCHED_DEBUG).
+            let Ok(sched) = std::fs::read_to_string("/proc/thread-self/sched") else {
+                return;
+            };
+            let slice_ns = sched
+                .lines()
+                .find(|l| l.starts_with("se.slice"))
+                .and_then(|l| l.split(':').nth(1))
+                .and_then(|v| v.trim().parse::<u64>().ok());
+            if let Some(ns) = slice_ns {
+                assert_eq!(ns, 500_000);
+            }
+        })
+        .join()
+        .unwrap();
+    }
 
     #[test]
     fn idle_and_nice_values_parse_and_print_back_and_others_name_the_rule() {
