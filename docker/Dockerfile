@@ -30,6 +30,7 @@ RUN mkdir -p src benches/load benches/service \
  && echo 'fn main() {}' > benches/layouts.rs \
  && echo 'fn main() {}' > benches/takt.rs \
  && echo 'fn main() {}' > benches/order.rs \
+ && echo 'fn main() {}' > benches/quality.rs \
  && echo 'fn main() {}' > benches/load/main.rs \
  && cargo build --release --locked \
  && rm -rf src benches \
