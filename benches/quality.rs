@@ -130,19 +130,33 @@ fn plan_here(threads: usize, doc: &JobDoc) -> Outcome {
     Ok(result.plan.energy.total_j())
 }
 
-/// Plan `doc` with the CLI `binary`, reading the energy from its `--json` summary.
+/// Plan `doc` with the CLI `binary`, reading the energy from its `--json` summary. A build
+/// that rejects a field it does not know (``malformed job document at `a.b`: unknown field``)
+/// plans the document without that field: an option it has not got.
 fn plan_with(binary: &Path, scratch: &Path, doc: &JobDoc) -> Outcome {
     let path = scratch.join(format!("{}.json", doc.name));
-    std::fs::write(&path, &doc.text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let out = Command::new(binary)
-        .arg("plan")
-        .arg(&path)
-        .arg("--json")
-        .output()
-        .map_err(|e| format!("{}: {e}", binary.display()))?;
-    if !out.status.success() {
-        return Err(String::from_utf8_lossy(&out.stderr).trim().to_owned());
-    }
+    let mut document: serde_json::Value =
+        serde_json::from_str(&doc.text).map_err(|e| e.to_string())?;
+    let out = loop {
+        std::fs::write(&path, document.to_string())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let out = Command::new(binary)
+            .arg("plan")
+            .arg(&path)
+            .arg("--json")
+            .output()
+            .map_err(|e| format!("{}: {e}", binary.display()))?;
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if out.status.success() {
+            break out;
+        }
+        match unknown_field(&stderr) {
+            Some(field) if remove_field(&mut document, &field) => {
+                eprintln!("{}: planned without `{field}`", doc.name);
+            }
+            _ => return Err(stderr.trim().to_owned()),
+        }
+    };
     let summary: serde_json::Value =
         serde_json::from_slice(&out.stdout).map_err(|e| format!("summary: {e}"))?;
     if summary["feasible"] != serde_json::Value::Bool(true) {
@@ -155,8 +169,42 @@ fn plan_with(binary: &Path, scratch: &Path, doc: &JobDoc) -> Outcome {
     energy
         .as_f64()
         .or_else(|| energy["total_j"].as_f64())
+        .or_else(|| energy["total"].as_f64())
         .or_else(|| Some(energy["arm_j"].as_f64()? + energy["platform_j"].as_f64()?))
         .ok_or_else(|| format!("no energy in the summary: {energy}"))
+}
+
+/// The field path of ``at `a.b`: unknown field`` in a CLI's error.
+fn unknown_field(stderr: &str) -> Option<String> {
+    let at = stderr.find("malformed job document at `")? + "malformed job document at `".len();
+    let rest = &stderr[at..];
+    let path = &rest[..rest.find('`')?];
+    rest.contains("unknown field").then(|| path.to_owned())
+}
+
+/// Remove the member at dotted `path` of `doc`; whether there was one.
+fn remove_field(doc: &mut serde_json::Value, path: &str) -> bool {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let Some(last) = parts.pop() else {
+        return false;
+    };
+    let mut node = doc;
+    for p in parts {
+        node = match node {
+            serde_json::Value::Object(m) => match m.get_mut(p) {
+                Some(v) => v,
+                None => return false,
+            },
+            serde_json::Value::Array(a) => match p.parse::<usize>().ok().and_then(|i| a.get_mut(i))
+            {
+                Some(v) => v,
+                None => return false,
+            },
+            _ => return false,
+        };
+    }
+    node.as_object_mut()
+        .is_some_and(|m| m.remove(last).is_some())
 }
 
 /// The reference table: its column names (after `job`) and per job a value per column.
