@@ -103,7 +103,7 @@ impl Precedence {
     /// Whether `order` (a permutation of the tasks) serves every task after the tasks it
     /// must follow.
     pub fn allows(&self, order: &[usize]) -> bool {
-        self.first_violation(order).is_none()
+        self.after.iter().all(Vec::is_empty) || self.first_violation(order).is_none()
     }
 
     /// A cycle of the relation, `[t0, t1, ...]` with each task after the next and the last

@@ -200,6 +200,31 @@ impl CostModel {
         (total, chosen)
     }
 
+    /// The cost of `order` as [`CostModel::order_cost`] computes it (the same sums in the
+    /// same order, so the same bits), without the candidates' nodes and allocating nothing:
+    /// the local search evaluates it for every move it tries.
+    pub fn order_total(&self, order: &[usize]) -> f64 {
+        const MAX: usize = 8;
+        if order.iter().any(|&t| self.candidates[t].len() > MAX) {
+            return self.order_cost(order).0;
+        }
+        let mut best = [(0usize, 0.0f64); MAX];
+        best[0] = (self.start(), 0.0);
+        let mut len = 1;
+        for &task in order {
+            let mut next = [(0usize, 0.0f64); MAX];
+            let mut m = 0;
+            for v in self.candidates(task) {
+                let (_, cost) =
+                    cheapest(best[..len].iter().map(|&(u, c)| c + self.move_cost(u, v)));
+                next[m] = (v, cost + self.nodes[v].visit);
+                m += 1;
+            }
+            (best, len) = (next, m);
+        }
+        cheapest(best[..len].iter().map(|&(u, c)| c + self.finish_cost(u))).1
+    }
+
     /// The costs of every move between two nodes, closed under chaining.
     fn move_costs(&self, job: &Job, world: &CollisionWorld) -> Vec<f64> {
         let count = self.nodes.len();

@@ -93,7 +93,7 @@ fn greedy_order(model: &CostModel, precedence: &Precedence) -> Vec<usize> {
 /// Or-opt and 2-opt moves, the first that lowers the cost taken each time, until none does.
 fn descend(model: &CostModel, precedence: &Precedence, order: Vec<usize>) -> (Vec<usize>, f64) {
     let n = order.len();
-    let mut cost = model.order_cost(&order).0;
+    let mut cost = model.order_total(&order);
     let mut order = order;
     let mut trial = Vec::with_capacity(n);
     let mut improved = true;
@@ -152,7 +152,7 @@ fn better(model: &CostModel, precedence: &Precedence, trial: &[usize], than: f64
     if !precedence.allows(trial) {
         return None;
     }
-    let c = model.order_cost(trial).0;
+    let c = model.order_total(trial);
     (c < than - 1e-9 * than.abs()).then_some(c)
 }
 

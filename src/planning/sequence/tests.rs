@@ -96,3 +96,18 @@ proptest! {
         prop_assert_eq!(order, choose_order(&model, &precedence, seed), "deterministic");
     }
 }
+
+proptest! {
+    #[test]
+    fn the_search_total_of_an_order_is_its_cost_bit_for_bit(
+        (model, _) in problem(0..=9), shuffle in any::<u64>()
+    ) {
+        let n = model.tasks();
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut rng = crate::optimize::seed_stream(shuffle, 0, 0, 0, 0);
+        for k in (1..n).rev() {
+            order.swap(k, crate::optimize::uniform_below(&mut rng, k as u64 + 1) as usize);
+        }
+        prop_assert_eq!(model.order_total(&order).to_bits(), model.order_cost(&order).0.to_bits());
+    }
+}
