@@ -184,6 +184,152 @@ fn the_document_lists_every_route_and_no_other() {
     assert_eq!(documented.len(), routes.len());
 }
 
+/// Every `description`, `summary` and `title` of the document.
+fn texts(v: &Value, at: &str, out: &mut Vec<(String, String)>) {
+    match v {
+        Value::Object(map) => {
+            for (k, sub) in map {
+                let here = format!("{at}/{k}");
+                match sub {
+                    Value::String(text)
+                        if ["description", "summary", "title"].contains(&k.as_str()) =>
+                    {
+                        out.push((here, text.clone()));
+                    }
+                    _ => texts(sub, &here, out),
+                }
+            }
+        }
+        Value::Array(items) => {
+            for (i, sub) in items.iter().enumerate() {
+                texts(sub, &format!("{at}/{i}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The descriptions speak of the API: no intra-doc link (`` [`Name`] ``) and no Rust path
+/// (`Type::item`, `crate::…`) of the code they were written in.
+#[test]
+fn descriptions_name_no_rust_items() {
+    let mut all = Vec::new();
+    texts(&document(), "#", &mut all);
+    assert!(all.len() > 100, "{}", all.len());
+    let rusty: Vec<_> = all
+        .iter()
+        .filter(|(_, text)| {
+            text.contains("::")
+                || text
+                    .split("[`")
+                    .skip(1)
+                    .any(|rest| rest.split_once("`]").is_some())
+        })
+        .collect();
+    assert!(rusty.is_empty(), "descriptions with Rust items: {rusty:#?}");
+}
+
+/// The document is OpenAPI 3.1.0 throughout: no keyword of a later version (3.2's
+/// `itemSchema`, `itemEncoding`, `prefixEncoding`, `$self`, `additionalOperations`, the
+/// `querystring` parameter location), and a media type holds only what 3.1 allows (3.2 also
+/// gives it a `description`).
+#[test]
+fn the_document_uses_only_openapi_3_1_keywords() {
+    /// `field_names`: the keys of `v` are the fields of a schema's `properties`.
+    fn walk(v: &Value, at: &str, field_names: bool) {
+        const LATER: [&str; 5] = [
+            "itemSchema",
+            "itemEncoding",
+            "prefixEncoding",
+            "$self",
+            "additionalOperations",
+        ];
+        match v {
+            Value::Object(map) => {
+                for (k, sub) in map {
+                    assert!(
+                        field_names || !LATER.contains(&k.as_str()),
+                        "{at}/{k}: not OpenAPI 3.1"
+                    );
+                    assert!(
+                        field_names || k != "in" || sub != "querystring",
+                        "{at}: not OpenAPI 3.1"
+                    );
+                    let fields = !field_names && k == "properties";
+                    walk(sub, &format!("{at}/{k}"), fields);
+                }
+            }
+            Value::Array(items) => items.iter().for_each(|i| walk(i, at, false)),
+            _ => {}
+        }
+    }
+    let doc = document();
+    assert_eq!(doc["openapi"], "3.1.0");
+    walk(&doc, "#", false);
+    let mut media_types = 0;
+    for (path, ops) in doc["paths"].as_object().unwrap() {
+        for (method, op) in ops.as_object().unwrap() {
+            let bodies = op["responses"]
+                .as_object()
+                .unwrap()
+                .values()
+                .chain(op.get("requestBody"));
+            for body in bodies {
+                for (media, object) in body["content"].as_object().into_iter().flatten() {
+                    for key in object.as_object().unwrap().keys() {
+                        assert!(
+                            ["schema", "example", "examples", "encoding"].contains(&key.as_str())
+                                || key.starts_with("x-"),
+                            "{method} {path} {media}: `{key}` is not a field of a 3.1 media type"
+                        );
+                    }
+                    media_types += 1;
+                }
+            }
+        }
+    }
+    assert!(media_types > 50, "{media_types}");
+}
+
+/// No schema is an externally tagged enum (`{"Variant": {…}}`: an object of one required
+/// property that is itself an object), a form generated clients cannot tell apart from its
+/// variants; enums with data are tagged by a field of their own.
+#[test]
+fn no_schema_is_an_externally_tagged_enum() {
+    let doc = document();
+    fn walk(v: &Value, at: &str) {
+        match v {
+            Value::Object(map) => {
+                for key in ["oneOf", "anyOf"] {
+                    for (i, alt) in map
+                        .get(key)
+                        .and_then(Value::as_array)
+                        .into_iter()
+                        .flatten()
+                        .enumerate()
+                    {
+                        let Some(props) = alt["properties"].as_object() else {
+                            continue;
+                        };
+                        let external = props.len() == 1
+                            && alt["required"].as_array().is_some_and(|r| r.len() == 1)
+                            && props
+                                .values()
+                                .all(|p| p.get("properties").is_some() || p["type"] == "object");
+                        assert!(!external, "{at}/{key}/{i} is externally tagged: {alt}");
+                    }
+                }
+                for (k, sub) in map {
+                    walk(sub, &format!("{at}/{k}"));
+                }
+            }
+            Value::Array(items) => items.iter().for_each(|i| walk(i, at)),
+            _ => {}
+        }
+    }
+    walk(&doc["components"]["schemas"], "#/components/schemas");
+}
+
 /// Check `response` against the document for `method template`; returns the JSON body.
 async fn conforms(doc: &Value, method: &str, template: &str, response: reqwest::Response) -> Value {
     let status = response.status().as_u16().to_string();
@@ -215,7 +361,8 @@ async fn conforms(doc: &Value, method: &str, template: &str, response: reqwest::
         "{method} {template} {status}: {media} not documented"
     );
     if media == "text/event-stream" {
-        events_conform(doc, &content["itemSchema"], &bytes, method, template);
+        assert_eq!(content["schema"]["type"], "string");
+        events_conform(doc, &content["x-item-schema"], &bytes, method, template);
         return Value::Null;
     }
     if !(media.ends_with("json")) {
@@ -228,8 +375,8 @@ async fn conforms(doc: &Value, method: &str, template: &str, response: reqwest::
     body
 }
 
-/// Each event of an event stream matches the item schema, its `data` the schema of its
-/// content (`contentMediaType`/`contentSchema`).
+/// Each event of an event stream matches the item schema (`x-item-schema` of the media type),
+/// its `data` the schema of its content (`contentMediaType`/`contentSchema`).
 fn events_conform(doc: &Value, item: &Value, bytes: &[u8], method: &str, template: &str) {
     let text = std::str::from_utf8(bytes).unwrap();
     let mut events = 0;
@@ -253,9 +400,11 @@ fn events_conform(doc: &Value, item: &Value, bytes: &[u8], method: &str, templat
         event.insert("data".into(), json!(data.join("\n")));
         let event = Value::Object(event);
         validate(&event, item, doc, "$").unwrap_or_else(|e| panic!("{method} {template}: {e}"));
-        let variants = item["oneOf"].as_array().unwrap();
-        let variant = variants
+        let variant = resolve(doc, item)["oneOf"]
+            .as_array()
+            .unwrap()
             .iter()
+            .map(|v| resolve(doc, v))
             .find(|v| v["properties"]["event"]["const"] == event["event"])
             .unwrap();
         if let Some(content) = variant["properties"]["data"].get("contentSchema") {
@@ -266,6 +415,14 @@ fn events_conform(doc: &Value, item: &Value, bytes: &[u8], method: &str, templat
         events += 1;
     }
     assert!(events > 0, "{method} {template}: no event");
+}
+
+/// The schema `schema` names with its `$ref`, or itself.
+fn resolve<'a>(doc: &'a Value, schema: &'a Value) -> &'a Value {
+    match schema["$ref"].as_str() {
+        Some(r) => doc.pointer(r.strip_prefix('#').unwrap()).unwrap(),
+        None => schema,
+    }
 }
 
 async fn call(app: &TestApp, method: &str, path: &str) -> reqwest::Response {
@@ -578,6 +735,15 @@ fn plan_and_history_bodies_of_real_plans_match_their_schemas() {
         "{optimized}"
     );
     assert!(optimized["pareto"]["points"].as_array().unwrap().len() >= 2);
+    for termination in std::iter::once(&optimized["optimization"]["stage1"]["termination"]).chain(
+        optimized["optimization"]["segments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| &s["termination"]),
+    ) {
+        assert!(termination["kind"].is_string(), "{termination}");
+    }
     assert!(!history["stage1"].as_array().unwrap().is_empty());
     assert!(
         !history["segments"][0]["entries"]
@@ -660,6 +826,14 @@ fn plan_and_history_bodies_of_real_plans_match_their_schemas() {
         ("/feasibility/min_clearance_m", Some(Value::Null)),
         ("/optimization/saving", None),
         ("/optimization/stage1/termination", Some(json!("Done"))),
+        (
+            "/optimization/stage1/termination",
+            Some(json!({ "IterationCap": {} })),
+        ),
+        (
+            "/optimization/segments/0/termination/kind",
+            Some(json!("Converged")),
+        ),
         ("/optimization/segments/0/initial_energy_j", None),
         ("/pareto/benchmark_energy_j", Some(Value::Null)),
         ("/summary/energy_j/total", None),

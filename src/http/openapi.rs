@@ -113,7 +113,7 @@ pub mod schemas {
         unit: Option<String>,
     }
 
-    /// The kinds of [`JobFailure`].
+    /// The kinds of failure (`type` of a failed job's `failure`).
     #[derive(ToSchema)]
     #[serde(rename_all = "kebab-case")]
     #[allow(dead_code)]
@@ -317,32 +317,75 @@ fn vda_text() -> Value {
             "pattern": "^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\s\\u0000-\\u001f\\u007f-\\u009f][^\\u0000-\\u001f\\u007f-\\u009f]*$" })
 }
 
-/// One item of `GET /v1/jobs/{id}/events` (OpenAPI 3.2 `itemSchema` of `text/event-stream`):
-/// each event type with the schema of its data.
-fn event_item_schema() -> Value {
+/// The component schema of one event of `GET /v1/jobs/{id}/events`.
+pub const JOB_EVENT: &str = "JobEvent";
+
+/// The component schemas of the events of `GET /v1/jobs/{id}/events`, one per event type with
+/// the schema of its data, and [`JOB_EVENT`], any one of them. OpenAPI 3.1 has no schema for
+/// the items of a stream: the media type's schema is the stream as a string, its description
+/// and `x-item-schema` name [`JOB_EVENT`].
+fn event_schemas() -> Map<String, Value> {
     let event = |name: &str, description: &str, data: Value| {
         json!({
             "type": "object",
             "description": description,
             "required": ["event", "data"],
             "properties": {
-                "event": { "const": name },
+                "event": { "type": "string", "const": name, "description": "The event type" },
                 "id": { "type": "string", "description": "Sequence number of the event in this stream" },
                 "data": data,
-                "retry": { "type": "integer", "minimum": 0 },
+                "retry": { "type": "integer", "minimum": 0,
+                           "description": "Reconnection time [ms]" },
             },
         })
     };
     let job = json!({ "type": "string", "contentMediaType": "application/json",
-                      "contentSchema": reference("Job") });
-    json!({ "oneOf": [
-        event("status", "The job resource after a change of state or progress", job.clone()),
-        event("end", "The job resource once the job has ended; the stream closes", job),
-        event("shutdown", "The server is stopping; reconnect to another instance",
-              json!({ "type": "string" })),
-        event("error", "The job could not be read; the stream closes",
-              json!({ "type": "string" })),
-    ]})
+                      "contentSchema": reference("Job"),
+                      "description": "The job resource (a Job) as JSON" });
+    let text = |description: &str| json!({ "type": "string", "description": description });
+    let events = [
+        (
+            "JobStatusEvent",
+            event(
+                "status",
+                "The job resource after a change of state or progress",
+                job.clone(),
+            ),
+        ),
+        (
+            "JobEndEvent",
+            event(
+                "end",
+                "The job resource once the job has ended; the stream closes",
+                job,
+            ),
+        ),
+        (
+            "JobShutdownEvent",
+            event(
+                "shutdown",
+                "The server is stopping; reconnect to another instance",
+                text("Why the stream closes"),
+            ),
+        ),
+        (
+            "JobErrorEvent",
+            event(
+                "error",
+                "The job could not be read; the stream closes",
+                text("What went wrong"),
+            ),
+        ),
+    ];
+    let mut out = Map::new();
+    out.insert(JOB_EVENT.into(), json!({
+        "description": "One Server-Sent Event of GET /v1/jobs/{id}/events: its fields (event, id, data, retry) as an object, by event type",
+        "oneOf": events.iter().map(|(name, _)| reference(name)).collect::<Vec<_>>(),
+    }));
+    for (name, schema) in events {
+        out.insert(name.into(), schema);
+    }
+    out
 }
 
 /// An accepted example job: thesis case 1 with the benchmark planner, a small iteration and
@@ -383,8 +426,8 @@ fn paths() -> Value {
         "200",
         json!({ "description": "The trajectory", "headers": etag(), "content": {
             "application/json": { "schema": reference("TrajectoryTable") },
-            "text/csv": { "schema": { "type": "string" },
-                          "description": "Header row, SI units in the column names" },
+            "text/csv": { "schema": { "type": "string",
+                                      "description": "Header row, SI units in the column names" } },
             "application/vnd.ros.joint-trajectory+json": { "schema": reference("RosTrajectory") },
         }}),
     );
@@ -393,7 +436,9 @@ fn paths() -> Value {
         errors(&[400, 404, 409, 500, 503]),
         "200",
         json!({ "description": "The plot", "headers": etag(),
-                "content": { "image/svg+xml": { "schema": { "type": "string" } } } }),
+                "content": { "image/svg+xml": { "schema": {
+                    "type": "string", "contentMediaType": "image/svg+xml",
+                    "description": "The SVG document (UTF-8 XML)" } } } }),
     );
     plot.insert("304".into(), not_modified());
     let mut ready = with(
@@ -498,7 +543,10 @@ fn paths() -> Value {
         "parameters": [id_parameter()],
         "responses": with(errors(&[400, 404, 500, 503]), "200", json!({
           "description": "`status` events with the job resource on each change; the last, `end`, when it ended; `shutdown` when the server stops",
-          "content": { "text/event-stream": { "itemSchema": event_item_schema() } },
+          "content": { "text/event-stream": {
+              "schema": { "type": "string", "description": "Server-Sent Events; each event is a JobEvent (#/components/schemas/JobEvent): event status or end with the job resource as JSON in data, or shutdown or error with a text" },
+              "x-item-schema": reference(JOB_EVENT),
+          } },
         })),
       }},
       "/v1/jobs/{id}/cancel": { "post": {
@@ -644,6 +692,7 @@ pub fn document() -> Value {
         .as_object_mut()
         .expect("components.schemas");
     close_objects(schemas, &["Plan", "History"]);
+    schemas.extend(event_schemas());
     // A number with a zero fraction is also an integer in JSON Schema: the value of an action
     // parameter matches any of its forms, not exactly one.
     let value = schemas

@@ -63,7 +63,7 @@ pub struct WorkspaceDoc {
     /// Height of the walls standing just outside each edge [m], > 0 (0.5 in the thesis).
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub wall_height_m: f64,
-    /// Thickness of the walls [m]; default [`DEFAULT_WALL_THICKNESS_M`] = 0.1.
+    /// Thickness of the walls [m]; default 0.1.
     #[serde(default = "default_wall_thickness_m")]
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, default = default_wall_thickness_m))]
     pub wall_thickness_m: f64,
@@ -124,7 +124,7 @@ pub struct TaskDoc {
     pub position_m: [f64; 3],
     /// θ_task [rad]: approach direction `(cos θ, sin θ, 0)` and tool orientation.
     pub heading_rad: f64,
-    /// d_task of (4.1) [m], in (0, 1]; default [`DEFAULT_APPROACH_DISTANCE_M`] = 0.1.
+    /// d_task of (4.1) [m], in (0, 1]; default 0.1.
     #[serde(default = "default_approach_distance_m")]
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 1.0, default = default_approach_distance_m))]
     pub approach_distance_m: f64,

@@ -177,13 +177,13 @@ pub struct FeasibilityReport {
     /// The largest deviation of the tool from its straight task line [m].
     pub max_task_line_deviation_m: f64,
     /// Certified lower bound of the robot–world distance over the whole plan, between the
-    /// samples too [m] (at most `CLEARANCE_REPORT_CAP_M` = 0.5 m); absent in plans stored before
+    /// samples too [m] (at most 0.5 m); absent in plans stored before
     /// the certificate existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = f64))]
     pub min_clearance_m: Option<f64>,
     /// The clearance the plan was required to keep (`planner.clearance_m`, or less where the
-    /// robot starts closer to the world: `Job::required_clearance_m`) [m].
+    /// robot starts closer to the world) [m].
     #[serde(default)]
     #[cfg_attr(feature = "service", schema(required = true))]
     pub required_clearance_m: f64,

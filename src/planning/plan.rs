@@ -86,7 +86,7 @@ pub struct SegmentEnergy {
     pub duration_s: f64,
     /// Energy drawn during the segment, arm plus platform [J].
     pub energy_j: f64,
-    /// Physical lower bound at the same duration [J] (see `SegmentSummary::lower_bound_j`).
+    /// Physical lower bound at the same duration [J] (the plan's `segments[].lower_bound_j`).
     pub lower_bound_j: f64,
     /// Energy drawn by the arm [J].
     pub arm_j: f64,

@@ -160,6 +160,63 @@ mod tests {
         assert!(err.contains("result.plan.energy.arm_j"), "{err}");
     }
 
+    /// The termination reason in its externally tagged form (`{"Converged": {…}}`,
+    /// `"IterationCap"`) for every tagged one (`{"kind": "converged", …}`) in `v`; how many.
+    fn untag_terminations(v: &mut serde_json::Value) -> usize {
+        use serde_json::{Value, json};
+        match v {
+            Value::Object(map) => {
+                let mut n = 0;
+                if let Some(t) = map.get_mut("termination") {
+                    let mut fields = t.as_object().unwrap().clone();
+                    let kind = fields.remove("kind").unwrap();
+                    let name: String = kind
+                        .as_str()
+                        .unwrap()
+                        .split('_')
+                        .map(|w| w[..1].to_uppercase() + &w[1..])
+                        .collect();
+                    *t = if fields.is_empty() {
+                        json!(name)
+                    } else {
+                        json!({ name: fields })
+                    };
+                    n += 1;
+                }
+                n + map.values_mut().map(untag_terminations).sum::<usize>()
+            }
+            Value::Array(items) => items.iter_mut().map(untag_terminations).sum(),
+            _ => 0,
+        }
+    }
+
+    #[test]
+    fn a_record_stored_with_externally_tagged_termination_reasons_still_reads() {
+        let text = include_str!("../../examples/thesis-case1.json");
+        let mut document = Job::from_json_str(text, &JobLimits::default())
+            .unwrap()
+            .document();
+        document.tasks.truncate(1);
+        document.planner.kind = crate::job::PlannerKind::Optimized;
+        document.planner.max_iterations = 5;
+        let job = Job::from_document(document, &JobLimits::default()).unwrap();
+        let result = crate::planning::plan(&job, crate::planning::PlanControl::default()).unwrap();
+        let record = PlanRecord { job, result };
+        let encoded = record.encode().unwrap();
+        let mut stored: serde_json::Value =
+            serde_json::from_slice(&gunzip(&encoded.gzip).unwrap()).unwrap();
+        let rewritten = untag_terminations(&mut stored);
+        assert!(rewritten > 1, "{rewritten}");
+        let old = stored.to_string();
+        assert!(
+            old.contains(r#""termination":{"Converged":{"unchanged_iterations":"#)
+                || old.contains(r#""termination":"IterationCap""#),
+            "{old}"
+        );
+        let back = PlanRecord::decode(&gzip(old.as_bytes())).unwrap();
+        assert_eq!(back.result, record.result);
+    }
+
     #[test]
     fn bytes_that_are_not_a_record_are_corrupt() {
         assert!(matches!(

@@ -35,7 +35,7 @@ pub struct MotionLimitsSpec {
     #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]
     pub joint_torque_n_m: Option<Vec<f64>>,
     /// Largest |q⃛_i| of joints 1..6 [rad/s³], six values > 0; `null` (default): unbounded.
-    /// A stated jerk limit (this or [`Self::platform_jerk_m_s3`]) makes every plan's
+    /// A stated jerk limit (this or `platform_jerk_m_s3`) makes every plan's
     /// accelerations continuous: every segment then follows the smooth time law, which leaves
     /// and reaches rest with zero acceleration.
     #[cfg_attr(feature = "service", schema(min_items = 6, max_items = 6))]

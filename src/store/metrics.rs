@@ -20,7 +20,7 @@ pub struct EnergyAggregate {
     pub mean_energy_j: Option<f64>,
     pub arm_energy_j: f64,
     pub platform_energy_j: f64,
-    /// arm / total over the window (None when the total is 0).
+    /// arm / total over the window (`null` when the total is 0).
     pub arm_fraction: Option<f64>,
     /// Jobs with a benchmark to compare against.
     pub jobs_with_benchmark: u64,
