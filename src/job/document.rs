@@ -5,7 +5,9 @@
 //! Every struct rejects unknown fields so that a misspelt option is an error, not a silent
 //! default.
 
-use super::domain::{InitialSolution, Objective, OnTimeBudget, PlannerKind, Stage1Cost, TaskOrder};
+use super::domain::{
+    InitialSolution, Objective, OnTimeBudget, PlannerKind, PlannerOptions, Stage1Cost, TaskOrder,
+};
 use crate::robot::RobotSpec;
 use serde::{Deserialize, Serialize};
 
@@ -271,6 +273,14 @@ fn default_wall_thickness_m() -> f64 {
 
 fn default_approach_distance_m() -> f64 {
     DEFAULT_APPROACH_DISTANCE_M
+}
+
+impl Default for PlannerOptions {
+    /// The documented defaults of [`PlannerOptionsDoc`].
+    fn default() -> Self {
+        PlannerOptions::try_from(PlannerOptionsDoc::default())
+            .expect("the default planner options are valid")
+    }
 }
 
 #[cfg(test)]

@@ -440,14 +440,6 @@ impl PlannerOptions {
     }
 }
 
-impl Default for PlannerOptions {
-    /// The documented defaults of [`super::PlannerOptionsDoc`].
-    fn default() -> Self {
-        PlannerOptions::try_from(super::PlannerOptionsDoc::default())
-            .expect("the default planner options are valid")
-    }
-}
-
 /// A validated job: everything a planner needs, in SI units and the world frame.
 #[derive(Debug, Clone)]
 pub struct Job {
@@ -541,9 +533,25 @@ impl Job {
         planner: PlannerOptions,
     ) -> Result<Job, crate::validation::ValidationErrors> {
         let mut v = crate::validation::Validator::new();
-        super::validate::check_safe_distance(&mut v, &planner, &self.workspace);
+        check_safe_distance(&mut v, &planner, &self.workspace);
         self.planner = planner;
         v.finish(self)
+    }
+}
+
+/// The benchmark's safe line must lie inside the workspace: at most half its smaller extent.
+pub(super) fn check_safe_distance(
+    v: &mut crate::validation::Validator,
+    p: &PlannerOptions,
+    ws: &Workspace,
+) {
+    if let Some(s) = p.benchmark_safe_distance_m {
+        let half = 0.5 * ws.width_x_m().min(ws.depth_y_m());
+        v.check(
+            s <= half,
+            "planner.benchmark_safe_distance_m",
+            format!("must be at most half the smaller workspace extent ({half} m)"),
+        );
     }
 }
 

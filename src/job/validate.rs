@@ -2,7 +2,9 @@
 //! path of the field it concerns, in document order as far as the cross-field checks allow.
 
 use super::document::JobDocument;
-use super::domain::{BoxObstacle, Job, PlannerOptions, Task, TaskOrder, Workspace};
+use super::domain::{
+    BoxObstacle, Job, PlannerOptions, Task, TaskOrder, Workspace, check_safe_distance,
+};
 use super::footprint::{Rect, obstacle_rect, platform_rect, workspace_rect};
 use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
 use super::precedence::Precedence;
@@ -477,18 +479,6 @@ fn check_rest_pose_at(
                 hit.describe(model),
                 p.depth_m
             ),
-        );
-    }
-}
-
-/// The benchmark's safe line must lie inside the workspace: at most half its smaller extent.
-pub(super) fn check_safe_distance(v: &mut Validator, p: &PlannerOptions, ws: &Workspace) {
-    if let Some(s) = p.benchmark_safe_distance_m {
-        let half = 0.5 * ws.width_x_m().min(ws.depth_y_m());
-        v.check(
-            s <= half,
-            "planner.benchmark_safe_distance_m",
-            format!("must be at most half the smaller workspace extent ({half} m)"),
         );
     }
 }

@@ -1,7 +1,8 @@
 //! Turn a list of segments into a sampled, checked [`Plan`].
 
-use super::feasibility::{BoundaryStart, check_samples};
-use super::{Plan, Stop};
+use super::check::feasibility::{BoundaryStart, check_samples};
+use super::error::PlanError;
+use super::plan::{Plan, Stop};
 use crate::collision::CollisionWorld;
 use crate::dynamics::Energy;
 use crate::job::{Job, PlannerKind};
@@ -13,47 +14,6 @@ use crate::trajectory::{
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
-
-/// Why a planner could not produce a plan.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PlanError {
-    /// A task (0-based `tasks[i]` of the job document) cannot be planned.
-    #[error("tasks[{task}]: {reason}")]
-    Task { task: usize, reason: String },
-    /// No platform stop serves a task: the check that blocks it and how far it is missed
-    /// (in the check's unit).
-    #[error("tasks[{task}]: {reason}")]
-    Blocked {
-        task: usize,
-        check: super::BlockingCheck,
-        amount: f64,
-        reason: String,
-    },
-    /// A segment (0-based `segments[k]` of the plan) cannot be followed.
-    #[error("segments[{segment}] ({kind:?} of tasks[{task}]): {reason}")]
-    Segment {
-        segment: usize,
-        task: usize,
-        kind: SegmentKind,
-        reason: String,
-    },
-    /// `planner.cycle_time_s` is shorter than the fastest plan the robot's limits allow on
-    /// the chosen paths.
-    #[error(
-        "planner.cycle_time_s = {cycle_time_s:.3} s is shorter than the fastest feasible plan \
-         on the chosen paths, {fastest_s:.3} s"
-    )]
-    CycleTime { cycle_time_s: f64, fastest_s: f64 },
-    /// The time budget cut the optimization short and the job asks to fail then
-    /// (`planner.on_time_budget = fail`), or no plan was found within it.
-    #[error("time budget exceeded: {}", .0.describe())]
-    TimeBudget(super::optimized::Truncation),
-    /// The platform cannot reach the job's `end` pose from where its last task leaves it.
-    #[error("end: {reason}")]
-    End { reason: String },
-    #[error("plan cancelled")]
-    Cancelled,
-}
 
 fn wheel_and_centre_path(model: &crate::robot::RobotModel, samples: &[Sample]) -> (f64, f64) {
     let wheels = &model.platform.wheels_in_platform;

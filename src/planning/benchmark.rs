@@ -35,11 +35,13 @@
 //!   room corner, or where the arm base on the approach line brings the wrist within the
 //!   singularity margin.
 
-use super::optimized::check_segment;
-use super::route::Router;
-use super::stop_search::map_stops;
-use super::stops::{TaskConfiguration, TaskMargins, arm_segments_for, task_configurations};
-use super::{Plan, PlanError, assemble_plan};
+use super::assemble::assemble_plan;
+use super::check::segment::check_segment;
+use super::error::PlanError;
+use super::plan::Plan;
+use super::reach::stop_search::map_stops;
+use super::reach::stops::{TaskConfiguration, TaskMargins, arm_segments_for, task_configurations};
+use super::route::router::Router;
 use crate::collision::{Clearance, CollisionWorld};
 use crate::job::{Job, PlannerKind, Task};
 use crate::kinematics::forward_kinematics;

@@ -1,37 +1,10 @@
 //! Why a job got no feasible plan, in a form a plant engineer (and a client program) can act
 //! on: the kind of failure, the task, the check that blocks it and by how much.
 
-use super::{FeasibilityReport, PlanError};
-use crate::planning::TaskConfigurationError;
+use super::check::report::FeasibilityReport;
+use super::error::{BlockingCheck, PlanError};
+use super::reach::stops::TaskConfigurationError;
 use serde::{Deserialize, Serialize};
-
-/// The check that keeps a task from being planned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BlockingCheck {
-    /// The task is out of the arm's reach [m beyond it].
-    Reach,
-    /// Joint limits along the task line [rad].
-    JointLimits,
-    /// Singularity margin along the task line [σ_min short of the margin].
-    Singularity,
-    /// Clearance from walls, obstacles, the floor or the platform [m short of it].
-    Clearance,
-    /// The platform path into the stop [m short of the clearance].
-    Path,
-    /// An energy estimate that could not be computed.
-    EnergyEstimate,
-}
-
-impl BlockingCheck {
-    pub fn unit(&self) -> &'static str {
-        match self {
-            BlockingCheck::Reach | BlockingCheck::Clearance | BlockingCheck::Path => "m",
-            BlockingCheck::JointLimits => "rad",
-            BlockingCheck::Singularity | BlockingCheck::EnergyEstimate => "",
-        }
-    }
-}
 
 impl TaskConfigurationError {
     /// The check and how far the best candidate misses it.

@@ -3,9 +3,10 @@
 //! pool's CPU time ([`ThreadsCpuClock`]) is what the job's work costs. The job's time budget
 //! is measured on that clock. A plan does not depend on the pool's number of threads.
 
-use super::PlanError;
 use super::control::PlanControl;
-use super::planner::{PlanResult, plan};
+use super::error::PlanError;
+use super::planner::plan;
+use super::result::PlanResult;
 use crate::job::Job;
 use crate::optimize::ThreadsCpuClock;
 use std::sync::Arc;

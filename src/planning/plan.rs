@@ -1,7 +1,7 @@
 //! The plan a planner returns: stops, segments, energies, the continuous motion, the sampled
 //! trajectory and the feasibility report.
 
-use super::FeasibilityReport;
+use super::check::report::FeasibilityReport;
 use crate::dynamics::Energy;
 use crate::job::PlannerKind;
 use crate::kinematics::IkBranch;

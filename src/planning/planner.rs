@@ -2,51 +2,11 @@
 //! the plan with what the planner records beside it.
 
 use super::control::{PlanControl, Progress};
+use super::error::PlanError;
 use super::optimized::{ConvergenceHistory, plan_optimized, plan_optimized_against};
-use super::{Plan, PlanError, relabel_error, relabel_history, relabel_plan};
+use super::relabel::{relabel_error, relabel_history, relabel_plan};
+use super::result::PlanResult;
 use crate::job::{Job, PlannerKind};
-
-/// A planned job.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PlanResult {
-    pub plan: Plan,
-    /// The optimizer's convergence histories per stage and segment; empty for the benchmark
-    /// planner.
-    pub history: ConvergenceHistory,
-    /// Optimizer jobs: the benchmark plan of the same job that the saving is measured
-    /// against (`None` when the benchmark planner found no feasible plan, and for benchmark
-    /// jobs).
-    pub benchmark: Option<Plan>,
-}
-
-/// An optimized plan against the benchmark plan of the same job.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BenchmarkComparison {
-    /// Total energy of the benchmark plan [J].
-    pub benchmark_j: f64,
-    /// Total energy of the plan [J].
-    pub plan_j: f64,
-    /// `(benchmark − plan) / benchmark`.
-    pub saving: f64,
-}
-
-/// The fraction of `benchmark_j` saved by a plan of `plan_j` [J].
-pub fn energy_saving(benchmark_j: f64, plan_j: f64) -> f64 {
-    (benchmark_j - plan_j) / benchmark_j
-}
-
-impl PlanResult {
-    /// The plan against its benchmark; `None` without a (feasible) benchmark plan.
-    pub fn benchmark_comparison(&self) -> Option<BenchmarkComparison> {
-        let benchmark_j = self.benchmark.as_ref()?.energy.total_j();
-        let plan_j = self.plan.energy.total_j();
-        Some(BenchmarkComparison {
-            benchmark_j,
-            plan_j,
-            saving: energy_saving(benchmark_j, plan_j),
-        })
-    }
-}
 
 /// Plan `job` with the planner it names: the benchmark planner (5.1) or the two-stage
 /// optimizer (Chapter 4), serving the tasks in the document's order or, with
@@ -93,6 +53,7 @@ mod tests {
     use super::*;
     use crate::optimize::{CancelReason, CancelToken};
     use crate::planning::plan_benchmark;
+    use crate::planning::result::energy_saving;
     use crate::planning::{ProgressSink, Stage};
     use std::sync::Mutex;
 

@@ -3,8 +3,9 @@
 //! it. What they produce is renamed here to the document's indices: task k of the served job
 //! is task `order[k]` of the document, in every field and in every `tasks[k]` of a message.
 
+use super::error::PlanError;
 use super::optimized::ConvergenceHistory;
-use super::{Plan, PlanError};
+use super::plan::Plan;
 
 /// `text` with every `tasks[k]` naming task `order[k]` instead.
 pub fn relabel_text(text: &str, order: &[usize]) -> String {

@@ -37,6 +37,7 @@ pub use top_view::top_view;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use style::msg;
 
 /// A plot could not be drawn.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -64,11 +65,6 @@ pub(crate) fn render_svg(
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     Ok(svg)
-}
-
-/// Map any displayable drawing error to the `String` that [`render_svg`] wraps.
-pub(crate) fn msg<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
 }
 
 /// An SVG of `width × height` px with `title` and the words "no data" in its middle.

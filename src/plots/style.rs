@@ -10,6 +10,11 @@ use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+/// Map any displayable drawing error to the `String` that `render_svg` wraps.
+pub(crate) fn msg<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
 pub const FONT_FAMILY: &str = "sans-serif";
 
 /// Thesis Figure 5.4: centre path green, wheel paths blue.
@@ -152,7 +157,7 @@ where
         .label_style(font(label_px))
         .axis_desc_style(font(label_px + 2))
         .draw()
-        .map_err(super::msg)
+        .map_err(msg)
 }
 
 #[cfg(test)]

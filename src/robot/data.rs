@@ -44,6 +44,13 @@ pub struct RobotData {
     pub link_ends_in_platform: Vec<[Point3<f64>; 2]>,
 }
 
+impl RobotModel {
+    /// A scratch workspace sized for this model.
+    pub fn create_data(&self) -> RobotData {
+        RobotData::new(self)
+    }
+}
+
 impl RobotData {
     /// Buffers for `model` (the arm is fixed at six joints; the link buffers hold one entry
     /// per link of the model).

@@ -1,8 +1,8 @@
 //! [`RobotModel`]: the immutable, validated, derived form of a [`RobotSpec`].
 
+use super::N_JOINTS;
 use super::limits::MotionLimits;
 use super::spec::{PlatformSpec, RobotSpec};
-use super::{N_JOINTS, RobotData};
 use crate::math::Pose;
 use crate::validation::{ValidationErrors, Validator};
 use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Vector3, Vector6};
@@ -148,11 +148,6 @@ impl RobotModel {
             limits: MotionLimits::from_spec(&spec.limits),
             spec,
         })
-    }
-
-    /// A scratch workspace sized for this model.
-    pub fn create_data(&self) -> RobotData {
-        RobotData::new(self)
     }
 
     /// Tool length (distance from the wrist centre to the tool tip), L_m,4 = d_6 [m].

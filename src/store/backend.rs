@@ -4,8 +4,13 @@
 //! same `sqlx::query(..)` text serves both. [`BeginWrite::begin_write`] opens a write
 //! transaction the backend's way (`BEGIN IMMEDIATE` on SQLite).
 
+use super::error::{StoreError, StoreResult};
 use super::group_commit::GroupCommit;
-use super::{ACQUIRE_TIMEOUT, BUSY_TIMEOUT, StoreError, StoreResult};
+use super::health::ACQUIRE_TIMEOUT;
+use std::time::Duration;
+
+/// How long a connection waits for the write lock before SQLITE_BUSY.
+pub const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// WAL pages after which a commit checkpoints (SQLite's default is 1000, 4 MB). The commit
 /// that crosses the mark copies the WAL into the database file and syncs it while holding the
@@ -18,7 +23,6 @@ use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
-use std::future::Future;
 use std::str::FromStr;
 
 /// The SQL dialect of a backend, for the few statements that differ.
@@ -84,36 +88,6 @@ macro_rules! on_reader {
             $crate::store::backend::Backend::Postgres { pool: $db } => $body,
         }
     };
-}
-
-/// Opening a write transaction the backend's way.
-pub(super) trait BeginWrite {
-    type Db: sqlx::Database;
-    fn begin_write(
-        &self,
-    ) -> impl Future<Output = Result<sqlx::Transaction<'static, Self::Db>, sqlx::Error>> + Send;
-}
-
-impl BeginWrite for SqlitePool {
-    type Db = sqlx::Sqlite;
-    /// `BEGIN IMMEDIATE`: take the write lock before the first read.
-    fn begin_write(
-        &self,
-    ) -> impl Future<Output = Result<sqlx::Transaction<'static, sqlx::Sqlite>, sqlx::Error>> + Send
-    {
-        self.begin_with("BEGIN IMMEDIATE")
-    }
-}
-
-impl BeginWrite for PgPool {
-    type Db = sqlx::Postgres;
-    /// `BEGIN` (READ COMMITTED); statements that read before writing lock their rows.
-    fn begin_write(
-        &self,
-    ) -> impl Future<Output = Result<sqlx::Transaction<'static, sqlx::Postgres>, sqlx::Error>> + Send
-    {
-        self.begin()
-    }
 }
 
 impl Backend {

@@ -6,8 +6,8 @@
 //! waiting for company. If a batch fails, its submissions are retried one by one so that one
 //! bad job cannot fail the others.
 
-use super::jobs::{NewJob, SubmitOutcome, commit_batch};
-use super::{StoreError, StoreResult};
+use super::error::{StoreError, StoreResult};
+use super::submit::{NewJob, SubmitOutcome, commit_batch};
 use sqlx::SqlitePool;
 use tokio::sync::{mpsc, oneshot};
 

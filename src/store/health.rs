@@ -5,7 +5,7 @@
 //! the gauge `mmplan_storage_available` (1 or 0) and the counter
 //! `mmplan_storage_unavailable_total{cause}`.
 
-use super::{Dialect, Store, StoreError, StoreResult};
+use super::error::StoreError;
 use sqlx::error::DatabaseError;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -140,41 +140,6 @@ impl StorageHealth {
     /// The last failure, while no write has committed since.
     pub fn failing(&self) -> Option<Unavailable> {
         self.failing.lock().expect("storage health").map(|(_, k)| k)
-    }
-}
-
-impl Store {
-    /// The storage's state shared by every clone of this store.
-    pub fn health(&self) -> &StorageHealth {
-        &self.health
-    }
-
-    /// Commit a write that changes nothing the service reads: proves that the storage takes
-    /// writes again (SQLite: the `user_version` of the file header; PostgreSQL: a transaction
-    /// with an id, whose commit is logged).
-    pub async fn probe_write(&self) -> StoreResult<()> {
-        use super::backend::BeginWrite;
-        on_writer!(self, |db, dialect| {
-            let mut tx = db.begin_write().await?;
-            match dialect {
-                Dialect::Sqlite => {
-                    let version: i64 = sqlx::query_scalar("PRAGMA user_version")
-                        .fetch_one(&mut *tx)
-                        .await?;
-                    let next = (version + 1) % i64::from(i32::MAX);
-                    sqlx::query(sqlx::AssertSqlSafe(format!("PRAGMA user_version = {next}")))
-                        .execute(&mut *tx)
-                        .await?;
-                }
-                Dialect::Postgres => {
-                    sqlx::query("SELECT txid_current()")
-                        .execute(&mut *tx)
-                        .await?;
-                }
-            }
-            tx.commit().await?;
-        });
-        Ok(())
     }
 }
 

@@ -8,8 +8,11 @@
 //! saving stays in the plan). Jobs whose result cannot be converted are failed with the
 //! reason. The old tables are then dropped, in the same transaction.
 
-use super::backend::BeginWrite;
-use super::{Dialect, Store, StoreResult, now_text};
+use super::backend::Dialect;
+use super::begin_write::BeginWrite;
+use super::error::StoreResult;
+use super::handle::Store;
+use super::timestamp::now_text;
 use crate::job::{Job, JobDocument, JobLimits};
 use crate::planning::optimized::ConvergenceHistory;
 use crate::planning::{Plan, PlanResult};

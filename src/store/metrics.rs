@@ -1,7 +1,8 @@
 //! Aggregates for dashboards and Prometheus: jobs by state, queue depth, energy over a window.
 
-use super::jobs::JobState;
-use super::{Store, StoreResult};
+use super::error::StoreResult;
+use super::handle::Store;
+use super::records::JobState;
 use serde::Serialize;
 
 /// A time window `[from, to)` in the stored time format; `None` is unbounded.

@@ -17,10 +17,16 @@
 #[macro_use]
 mod backend;
 #[macro_use]
-mod jobs;
+mod records;
+#[macro_use]
+mod submit;
+mod begin_write;
+mod error;
 mod group_commit;
+mod handle;
 mod health;
 mod id;
+mod jobs;
 mod legacy;
 mod metrics;
 mod queue;
@@ -28,102 +34,20 @@ mod results;
 #[cfg(test)]
 #[path = "../../tests/support/test_db.rs"]
 mod test_db;
+mod timestamp;
 
-pub use backend::Dialect;
+pub use backend::{BUSY_TIMEOUT, Dialect};
+pub use error::{StoreError, StoreResult};
+pub use handle::Store;
 pub use health::{ACQUIRE_TIMEOUT, RETRY_AFTER_S, StorageHealth, Unavailable};
 pub use id::{BadJobId, JobId};
-pub use jobs::{CancelOutcome, JobFilter, JobRecord, JobState, NewJob, SubmitOutcome};
+pub use jobs::{CancelOutcome, JobFilter};
 pub use metrics::{EnergyAggregate, EnergyWindow};
 pub use queue::{ClaimedJob, HeartbeatOutcome, Lease};
+pub use records::{JobRecord, JobState};
 pub use results::StoredResult;
-
-use backend::Backend;
-use std::time::Duration;
-
-/// Errors of the storage layer.
-#[derive(Debug, thiserror::Error)]
-pub enum StoreError {
-    #[error("database error: {0}")]
-    Database(#[from] sqlx::Error),
-    #[error("database migration failed: {0}")]
-    Migrate(#[from] sqlx::migrate::MigrateError),
-    /// A value that would be stored is NaN/∞ (it would become `null`).
-    #[error("refusing to store a non-finite number: {0}")]
-    NonFinite(String),
-    /// A value that would be stored breaks a rule of the schema.
-    #[error("refusing to store an invalid value: {0}")]
-    Invalid(String),
-    /// A stored row cannot be decoded.
-    #[error("corrupt row in {table}: {detail}")]
-    Corrupt { table: &'static str, detail: String },
-}
-
-pub type StoreResult<T> = Result<T, StoreError>;
-
-/// Handle on the database; cheap to clone.
-#[derive(Clone, Debug)]
-pub struct Store {
-    backend: Backend,
-    health: std::sync::Arc<StorageHealth>,
-}
-
-/// How long a connection waits for the write lock before SQLITE_BUSY.
-pub const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
-
-impl Store {
-    /// Open the database at `url` and run its migrations: `sqlite://path` (created if missing;
-    /// `sqlite::memory:` is not supported: readers and the writer must share a file) or
-    /// `postgres://…` / `postgresql://…` (the database must exist). `connections` sizes the
-    /// reader pool (SQLite) or the whole pool (PostgreSQL, plus two for writes).
-    pub async fn open(url: &str, connections: u32) -> StoreResult<Self> {
-        let store = Self {
-            backend: Backend::open(url, connections).await?,
-            health: Default::default(),
-        };
-        ::metrics::gauge!("mmplan_storage_available").set(1.0);
-        let (converted, failed) = store.convert_old_results().await?;
-        if converted + failed > 0 {
-            tracing::warn!(
-                converted,
-                failed,
-                "converted results stored by an earlier version into plan records"
-            );
-        }
-        Ok(store)
-    }
-
-    /// Which backend this store runs on.
-    pub fn dialect(&self) -> Dialect {
-        self.backend.dialect()
-    }
-
-    /// True when several processes may share this database (PostgreSQL): jobs left running
-    /// may belong to a live replica, so only expired leases are recovered.
-    pub fn is_shared(&self) -> bool {
-        self.dialect() == Dialect::Postgres
-    }
-
-    /// Close the pools (waits for connections in use to be returned).
-    pub async fn close(&self) {
-        self.backend.close().await;
-    }
-
-    /// Read a SQLite pragma through the writer (used by tests to check the connection
-    /// settings); an error on PostgreSQL.
-    pub async fn pragma(&self, name: &str) -> StoreResult<String> {
-        self.backend.pragma(name).await
-    }
-}
-
-/// Current time in the stored format: UTC, microseconds, fixed width.
-pub fn now_text() -> String {
-    time_text(chrono::Utc::now())
-}
-
-/// `t` in the stored format `YYYY-MM-DDTHH:MM:SS.ffffffZ`.
-pub fn time_text(t: chrono::DateTime<chrono::Utc>) -> String {
-    t.format("%Y-%m-%dT%H:%M:%S%.6fZ").to_string()
-}
+pub use submit::{NewJob, SubmitOutcome};
+pub use timestamp::{now_text, time_text};
 
 #[cfg(test)]
 mod tests {

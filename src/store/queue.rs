@@ -8,9 +8,11 @@
 //! draining service hands back ([`Store::requeue`]) also counts in `drain_requeues`; only the
 //! others, claims that crashed or whose lease expired, count toward the attempts limit.
 
-use super::backend::BeginWrite;
-use super::jobs::JobState;
-use super::{Store, StoreResult, now_text, time_text};
+use super::begin_write::BeginWrite;
+use super::error::StoreResult;
+use super::handle::Store;
+use super::records::{JobState, finite_json};
+use super::timestamp::{now_text, time_text};
 use crate::planning::Progress;
 use crate::store::JobId;
 use std::time::Duration;
@@ -80,7 +82,7 @@ impl Store {
         let Some((id, attempts, document, seed, planner)) = row else {
             return Ok(None);
         };
-        let corrupt = |d: String| super::StoreError::Corrupt {
+        let corrupt = |d: String| super::error::StoreError::Corrupt {
             table: "jobs",
             detail: d,
         };
@@ -103,7 +105,7 @@ impl Store {
         progress: Option<&Progress>,
     ) -> StoreResult<HeartbeatOutcome> {
         let progress = match progress {
-            Some(p) => Some(super::results::finite_json(p, "progress")?),
+            Some(p) => Some(finite_json(p, "progress")?),
             None => None,
         };
         let now = now_text();
@@ -144,9 +146,7 @@ impl Store {
     ) -> StoreResult<bool> {
         let failure = failure.map(|f| f.to_string());
         debug_assert!(matches!(state, JobState::Failed | JobState::Cancelled));
-        let progress = progress
-            .map(|p| super::results::finite_json(p, "progress"))
-            .transpose()?;
+        let progress = progress.map(|p| finite_json(p, "progress")).transpose()?;
         let now = now_text();
         let done = on_writer!(self, |db, dialect| {
             sqlx::query(

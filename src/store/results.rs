@@ -3,22 +3,16 @@
 //! transaction together with the state change. Every representation a client downloads is
 //! rendered from the record ([`crate::render`]).
 
-use super::backend::BeginWrite;
+use super::begin_write::BeginWrite;
+use super::error::{StoreError, StoreResult};
+use super::handle::Store;
 use super::queue::Lease;
-use super::{JobId, Store, StoreError, StoreResult, now_text};
+use super::records::finite_json;
+use super::timestamp::now_text;
 use crate::planning::Progress;
 use crate::planning::optimized::Truncation;
 use crate::render::{EnergySummary, PlanRecord, RecordError, energy_summary};
-
-/// Serialise progress for storage, refusing NaN/∞ (they would be written as `null`).
-pub(super) fn finite_json(progress: &Progress, what: &str) -> StoreResult<String> {
-    if let Some(cost) = progress.best_cost
-        && !cost.is_finite()
-    {
-        return Err(StoreError::NonFinite(format!("{what}.best_cost = {cost}")));
-    }
-    Ok(serde_json::to_string(progress).expect("progress serialises"))
-}
+use crate::store::JobId;
 
 /// A plan record encoded for storage (CPU work: a record holds megabytes of samples, so the
 /// worker encodes it on the planning thread, not on the async runtime).

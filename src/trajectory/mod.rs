@@ -3,6 +3,7 @@
 
 mod duration;
 mod jerk;
+mod kind;
 mod line_table;
 mod motion;
 mod path;
@@ -16,6 +17,7 @@ pub use duration::{
     task_line_duration_s,
 };
 pub use jerk::segment_jerk;
+pub use kind::SegmentKind;
 pub use line_table::{LINE_TABLE_INTERVALS, LineTable};
 pub use motion::{
     MotionFormError, MotionPath, MotionSegment, QuarticCoefficients, TimeLawForm, motion_of,
@@ -23,7 +25,7 @@ pub use motion::{
 pub use path::QuarticPath;
 pub use sample::{Sample, SegmentSummary};
 pub use segment::{
-    SampleState, Segment, SegmentKind, SegmentMotion, SegmentStart, sample_segment, segment_energy,
+    SampleState, Segment, SegmentMotion, SegmentStart, sample_segment, segment_energy,
     segment_energy_estimate, segment_energy_with, segment_scaled_energy, segment_state,
     segment_state_with, walk_segment, walk_segment_with,
 };

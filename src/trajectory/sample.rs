@@ -33,7 +33,7 @@ pub struct Sample {
 pub struct SegmentSummary {
     /// Index of the task (0-based) the segment serves.
     pub task: usize,
-    pub kind: super::SegmentKind,
+    pub kind: super::kind::SegmentKind,
     /// Time from the start of the plan at which the segment starts [s].
     pub start_s: f64,
     /// Duration of the segment [s].

@@ -8,6 +8,7 @@ mod budget;
 mod geometry;
 mod penalty;
 mod report;
+mod resolution;
 mod reversal;
 mod seed;
 mod stage1;
@@ -21,20 +22,10 @@ pub use report::{
     Truncation, TruncationReason,
 };
 pub use stage1::{Stage1, Stage1Block, Stage1Decoded, VARS_PER_TASK};
-pub use stage2::{SegmentCheck, SegmentProblem, check_segment};
+pub use stage2::SegmentProblem;
 
-/// Appendix B: samples per variable of the platform stops, the platform paths and the time
-/// laws.
-pub const VARIABLE_SAMPLES: u32 = 501;
-/// Appendix B: samples per path coefficient of an arm move.
-pub const ARM_PATH_SAMPLES: u32 = 10001;
-/// Appendix B: platform path coefficients p5 lie in [−20, 20].
-pub const PLATFORM_P5_MAX: f64 = 20.0;
+pub use resolution::{ARM_PATH_SAMPLES, PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 
-use super::control::{PlanControl, Progress};
-use super::planner::{PlanResult, energy_saving};
-use super::stops::arm_segments_at_stop;
-use super::{Plan, PlanError, assemble_plan, plan_benchmark};
 use crate::collision::CollisionWorld;
 use crate::job::{InitialSolution as InitialKind, Job, OnTimeBudget, PlannerKind};
 use crate::optimize::{
@@ -42,6 +33,13 @@ use crate::optimize::{
     OptimizationResult, SolverConfig, StreamKey, TerminationReason, WallClock, seed_stream,
     uniform_below,
 };
+use crate::planning::assemble::assemble_plan;
+use crate::planning::benchmark::plan_benchmark;
+use crate::planning::control::{PlanControl, Progress};
+use crate::planning::error::PlanError;
+use crate::planning::plan::Plan;
+use crate::planning::reach::stops::arm_segments_at_stop;
+use crate::planning::result::{PlanResult, energy_saving};
 use crate::trajectory::{
     MIN_MOVE_DURATION_S, QuarticPath, Segment, SegmentKind, SegmentMotion, TimeLaw,
     platform_move_duration_s,

@@ -3,7 +3,7 @@
 //! lower bands over all tasks, and inside each band growing with how far the check is
 //! violated, so that the search can tell bad from worse.
 
-use crate::planning::stops::TaskConfigurationError;
+use crate::planning::reach::stops::TaskConfigurationError;
 
 /// Penalty bands for a job with `n` tasks.
 #[derive(Debug, Clone, Copy, PartialEq)]

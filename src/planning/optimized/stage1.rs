@@ -5,7 +5,7 @@
 use super::anchors::MapAnchors;
 use super::geometry::{TaskGeometry, platform_for};
 use super::penalty::PenaltyScale;
-use super::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
+use super::resolution::{PLATFORM_P5_MAX, VARIABLE_SAMPLES};
 use crate::collision::CollisionWorld;
 use crate::collision::{Clearance, Object};
 use crate::job::Job;
@@ -16,7 +16,9 @@ use crate::optimize::{
 };
 use crate::planning::TIGHTNESS_M;
 use crate::planning::estimate::{arm_moves_energy_j, platform_path_energy_j};
-use crate::planning::stops::{TaskConfigurationError, TaskMargins, choose_task_configuration};
+use crate::planning::reach::stops::{
+    TaskConfigurationError, TaskMargins, choose_task_configuration,
+};
 use crate::robot::{RobotData, RobotModel};
 use crate::trajectory::QuarticPath;
 use nalgebra::{Vector3, Vector6};

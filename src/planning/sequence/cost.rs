@@ -15,15 +15,17 @@
 //! at its straight path. Every cost is then the cheapest chain of costed moves (a route may
 //! pass through any stop), so that an order never pays for a detour a chain avoids.
 
-use super::super::estimate::{arm_moves_energy_j, platform_path_energy_j};
-use super::super::optimized::{TaskGeometry, platform_for};
-use super::super::pose_check::PoseCheck;
-use super::super::stops::{TaskMargins, choose_task_configuration};
-use super::super::{ROUTE_MARGIN_M, Router, TIGHTNESS_M, map_stops};
 use crate::collision::CollisionWorld;
 use crate::job::{Job, Objective};
 use crate::kinematics::forward_kinematics;
 use crate::math::wrap_pi;
+use crate::planning::check::continuous::TIGHTNESS_M;
+use crate::planning::estimate::{arm_moves_energy_j, platform_path_energy_j};
+use crate::planning::optimized::{TaskGeometry, platform_for};
+use crate::planning::reach::stop_search::map_stops;
+use crate::planning::reach::stops::{TaskMargins, choose_task_configuration};
+use crate::planning::route::pose_check::PoseCheck;
+use crate::planning::route::router::{ROUTE_MARGIN_M, Router};
 use crate::robot::RobotModel;
 use crate::trajectory::{
     QuarticPath, arm_move_duration_s, platform_move_duration_s, task_line_duration_s,

@@ -3,7 +3,8 @@
 //! tallies merged in plan order into exactly the tally of one pass over all of them.
 
 use super::continuous::CLEARANCE_REPORT_CAP_M;
-use super::feasibility::{Check, FeasibilityReport, Violation};
+use super::kind::Check;
+use super::report::{FeasibilityReport, Violation};
 use crate::trajectory::{Sample, SegmentSummary};
 
 /// The worst violation per check and the margins over a stretch of checked states.

@@ -412,5 +412,5 @@ fn shortcut(
 }
 
 #[cfg(test)]
-#[path = "route_tests.rs"]
+#[path = "router_tests.rs"]
 mod tests;

@@ -1,4 +1,4 @@
-//! The process-wide store of reachability-map slices ([`super::ReachSlice`]): each slice is
+//! The process-wide store of reachability-map slices ([`crate::planning::ReachSlice`]): each slice is
 //! built once, on first use, and shared by every job after.
 //!
 //! A slice is built on a pool of its own ([`build_pool`], as many threads as the pool of the
@@ -12,7 +12,9 @@
 //! piece of a build may take on, while it waits for the rest of its piece, a job that waits
 //! for that same build, and the build could never finish.
 
-use super::reach_map::ReachSlice;
+use super::map::{APPROACH_BIN_M, HEIGHT_BIN_M, ReachSlice, model_hash};
+use crate::job::Task;
+use crate::robot::RobotModel;
 use moka::sync::Cache;
 use std::cell::Cell;
 use std::collections::{HashMap, HashSet};
@@ -128,6 +130,34 @@ pub(crate) fn cached_slice(
             );
         }
     }
+}
+
+/// The slices of `model`'s map for the height bins on either side of `task`'s height (one
+/// when it lies on a bin) and its approach-distance bin, built on first use.
+pub fn reach_slices(model: &RobotModel, task: &Task) -> Vec<Arc<ReachSlice>> {
+    let z = task.position_m().z / HEIGHT_BIN_M;
+    let a_bin = (task.approach_distance_m() / APPROACH_BIN_M)
+        .round()
+        .max(1.0) as i64;
+    let hash = model_hash(model);
+    let nearest = z.round();
+    let (lo, hi) = if (z - nearest).abs() < 1e-9 {
+        (nearest as i64, nearest as i64)
+    } else {
+        (z.floor() as i64, z.ceil() as i64)
+    };
+    let bins = if lo == hi { vec![lo] } else { vec![lo, hi] };
+    bins.into_iter()
+        .map(|z_bin| {
+            cached_slice((hash, z_bin, a_bin), || {
+                ReachSlice::build(
+                    model,
+                    z_bin as f64 * HEIGHT_BIN_M,
+                    a_bin as f64 * APPROACH_BIN_M,
+                )
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,12 +1,12 @@
 //! Least energy within a takt time: every segment's duration as a decision.
 //!
 //! A segment's path and time-law shape are kept; its duration `T` chooses the law: the
-//! time-optimal law ([`super::time_optimal_law`]; for a robot that leaves a limit unstated,
+//! time-optimal law ([`crate::planning::time_optimal_law`]; for a robot that leaves a limit unstated,
 //! the shape at its shortest admissible duration) slowed uniformly to `T`, or, where it keeps
-//! the robot's limits and the tipping margin ([`super::min_time_scale`]), the shape scaled
+//! the robot's limits and the tipping margin ([`crate::planning::min_time_scale`]), the shape scaled
 //! uniformly to `T` if it draws less energy — a uniform slow-down of an admissible law stays admissible,
 //! because velocities scale by `1/k`, accelerations by `1/k²` and forces from their static
-//! value by `1/k²` (see [`super::time_scaling`]). The fastest admissible `T` is that of the
+//! value by `1/k²` (see [`super::scaling`]). The fastest admissible `T` is that of the
 //! time-optimal law.
 //!
 //! Durations are allocated by marginal energy: a move without regeneration pays its
@@ -18,9 +18,12 @@
 //! fall with time keeps its shortest duration, so a plan never spends time that costs energy:
 //! the cycle may end before the takt.
 
-use super::{PlanError, TIMING_SAMPLES, min_time_scale, q_hints, scaled, time_optimal_law};
+use super::pareto::{ParetoCurve, ParetoPoint};
+use super::scaling::{TIMING_SAMPLES, min_time_scale, q_hints, scaled};
+use super::topp::time_optimal_law;
 use crate::dynamics::ScaledEnergy;
 use crate::job::Job;
+use crate::planning::error::PlanError;
 use crate::robot::RobotData;
 use crate::trajectory::{Segment, segment_energy, segment_scaled_energy};
 use nalgebra::Vector6;
@@ -272,18 +275,6 @@ pub fn apply(job: &Job, laws: &[DurationLaws], allocation: &Allocation) -> Vec<S
         .collect()
 }
 
-/// One point of the energy–cycle-time curve.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct ParetoPoint {
-    /// Takt time allowed [s].
-    pub cycle_time_s: f64,
-    /// Duration of the plan found for it [s] (at most the takt time).
-    pub duration_s: f64,
-    /// Its energy [J].
-    pub energy_j: f64,
-}
-
 /// `points` takt times (at least 2) from the fastest cycle to `slowest_s`, each with the least energy
 /// found on the plan's paths and shapes. A plan for a shorter takt also keeps a longer
 /// one, so each point's energy is at most that of every shorter takt.
@@ -316,29 +307,6 @@ pub fn pareto_curve(
     Ok(out)
 }
 
-/// The energy–cycle-time curve of a plan, stored with its result.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct ParetoCurve {
-    /// Takt times from the fastest cycle on the plan's paths upwards, each with the least
-    /// energy found for it.
-    pub points: Vec<ParetoPoint>,
-    /// The fastest cycle time the robot's limits allow on the plan's paths [s].
-    pub fastest_cycle_s: f64,
-    /// The plan itself: its duration [s].
-    pub plan_duration_s: f64,
-    /// The plan's energy [J].
-    pub plan_energy_j: f64,
-    /// The duration of the benchmark plan of the same job [s], when there is one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "service", schema(value_type = f64))]
-    pub benchmark_duration_s: Option<f64>,
-    /// The energy of the benchmark plan [J], when there is one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "service", schema(value_type = f64))]
-    pub benchmark_energy_j: Option<f64>,
-}
-
 /// The segments with the durations the job's objective and takt time ask for, on their
 /// paths and shapes: `objective = time` gives each its time-optimal law (and fails when the
 /// total exceeds `cycle_time_s`); `cycle_time_s` with `objective = energy` allocates the
@@ -348,7 +316,7 @@ pub fn retime(job: &Job, segments: Vec<Segment>) -> Result<Vec<Segment>, PlanErr
     match (options.objective(), options.cycle_time_s()) {
         (crate::job::Objective::Time, cycle) => {
             let mut out = segments;
-            super::time_optimal_all(job, &mut out)?;
+            crate::planning::time_optimal_all(job, &mut out)?;
             let total: f64 = out.iter().map(|s| s.time_law.duration_s()).sum();
             if let Some(b) = cycle
                 && total > b
@@ -376,8 +344,8 @@ pub fn retime(job: &Job, segments: Vec<Segment>) -> Result<Vec<Segment>, PlanErr
 pub fn pareto_for(
     job: &Job,
     segments: &[Segment],
-    plan: &super::Plan,
-    benchmark: Option<&super::Plan>,
+    plan: &crate::planning::Plan,
+    benchmark: Option<&crate::planning::Plan>,
 ) -> Result<Option<ParetoCurve>, PlanError> {
     let points = job.planner().pareto_points() as usize;
     if points == 0 {

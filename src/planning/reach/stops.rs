@@ -170,7 +170,7 @@ pub fn task_configurations(
     max: usize,
 ) -> Result<Vec<TaskConfiguration>, TaskConfigurationError> {
     let singularity_margin = margins.singularity;
-    let required_m = margins.clearance_m + super::TIGHTNESS_M;
+    let required_m = margins.clearance_m + crate::planning::TIGHTNESS_M;
     let start = task.world_from_tool_start();
     let sols = inverse_kinematics_world(model, platform, &start).map_err(|e| match e {
         IkError::Unreachable { residual_m } => TaskConfigurationError::Unreachable { residual_m },
@@ -299,7 +299,7 @@ pub fn arm_segments_at_stop(
     data: &mut RobotData,
     task_index: usize,
     stop: &Vector3<f64>,
-) -> Result<[crate::trajectory::Segment; 4], super::PlanError> {
+) -> Result<[crate::trajectory::Segment; 4], crate::planning::PlanError> {
     let model = job.robot().as_ref();
     let config = choose_task_configuration(
         model,
@@ -312,7 +312,7 @@ pub fn arm_segments_at_stop(
     )
     .map_err(|e| {
         let (check, amount) = e.blocking();
-        super::PlanError::Blocked {
+        crate::planning::PlanError::Blocked {
             task: task_index,
             check,
             amount,
@@ -329,7 +329,7 @@ pub fn arm_segments_for(
     task_index: usize,
     stop: &Vector3<f64>,
     config: &TaskConfiguration,
-) -> Result<[crate::trajectory::Segment; 4], super::PlanError> {
+) -> Result<[crate::trajectory::Segment; 4], crate::planning::PlanError> {
     let model = job.robot().as_ref();
     let task = &job.tasks()[task_index];
     let mut segments = task_arm_segments(
@@ -341,11 +341,13 @@ pub fn arm_segments_for(
         job.planner().a_max_m_s2(),
     );
     // Durations long enough for the robot's motion limits (the arm starts from rest).
-    super::stretch_all(job, &mut segments).map_err(|e| match e {
-        super::PlanError::Segment { kind, reason, .. } => super::PlanError::Task {
-            task: task_index,
-            reason: format!("{kind:?}: {reason}"),
-        },
+    crate::planning::stretch_all(job, &mut segments).map_err(|e| match e {
+        crate::planning::PlanError::Segment { kind, reason, .. } => {
+            crate::planning::PlanError::Task {
+                task: task_index,
+                reason: format!("{kind:?}: {reason}"),
+            }
+        }
         other => other,
     })?;
     Ok(segments)

@@ -3,7 +3,7 @@
 //! feasibility pass checks and, for the polynomial platform and arm moves, certified between
 //! the samples.
 
-use super::feasibility::Check;
+use crate::planning::check::kind::Check;
 use crate::robot::{MotionLimits, N_JOINTS};
 use crate::trajectory::{Segment, SegmentMotion};
 use nalgebra::{Vector3, Vector6};
@@ -188,7 +188,7 @@ pub fn rate_bound(segment: &Segment, t_a: f64, t_b: f64) -> Option<RateBound> {
     }
 }
 
-/// The smallest uniform slow-down `k` (see [`super::scaled`]) after which [`rate_bound`] keeps
+/// The smallest uniform slow-down `k` (see [`crate::planning::scaled`]) after which [`rate_bound`] keeps
 /// every kinematic limit on each of the `n − 1` equal time intervals of the segment: rate
 /// bounds scale by `1/k`, acceleration bounds by `1/k²`, jerk bounds by `1/k³`. Below 1
 /// where the limits leave room.

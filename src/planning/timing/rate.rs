@@ -16,10 +16,10 @@
 //! configuration is carried through intermediate instants, so that a low rate cannot lose
 //! the branch.
 
-use super::Plan;
 use crate::dynamics::{arm_power, platform_power, power_terms, rnea};
 use crate::kinematics::forward_kinematics;
 use crate::math::zyz_from_rotation;
+use crate::planning::plan::Plan;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
 use crate::trajectory::{
     MotionFormError, MotionSegment, Sample, Segment, SegmentKind, SegmentMotion, TaskLineError,

@@ -5,9 +5,9 @@
 //! smallest admissible `k` follows in closed form from each state of the segment; jerks scale
 //! by `1/k³`.
 
-use super::PlanError;
 use crate::dynamics::{Coords, edge_normal_forces, rnea};
 use crate::job::Job;
+use crate::planning::error::PlanError;
 use crate::robot::{N_JOINTS, RobotData};
 use crate::trajectory::{Segment, SegmentMotion, TaskLineError, segment_jerk, segment_state};
 use nalgebra::Vector6;

@@ -18,7 +18,7 @@
 //! acceleration and tipping rows bound it. The law is therefore physical only for a robot
 //! that states every limit, and the planners use it only then ([`crate::robot::MotionLimits::unstated`]).
 
-use super::time_scaling::{LIMIT_USE, TIMING_SAMPLES};
+use super::scaling::{LIMIT_USE, TIMING_SAMPLES};
 use crate::dynamics::{Coords, edge_normal_forces, rnea};
 use crate::job::Job;
 use crate::robot::{N_JOINTS, RobotData, RobotModel};
@@ -326,7 +326,7 @@ const CERTIFY_ROUNDS: usize = 4;
 /// The law, slowed uniformly until the checks of the feasibility pass hold on it: the grid
 /// keeps the constraints only at its points, and the plan must keep them between its samples
 /// too. Torques and tipping are checked at the samples and the middles between them
-/// ([`super::min_time_scale`]), the kinematic limits by their certified bounds over each
+/// ([`crate::planning::min_time_scale`]), the kinematic limits by their certified bounds over each
 /// sample interval ([`super::motion_limits::kinematic_scale`]).
 ///
 /// With `tight`, the law is also sped up where the limits leave room (`k < 1`): a smooth law
@@ -343,12 +343,11 @@ fn certified(
     for round in 0..CERTIFY_ROUNDS {
         let mut seg = *segment;
         seg.time_law = law;
-        let k_dynamics = super::min_time_scale(job, data, &seg, TIMING_SAMPLES, q_hint).map_err(
-            |e| match e {
-                super::ScalingError::Line(e) => ToppError::Line(e),
-                _ => ToppError::StaticInfeasible,
-            },
-        )?;
+        let k_dynamics = crate::planning::min_time_scale(job, data, &seg, TIMING_SAMPLES, q_hint)
+            .map_err(|e| match e {
+            crate::planning::ScalingError::Line(e) => ToppError::Line(e),
+            _ => ToppError::StaticInfeasible,
+        })?;
         let k = k_dynamics
             .max(super::motion_limits::kinematic_scale(
                 &limits,
@@ -366,18 +365,22 @@ fn certified(
 }
 
 /// Every segment with its time-optimal law, in place (arm configurations before each from
-/// [`super::q_hints`]); the error names the segment.
-pub fn time_optimal_all(job: &Job, segments: &mut [Segment]) -> Result<(), super::PlanError> {
-    let hints = super::q_hints(job, segments)?;
+/// [`crate::planning::q_hints`]); the error names the segment.
+pub fn time_optimal_all(
+    job: &Job,
+    segments: &mut [Segment],
+) -> Result<(), crate::planning::PlanError> {
+    let hints = crate::planning::q_hints(job, segments)?;
     let mut data = job.robot().create_data();
     for (k, (seg, hint)) in segments.iter_mut().zip(&hints).enumerate() {
-        seg.time_law =
-            time_optimal_law(job, &mut data, seg, hint).map_err(|e| super::PlanError::Segment {
+        seg.time_law = time_optimal_law(job, &mut data, seg, hint).map_err(|e| {
+            crate::planning::PlanError::Segment {
                 segment: k,
                 task: seg.task,
                 kind: seg.kind,
                 reason: format!("no time-optimal law: {e}"),
-            })?;
+            }
+        })?;
     }
     Ok(())
 }
@@ -514,7 +517,8 @@ mod tests {
         assert!(worst <= 1.01, "torque at {worst} of its limit");
         assert!(worst >= 0.9, "some limit binds: {worst}");
         // Uniform scaling of the rule's cubic to the same limits is slower.
-        let k = super::super::min_time_scale(&job, &mut data, &seg, 201, &model.q_rest).unwrap();
+        let k = super::super::scaling::min_time_scale(&job, &mut data, &seg, 201, &model.q_rest)
+            .unwrap();
         assert!(tf < 0.95 * k * 0.9, "{tf} vs {}", k * 0.9);
     }
 }

@@ -3,12 +3,13 @@
 //! the platform at least the clearance away from the walls, obstacles, floor and platform.
 //! Where none exists, the reason names the check that blocks the task and by how much.
 
-use super::reach_map::reach_slices;
+use super::cache::reach_slices;
 use super::stops::{TaskConfigurationError, TaskMargins, choose_task_configuration};
-use super::{BlockingCheck, TIGHTNESS_M};
 use crate::collision::{Clearance, CollisionWorld, Object};
 use crate::job::Job;
 use crate::kinematics::forward_kinematics;
+use crate::planning::check::continuous::TIGHTNESS_M;
+use crate::planning::error::BlockingCheck;
 use crate::robot::RobotData;
 use nalgebra::Vector3;
 
@@ -65,9 +66,9 @@ impl NoStop {
     }
 
     /// The error of a plan that fails on this for task `task`.
-    pub fn plan_error(&self, task: usize) -> super::PlanError {
+    pub fn plan_error(&self, task: usize) -> crate::planning::PlanError {
         let (check, amount) = self.blocking();
-        super::PlanError::Blocked {
+        crate::planning::PlanError::Blocked {
             task,
             check,
             amount,

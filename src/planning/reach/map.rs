@@ -11,7 +11,6 @@
 //! use and kept per model for the life of the process. The map is an index: every stop taken
 //! from it is verified exactly for the real task, with the job's margins and world.
 
-use super::reach_cache::cached_slice;
 use super::stops::{LINE_LIMIT_MARGIN_RAD, check_task_line};
 use crate::job::Task;
 use crate::kinematics::{IkBranch, inverse_kinematics_world};
@@ -21,7 +20,6 @@ use crate::trajectory::TaskLine;
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 use std::hash::{Hash, Hasher};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Height bin of the map [m].
@@ -175,34 +173,6 @@ pub fn model_hash(model: &RobotModel) -> u64 {
         .unwrap_or_default()
         .hash(&mut hasher);
     hasher.finish()
-}
-
-/// The slices of `model`'s map for the height bins on either side of `task`'s height (one
-/// when it lies on a bin) and its approach-distance bin, built on first use.
-pub fn reach_slices(model: &RobotModel, task: &Task) -> Vec<Arc<ReachSlice>> {
-    let z = task.position_m().z / HEIGHT_BIN_M;
-    let a_bin = (task.approach_distance_m() / APPROACH_BIN_M)
-        .round()
-        .max(1.0) as i64;
-    let hash = model_hash(model);
-    let nearest = z.round();
-    let (lo, hi) = if (z - nearest).abs() < 1e-9 {
-        (nearest as i64, nearest as i64)
-    } else {
-        (z.floor() as i64, z.ceil() as i64)
-    };
-    let bins = if lo == hi { vec![lo] } else { vec![lo, hi] };
-    bins.into_iter()
-        .map(|z_bin| {
-            cached_slice((hash, z_bin, a_bin), || {
-                ReachSlice::build(
-                    model,
-                    z_bin as f64 * HEIGHT_BIN_M,
-                    a_bin as f64 * APPROACH_BIN_M,
-                )
-            })
-        })
-        .collect()
 }
 
 #[cfg(test)]
