@@ -93,7 +93,10 @@ pub async fn submit(
     let canonical = validated.document.to_string();
     let new = NewJob {
         id: JobId::new(),
-        body_hash: format!("{:x}", Sha256::digest(canonical.as_bytes())),
+        body_hash: Sha256::digest(canonical.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect(),
         document: validated.document,
         seed: validated.seed,
         planner: validated.planner,
