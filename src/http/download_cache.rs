@@ -161,21 +161,8 @@ impl DownloadCache {
             .map_err(|e: Arc<ApiError>| (*e).clone())
     }
 
-    /// Representation `name` of succeeded job `id`, rendered from its plan record by
+    /// Representation `variant` of succeeded job `id`, rendered from its plan record by
     /// `render` on a miss.
-    pub async fn rendered(
-        &self,
-        store: &Store,
-        id: JobId,
-        name: &'static str,
-        content_type: &'static str,
-        render: impl FnOnce(&PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
-    ) -> Result<Arc<Prepared>, ApiError> {
-        self.rendered_variant(store, id, (name, None), content_type, render)
-            .await
-    }
-
-    /// [`Self::rendered`] of a representation rendered with a parameter.
     pub async fn rendered_variant(
         &self,
         store: &Store,

@@ -3,30 +3,23 @@
 //! rendered from its plan record, with a strong ETag, `If-None-Match` → 304 and gzip, like the
 //! other downloads.
 
-use super::AppState;
 use super::error::ApiError;
-use super::error::ApiError as E;
 use super::resource::parse_id;
-use super::results::require_succeeded;
-use crate::auth::Caller;
+use super::results::DownloadRequest;
 use crate::plots::PlotError;
-use crate::render::plots::{
-    CONVERGENCE_SVG, PARETO_SVG, PLOTS, SVG_MEDIA_TYPE, has_plot, plot as draw,
-};
+use crate::render::plots::{CONVERGENCE_SVG, PARETO_SVG, PLOTS, SVG_MEDIA_TYPE, plot as draw};
 use crate::store::JobId;
-use axum::extract::{Path, State};
-use axum::http::HeaderMap;
+use axum::extract::Path;
 use axum::response::Response;
 
-/// `GET /v1/jobs/{id}/plots/{name}`.
+/// An SVG plot of a succeeded job, rendered when it was planned
 ///
-/// 400 for a malformed id, 404 for an unknown plot name, an unknown job (or another client's)
-/// or a plot the job does not have, 409 while the job has not succeeded.
+/// top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). motion.svg: joint rates, platform speed and yaw rate, platform acceleration and yaw acceleration over time, with each limit the robot document states (robot.limits) drawn and the unbounded ones named. convergence.svg: optimizer jobs only (a benchmark job answers 404). pareto.svg: the energy–cycle-time curve, for jobs that ask for it (planner.pareto_points; others answer 404). A plot that could not be drawn answers 404 with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.
+// 400 for a malformed id, 404 for an unknown plot name, an unknown job (or another client's)
+// or a plot the job does not have, 409 while the job has not succeeded.
 pub async fn plot(
-    State(state): State<AppState>,
-    caller: Caller,
+    request: DownloadRequest,
     Path((raw_id, name)): Path<(String, String)>,
-    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     parse_id(&raw_id)?;
     let Some(&plot_name) = PLOTS.iter().find(|p| **p == name) else {
@@ -35,39 +28,34 @@ pub async fn plot(
             PLOTS.join(", ")
         )));
     };
-    let record = require_succeeded(&state, &caller, &raw_id).await?;
-    let id = record.id;
-    let plan = state.downloads.record(&state.store, id).await?;
-    if !has_plot(&plan, plot_name) {
-        return Err(ApiError::NotFound(if plot_name == PARETO_SVG {
-            format!(
-                "job {id} has no energy–cycle-time curve: its document did not ask for one \
-                 (planner.pareto_points)"
-            )
-        } else if plot_name == CONVERGENCE_SVG {
-            format!(
-                "job {id} was planned by the benchmark planner: no optimization ran, so it has \
-                 no convergence plot"
-            )
-        } else {
-            format!("job {id} has no {name} plot")
-        }));
-    }
-    let svg = state
-        .downloads
-        .rendered(
-            &state.store,
-            id,
-            plot_name,
-            SVG_MEDIA_TYPE,
-            move |r| match draw(r, plot_name) {
+    // A render that fails is not kept: a job without the plot answers 404 every time.
+    let variant = (plot_name, None);
+    request
+        .send(&raw_id, variant, SVG_MEDIA_TYPE, move |id, r| {
+            match draw(r, plot_name) {
                 Some(Ok(svg)) => Ok(svg.into_bytes()),
                 Some(Err(e)) => Err(not_drawn(id, plot_name, &e)),
-                None => Err(E::NotFound(format!("job {id} has no {plot_name} plot"))),
-            },
+                None => Err(missing(id, plot_name)),
+            }
+        })
+        .await
+}
+
+/// The problem answered for a plot that job `id` does not have.
+fn missing(id: JobId, name: &str) -> ApiError {
+    ApiError::NotFound(if name == PARETO_SVG {
+        format!(
+            "job {id} has no energy–cycle-time curve: its document did not ask for one \
+             (planner.pareto_points)"
         )
-        .await?;
-    Ok(svg.respond(&headers))
+    } else if name == CONVERGENCE_SVG {
+        format!(
+            "job {id} was planned by the benchmark planner: no optimization ran, so it has no \
+             convergence plot"
+        )
+    } else {
+        format!("job {id} has no {name} plot")
+    })
 }
 
 /// The problem answered for a plot that cannot be drawn (the plan itself is fine).

@@ -1,21 +1,29 @@
 //! Downloads of a succeeded job: `/plan`, `/trajectory` (JSON, CSV or ROS layout; the stored
 //! samples, or with `?rate_hz=R` the motion sampled every 1/R s), `/motion` (the continuous
-//! form), `/history` and `/pareto`, each rendered from the job's plan record, with ETag/304
-//! and gzip (plots and the VDA 5050 order: [`super::plots`], [`super::vda5050`]).
+//! form), `/history` and `/pareto`, each rendered from the job's plan record by
+//! [`DownloadRequest::send`], with ETag/304 and gzip (plots and the VDA 5050 order:
+//! [`super::plots`], [`super::vda5050`]).
 
 use super::AppState;
+use super::download_cache::Variant;
 use super::error::ApiError;
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
 use crate::planning::{RateError, SampleRate, sample_at_rate};
-use crate::render::{ROS_MEDIA_TYPE, TrajectoryFormat, history_json, motion_json, plan_json};
-use crate::store::{JobRecord, JobState};
+use crate::render::{
+    PlanRecord, ROS_MEDIA_TYPE, TrajectoryFormat, history_json, motion_json, plan_json,
+};
+use crate::store::{JobId, JobRecord, JobState};
 use crate::validation::{FieldError, ValidationErrors};
 use axum::extract::rejection::QueryRejection;
-use axum::extract::{Path, Query, State};
+use axum::extract::{FromRequestParts, Path, Query};
+use axum::http::request::Parts;
 use axum::http::{HeaderMap, header};
 use axum::response::Response;
 use serde::Deserialize;
+
+/// Media type of the JSON downloads.
+const JSON: &str = "application/json";
 
 /// The record of job `raw`: 404 for an unknown job (or one `caller` may not see), 409 unless
 /// it succeeded.
@@ -43,99 +51,115 @@ pub(super) async fn require_succeeded(
     }
 }
 
-/// `GET /v1/jobs/{id}/plan`.
-pub async fn plan(
-    State(state): State<AppState>,
+/// What a download handler needs of its request besides the path: the service, the caller
+/// and the headers (conditional and compressed answers, content negotiation).
+pub(super) struct DownloadRequest {
+    state: AppState,
     caller: Caller,
-    Path(id): Path<String>,
     headers: HeaderMap,
-) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?.id;
-    let prepared = state
-        .downloads
-        .rendered(&state.store, id, "plan.json", "application/json", |r| {
-            Ok(plan_json(r))
+}
+
+impl FromRequestParts<AppState> for DownloadRequest {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        Ok(DownloadRequest {
+            caller: Caller::from_request_parts(parts, state).await?,
+            state: state.clone(),
+            headers: parts.headers.clone(),
         })
-        .await?;
-    Ok(prepared.respond(&headers))
+    }
 }
 
-/// `GET /v1/jobs/{id}/motion`: the continuous motion stored with the plan; 404 for a plan
-/// stored before it was kept.
+impl DownloadRequest {
+    /// Representation `variant` of succeeded job `raw_id` in `content_type`: rendered from
+    /// the job's plan record by `render` on a blocking thread once (later requests are
+    /// answered from the cache; a failed render is not kept), then answered as the headers
+    /// ask (304 for a matching `If-None-Match`, gzip when accepted). 400 for a malformed id,
+    /// 404 for an unknown job (or one the caller may not see), 409 unless it succeeded, and
+    /// whatever `render` answers.
+    pub(super) async fn send(
+        &self,
+        raw_id: &str,
+        variant: Variant,
+        content_type: &'static str,
+        render: impl FnOnce(JobId, &PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
+    ) -> Result<Response, ApiError> {
+        let state = &self.state;
+        let id = require_succeeded(state, &self.caller, raw_id).await?.id;
+        let prepared = state
+            .downloads
+            .rendered_variant(&state.store, id, variant, content_type, move |r| {
+                render(id, r)
+            })
+            .await?;
+        Ok(prepared.respond(&self.headers))
+    }
+}
+
+/// The plan of a succeeded job
+pub async fn plan(request: DownloadRequest, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let plan = ("plan.json", None);
+    request.send(&id, plan, JSON, |_, r| Ok(plan_json(r))).await
+}
+
+/// The continuous motion of the plan: per segment its path and time law
+///
+/// Per segment its kind, task, start and duration, the path coefficients (quartic q(s) = q0 + p3 s² + p4 s³ + p5 s⁴ + p6 (−s² + 4s³ − 5s⁴ + 2s⁵), or the task line) and the time law s(t) (quadratic or a squared-speed profile), from which the state at any instant follows (docs/service.md). 404 for a plan stored before the motion was kept.
 pub async fn motion(
-    State(state): State<AppState>,
-    caller: Caller,
+    request: DownloadRequest,
     Path(id): Path<String>,
-    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?.id;
-    let prepared = state
-        .downloads
-        .rendered(
-            &state.store,
-            id,
-            "motion.json",
-            "application/json",
-            move |r| motion_json(r).ok_or_else(|| ApiError::NotFound(no_motion(id))),
-        )
-        .await?;
-    Ok(prepared.respond(&headers))
+    let motion = ("motion.json", None);
+    request
+        .send(&id, motion, JSON, |id, r| {
+            motion_json(r).ok_or_else(|| ApiError::NotFound(no_motion(id)))
+        })
+        .await
 }
 
-fn no_motion(id: crate::store::JobId) -> String {
+fn no_motion(id: JobId) -> String {
     format!("the plan of job {id} was stored before its continuous motion was kept")
 }
 
-/// `GET /v1/jobs/{id}/pareto`: the energy–cycle-time curve stored with the plan; 404 when
-/// the job did not ask for one (`planner.pareto_points`).
+/// The energy–cycle-time curve stored with the plan
+///
+/// For takt times from the fastest cycle the plan's paths allow upwards, the least energy found, with the plan's own point and the benchmark's. Only for jobs whose document asks for it (planner.pareto_points > 0); others answer 404.
 pub async fn pareto(
-    State(state): State<AppState>,
-    caller: Caller,
+    request: DownloadRequest,
     Path(id): Path<String>,
-    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?.id;
-    let prepared = state
-        .downloads
-        .rendered(
-            &state.store,
-            id,
-            "pareto.json",
-            "application/json",
-            move |r| match &r.result.plan.pareto {
-                Some(curve) => serde_json::to_vec(curve)
-                    .map_err(|e| ApiError::Internal(format!("the curve of job {id}: {e}"))),
-                None => Err(ApiError::NotFound(format!(
-                    "job {id} has no energy–cycle-time curve: its document did not ask for one \
-                     (planner.pareto_points)"
-                ))),
-            },
-        )
-        .await?;
-    Ok(prepared.respond(&headers))
-}
-
-/// `GET /v1/jobs/{id}/history`.
-pub async fn history(
-    State(state): State<AppState>,
-    caller: Caller,
-    Path(id): Path<String>,
-    headers: HeaderMap,
-) -> Result<Response, ApiError> {
-    let id = require_succeeded(&state, &caller, &id).await?.id;
-    let prepared = state
-        .downloads
-        .rendered(&state.store, id, "history.json", "application/json", |r| {
-            Ok(history_json(r))
+    let pareto = ("pareto.json", None);
+    request
+        .send(&id, pareto, JSON, |id, r| match &r.result.plan.pareto {
+            Some(curve) => serde_json::to_vec(curve)
+                .map_err(|e| ApiError::Internal(format!("the curve of job {id}: {e}"))),
+            None => Err(ApiError::NotFound(format!(
+                "job {id} has no energy–cycle-time curve: its document did not ask for one \
+                 (planner.pareto_points)"
+            ))),
         })
-        .await?;
-    Ok(prepared.respond(&headers))
+        .await
 }
 
+/// Convergence histories per stage and segment
+pub async fn history(
+    request: DownloadRequest,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let history = ("history.json", None);
+    request
+        .send(&id, history, JSON, |_, r| Ok(history_json(r)))
+        .await
+}
+
+/// Query of `GET /v1/jobs/{id}/trajectory`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryQuery {
+    /// json (default), csv or ros; else chosen by Accept
     format: Option<String>,
+    /// Sample every 1/rate_hz s from 0 to the plan's duration (the last sample at the end), evaluated from the continuous motion; 1..1000 Hz, integer or real. Without it the plan's stored samples.
     rate_hz: Option<String>,
 }
 
@@ -164,7 +188,7 @@ fn choose_rate(query: &TrajectoryQuery) -> Result<Option<SampleRate>, ApiError> 
 
 /// The trajectory of `record` at `rate` in `format`.
 fn render_at_rate(
-    record: &crate::render::PlanRecord,
+    record: &PlanRecord,
     rate: SampleRate,
     format: TrajectoryFormat,
 ) -> Result<Vec<u8>, ApiError> {
@@ -221,32 +245,31 @@ fn choose_format(
     )))
 }
 
-/// `GET /v1/jobs/{id}/trajectory`: the stored samples, or with `?rate_hz=R` the motion
-/// sampled every 1/R s from the continuous form ([`sample_at_rate`]).
+/// The sampled trajectory (JSON, CSV or ROS JointTrajectory layout)
+///
+/// The plan's stored samples, or with rate_hz the motion sampled every 1/rate_hz s from its continuous form. A rate_hz that is not a number is 400; one outside 1..1000 (or one giving more than 500000 samples) 422 with errors[].field rate_hz; 409 when the plan was stored before its continuous motion was kept.
+// The stored samples, or with `?rate_hz=R` the motion sampled every 1/R s from the continuous
+// form (`sample_at_rate`).
 pub async fn trajectory(
-    State(state): State<AppState>,
-    caller: Caller,
+    request: DownloadRequest,
     Path(id): Path<String>,
     query: Result<Query<TrajectoryQuery>, QueryRejection>,
-    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let id = require_succeeded(&state, &caller, &id).await?.id;
-    let format = choose_format(&query, &headers)?;
+    // The request's own faults first (as for the VDA 5050 order), then the job's.
+    parse_id(&id)?;
+    let format = choose_format(&query, &request.headers)?;
     let rate = choose_rate(&query)?;
     let variant = (format.cache_name(), rate.map(|r| r.hz().to_bits()));
-    let prepared = state
-        .downloads
-        .rendered_variant(
-            &state.store,
-            id,
+    request
+        .send(
+            &id,
             variant,
             format.content_type(),
-            move |r| match rate {
+            move |_, r| match rate {
                 None => Ok(format.render(&r.result.plan.samples)),
                 Some(rate) => render_at_rate(r, rate, format),
             },
         )
-        .await?;
-    Ok(prepared.respond(&headers))
+        .await
 }
