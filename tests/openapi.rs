@@ -560,8 +560,8 @@ fn every_api_operation_documents_the_bearer_scheme_and_its_refusals() {
     );
     assert_eq!(doc["security"][0]["bearerAuth"], json!([]));
     for (method, path) in mmplan::http::route_table() {
-        let op = &doc["paths"][path][method.to_lowercase()];
-        let public = mmplan::http::auth::PUBLIC_PATHS.contains(&path);
+        let op = &doc["paths"][&path][method.to_lowercase()];
+        let public = mmplan::http::auth::PUBLIC_PATHS.contains(&path.as_str());
         if public {
             assert_eq!(op["security"], json!([]), "{method} {path} is public");
             continue;

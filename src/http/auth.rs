@@ -177,6 +177,7 @@ mod tests {
     fn every_route_needs_what_its_method_and_data_imply() {
         for (method, path) in super::super::route_table() {
             let method = Method::from_bytes(method.as_bytes()).unwrap();
+            let path = path.as_str();
             let expected = match (method.as_str(), path) {
                 (_, "/livez" | "/readyz" | "/metrics" | "/") => Access::Public,
                 ("GET", "/v1/metrics/energy") => Access::Fleet,

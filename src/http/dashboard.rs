@@ -45,7 +45,19 @@ pub static CONTENT_SECURITY_POLICY: LazyLock<String> = LazyLock::new(|| {
     )
 });
 
-/// `GET /`.
+/// The dashboard: recent jobs, fleet energy, a job's plots and downloads
+#[utoipa::path(
+    get,
+    path = "/",
+    operation_id = "dashboard",
+    responses((
+        status = 200,
+        description = "One self-contained HTML page (inline CSS and JS, Content-Security-Policy); \
+                       its own requests send the bearer token typed into it",
+        body = String,
+        content_type = "text/html",
+    )),
+)]
 pub async fn page() -> Response {
     let mut response = (
         [

@@ -5,6 +5,7 @@
 
 use super::AppState;
 use super::error::ApiError;
+use super::openapi::{answers, bodies, params};
 use super::resource::{job_json, parse_id, visible_job};
 use crate::auth::Caller;
 use crate::planning::Progress;
@@ -108,7 +109,28 @@ impl Follow {
     }
 }
 
-/// `GET /v1/jobs/{id}/events`.
+/// Server-Sent Events until the job ends
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/events",
+    operation_id = "jobEvents",
+    params(params::JobId),
+    responses(
+        (
+            status = 200,
+            description = "`status` events with the job resource on each change; the last, \
+                           `end`, when it ended; `shutdown` when the server stops",
+            content((
+                inline(bodies::EventStream) = "text/event-stream",
+                extensions(("x-item-schema" = json!({ "$ref": "#/components/schemas/JobEvent" }))),
+            )),
+        ),
+        answers::BadRequest,
+        answers::NotFound,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
 pub async fn events(
     State(state): State<AppState>,
     caller: Caller,

@@ -2,9 +2,11 @@
 
 use super::AppState;
 use super::error::ApiError;
+use super::openapi::{answers, example_job, params};
 use super::pagination::next_link;
 use super::resource::{JobList, JobResource, job_json, parse_id, parse_time, visible_job};
 use crate::auth::Caller;
+use crate::job::JobDocument;
 use crate::optimize::CancelReason;
 use crate::runner::engine::{EngineRejection, MalformedBody};
 use crate::store::JobId;
@@ -17,6 +19,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
+use utoipa::IntoParams;
 
 /// Seconds a client is told to wait when the queue is full.
 const QUEUE_FULL_RETRY_S: u64 = 5;
@@ -64,7 +67,29 @@ fn with_location(status: StatusCode, id: JobId, body: serde_json::Value) -> Resp
     response
 }
 
-/// `POST /v1/jobs`: validate, store and queue a job.
+/// Submit a job
+#[utoipa::path(
+    post,
+    path = "/v1/jobs",
+    operation_id = "submitJob",
+    params(params::IdempotencyKey),
+    request_body(content = JobDocument, content_type = "application/json", example = example_job),
+    responses(
+        (
+            status = 202,
+            description = "Queued (or replayed, with Idempotent-Replayed: true)",
+            body = JobResource,
+            headers(("Location" = String)),
+        ),
+        answers::BadRequest,
+        answers::PayloadTooLarge,
+        answers::UnsupportedMediaType,
+        answers::Unprocessable,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
+// Validate, store and queue the job.
 pub async fn submit(
     State(state): State<AppState>,
     caller: Caller,
@@ -135,17 +160,46 @@ pub async fn submit(
 }
 
 /// Query of `GET /v1/jobs`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct ListQuery {
+    /// Only jobs in this state
+    #[param(value_type = Option<JobState>)]
     status: Option<String>,
+    /// RFC 3339 time
+    #[param(value_type = Option<String>, format = DateTime)]
     created_after: Option<String>,
+    /// RFC 3339 time
+    #[param(value_type = Option<String>, format = DateTime)]
     created_before: Option<String>,
+    /// Page size 1..100 (default 20)
+    #[param(minimum = 1, maximum = 100)]
     limit: Option<u32>,
+    /// next_cursor of the previous page
+    #[param(value_type = Option<String>, format = "uuid")]
     cursor: Option<String>,
 }
 
-/// `GET /v1/jobs`: newest first, filtered, one page.
+/// List jobs, newest first
+#[utoipa::path(
+    get,
+    path = "/v1/jobs",
+    operation_id = "listJobs",
+    params(ListQuery),
+    responses(
+        (
+            status = 200,
+            description = "One page; `Link: <...>; rel=\"next\"` when there is another",
+            body = JobList,
+            headers(("Link" = String)),
+        ),
+        answers::BadRequest,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
+// Newest first, filtered, one page.
 pub async fn list(
     State(state): State<AppState>,
     caller: Caller,
@@ -217,7 +271,20 @@ pub async fn list(
     Ok(response)
 }
 
-/// `GET /v1/jobs/{id}`.
+/// Job status and progress
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}",
+    operation_id = "getJob",
+    params(params::JobId),
+    responses(
+        (status = 200, description = "The job", body = JobResource),
+        answers::BadRequest,
+        answers::NotFound,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
 pub async fn get(
     State(state): State<AppState>,
     caller: Caller,
@@ -233,8 +300,24 @@ pub async fn get(
     Ok(Json(job_json(&record, live.as_ref())).into_response())
 }
 
-/// `POST /v1/jobs/{id}/cancel`: a queued job is cancelled at once (200); a running one stops
-/// within one optimizer iteration (202); an ended one answers 409.
+/// Cancel a job (cooperative, within one optimizer iteration)
+#[utoipa::path(
+    post,
+    path = "/v1/jobs/{id}/cancel",
+    operation_id = "cancelJob",
+    params(params::JobId),
+    responses(
+        (status = 200, description = "A queued job, now cancelled", body = JobResource),
+        (status = 202, description = "A running job, asked to stop", body = JobResource),
+        answers::BadRequest,
+        answers::NotFound,
+        answers::Conflict,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
+// A queued job is cancelled at once (200); a running one stops within one optimizer iteration
+// (202); an ended one answers 409.
 pub async fn cancel(
     State(state): State<AppState>,
     caller: Caller,

@@ -67,9 +67,20 @@ pub async fn record_http(request: Request, next: Next) -> Response {
 /// Longest `/metrics` waits for the figures it reads from the database.
 const DATABASE_FIGURES_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(900);
 
-/// `GET /metrics`: the Prometheus text format. Also while the storage is unavailable: the
-/// figures read from the database then keep their last values, and
-/// `mmplan_storage_available` is 0.
+/// Prometheus metrics
+#[utoipa::path(
+    get,
+    path = "/metrics",
+    operation_id = "metrics",
+    responses((
+        status = 200,
+        description = "Prometheus text format",
+        body = String,
+        content_type = "text/plain",
+    )),
+)]
+// The Prometheus text format. Also while the storage is unavailable: the figures read from the
+// database then keep their last values, and `mmplan_storage_available` is 0.
 pub async fn prometheus(State(state): State<AppState>) -> Result<Response, ApiError> {
     let store = &state.store;
     let figures = async {

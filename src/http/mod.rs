@@ -1,6 +1,8 @@
-//! The HTTP API (axum 0.8): routes under `/v1` plus health, metrics and the dashboard (`/`). Every route is
-//! registered through [`routes`], which also yields the route table that the OpenAPI test
-//! compares with `openapi/openapi.json`. Every error answer is `application/problem+json`:
+//! The HTTP API (axum 0.8): routes under `/v1` plus health, metrics and the dashboard (`/`).
+//! Every route is registered from its handler's OpenAPI declaration (`#[utoipa::path]`,
+//! collected by `utoipa_axum`'s `routes!`), so the router and the operations of
+//! `openapi/openapi.json` come from one list, [`api`]. Every error answer is
+//! `application/problem+json`:
 //! handlers return [`ApiError`], and a middleware turns any other error response (from axum
 //! rejections, for instance) into problem details and fills in `instance`. Access control
 //! (tokens, roles, rate limits) is the middleware of [`auth`].
@@ -27,73 +29,45 @@ pub use state::{AppState, HttpConfig};
 
 use axum::Router;
 use axum::body::Body;
-use axum::extract::{DefaultBodyLimit, Request};
-use axum::handler::Handler;
+use axum::extract::{DefaultBodyLimit, Request, State};
 use axum::http::{HeaderValue, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{MethodFilter, MethodRouter};
-use std::collections::BTreeMap;
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// Routes being registered, with their table.
-#[derive(Default)]
-struct Routes {
-    paths: BTreeMap<&'static str, MethodRouter<AppState>>,
-    table: Vec<(&'static str, &'static str)>,
-}
-
-impl Routes {
-    fn add<H, T>(mut self, method: &'static str, path: &'static str, handler: H) -> Self
-    where
-        H: Handler<T, AppState>,
-        T: 'static,
-    {
-        let filter = match method {
-            "GET" => MethodFilter::GET,
-            "POST" => MethodFilter::POST,
-            other => panic!("unsupported method {other} in the route table"),
-        };
-        let methods = self.paths.remove(path).unwrap_or_default();
-        self.paths.insert(path, methods.on(filter, handler));
-        self.table.push((method, path));
-        self
-    }
-}
-
-fn routes() -> Routes {
-    Routes::default()
-        .add("POST", "/v1/jobs", jobs::submit)
-        .add("GET", "/v1/jobs", jobs::list)
-        .add("GET", "/v1/jobs/{id}", jobs::get)
-        .add("GET", "/v1/jobs/{id}/events", events::events)
-        .add("POST", "/v1/jobs/{id}/cancel", jobs::cancel)
-        .add("GET", "/v1/jobs/{id}/plan", results::plan)
-        .add("GET", "/v1/jobs/{id}/trajectory", results::trajectory)
-        .add("GET", "/v1/jobs/{id}/motion", results::motion)
-        .add("GET", "/v1/jobs/{id}/history", results::history)
-        .add("GET", "/v1/jobs/{id}/pareto", results::pareto)
-        .add("GET", "/v1/jobs/{id}/plots/{name}", plots::plot)
-        .add("GET", "/v1/jobs/{id}/vda5050", vda5050::order)
-        .add("GET", "/v1/metrics/energy", ops::energy)
-        .add("GET", "/livez", ops::livez)
-        .add("GET", "/readyz", ops::readyz)
-        .add("GET", "/metrics", metrics::prometheus)
-        .add("GET", "/", dashboard::page)
+/// Every route with its OpenAPI operation, one `routes!` per path.
+fn api() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(openapi::Components::openapi())
+        .routes(routes!(jobs::submit, jobs::list))
+        .routes(routes!(jobs::get))
+        .routes(routes!(jobs::cancel))
+        .routes(routes!(results::plan))
+        .routes(routes!(results::trajectory))
+        .routes(routes!(results::motion))
+        .routes(routes!(results::history))
+        .routes(routes!(results::pareto))
+        .routes(routes!(plots::plot))
+        .routes(routes!(vda5050::order))
+        .routes(routes!(ops::energy))
+        .routes(routes!(ops::livez))
+        .routes(routes!(ops::readyz))
+        .routes(routes!(metrics::prometheus))
+        .routes(routes!(dashboard::page))
+        .routes(routes!(events::events))
 }
 
 /// Every (method, path template) the router serves.
-pub fn route_table() -> Vec<(&'static str, &'static str)> {
-    routes().table
+pub fn route_table() -> Vec<(String, String)> {
+    openapi::operations()
 }
 
 /// The router of the service.
 pub fn router(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
-    let mut router = Router::new();
-    for (path, methods) in routes().paths {
-        router = router.route(path, methods);
-    }
-    router
+    let (routes, _) = api().split_for_parts();
+    routes
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))
@@ -124,7 +98,7 @@ fn trace_layer() -> tower_http::trace::TraceLayer<
 /// A request that failed because the storage is unavailable marks it so (for `/readyz` and
 /// `/metrics`).
 async fn record_storage_faults(
-    axum::extract::State(state): axum::extract::State<AppState>,
+    State(state): State<AppState>,
     request: Request,
     next: Next,
 ) -> Response {

@@ -2,6 +2,7 @@
 
 use super::AppState;
 use super::error::ApiError;
+use super::openapi::answers;
 use super::resource::parse_time;
 use crate::store::{EnergyAggregate, EnergyWindow, Unavailable};
 use axum::Json;
@@ -9,9 +10,16 @@ use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
-use utoipa::ToSchema;
+use utoipa::{IntoParams, ToSchema};
 
-/// `GET /livez`: the process answers.
+/// Liveness
+#[utoipa::path(
+    get,
+    path = "/livez",
+    operation_id = "livez",
+    responses((status = 200, description = "Alive", body = Health)),
+)]
+// The process answers.
 pub async fn livez() -> Json<Health> {
     Json(Health::Ok)
 }
@@ -27,9 +35,16 @@ pub enum Health {
 /// Longest a readiness check waits for the database: under the 3 s of a typical probe.
 const READY_TIMEOUT: Duration = Duration::from_millis(900);
 
-/// `GET /readyz`: accepting jobs and the database answers within [`READY_TIMEOUT`]; while
-/// the storage is marked unavailable, a write must also commit. 503 `shutting-down` while
-/// draining, 503 `storage-unavailable` otherwise.
+/// Readiness: accepting jobs and the database answers
+#[utoipa::path(
+    get,
+    path = "/readyz",
+    operation_id = "readyz",
+    responses((status = 200, description = "Ready", body = Health), answers::NotReady),
+)]
+// Accepting jobs and the database answers within `READY_TIMEOUT`; while the storage is marked
+// unavailable, a write must also commit. 503 `shutting-down` while draining,
+// 503 `storage-unavailable` otherwise.
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
     if state.is_draining() {
         return Err(ApiError::Unavailable("the service is shutting down".into()));
@@ -54,16 +69,39 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
     }
 }
 
-#[derive(Debug, Deserialize)]
+/// Query of `GET /v1/metrics/energy`.
+#[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct EnergyQuery {
+    /// RFC 3339, inclusive
+    #[param(value_type = Option<String>, format = DateTime)]
     from: Option<String>,
+    /// RFC 3339, exclusive
+    #[param(value_type = Option<String>, format = DateTime)]
     to: Option<String>,
+    /// Only this planner
     planner: Option<String>,
 }
 
-/// `GET /v1/metrics/energy?from=&to=&planner=`: aggregates over jobs that succeeded in
-/// `[from, to)` (RFC 3339; either end may be left open).
+/// Energy aggregates over a time window
+#[utoipa::path(
+    get,
+    path = "/v1/metrics/energy",
+    operation_id = "energyMetrics",
+    params(EnergyQuery),
+    responses(
+        (
+            status = 200,
+            description = "Aggregates over succeeded jobs (also as SQL view energy_dashboard)",
+            body = EnergyReport,
+        ),
+        answers::BadRequest,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
+// Aggregates over jobs that succeeded in `[from, to)` (RFC 3339; either end may be left open).
 pub async fn energy(
     State(state): State<AppState>,
     query: Result<Query<EnergyQuery>, QueryRejection>,

@@ -4,6 +4,7 @@
 //! other downloads.
 
 use super::error::ApiError;
+use super::openapi::{answers, bodies, params};
 use super::resource::parse_id;
 use super::results::DownloadRequest;
 use crate::plots::PlotError;
@@ -15,6 +16,26 @@ use axum::response::Response;
 /// An SVG plot of a succeeded job, rendered when it was planned
 ///
 /// top-view.svg: workspace, walls, obstacles, tasks, the platform footprint at every stop, centre and wheel paths. energy.svg: cumulative energy over time, arm and platform (an optimizer job also draws its benchmark plan). motion.svg: joint rates, platform speed and yaw rate, platform acceleration and yaw acceleration over time, with each limit the robot document states (robot.limits) drawn and the unbounded ones named. convergence.svg: optimizer jobs only (a benchmark job answers 404). pareto.svg: the energy–cycle-time curve, for jobs that ask for it (planner.pareto_points; others answer 404). A plot that could not be drawn answers 404 with type urn:mmplan:problem:plot-not-rendered and the reason; the job itself still succeeded.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/plots/{name}",
+    operation_id = "getPlot",
+    params(
+        params::JobId,
+        ("name" = inline(PlotName), Path),
+        params::Conditional,
+    ),
+    responses(
+        (
+            status = 200,
+            description = "The plot",
+            body = inline(bodies::Svg),
+            content_type = "image/svg+xml",
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+        ),
+        answers::Download,
+    ),
+)]
 // 400 for a malformed id, 404 for an unknown plot name, an unknown job (or another client's)
 // or a plot the job does not have, 409 while the job has not succeeded.
 pub async fn plot(
@@ -40,6 +61,17 @@ pub async fn plot(
         })
         .await
 }
+
+/// The names of the plots, the `{name}` of the path.
+struct PlotName;
+
+impl utoipa::PartialSchema for PlotName {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        super::openapi::one_of_names(&PLOTS)
+    }
+}
+
+impl utoipa::ToSchema for PlotName {}
 
 /// The problem answered for a plot that job `id` does not have.
 fn missing(id: JobId, name: &str) -> ApiError {

@@ -7,11 +7,15 @@
 use super::AppState;
 use super::download_cache::Variant;
 use super::error::ApiError;
+use super::openapi::{answers, bodies, params};
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
-use crate::planning::{RateError, SampleRate, sample_at_rate};
+use crate::planning::optimized::ConvergenceHistory;
+use crate::planning::{ParetoCurve, RateError, SampleRate, sample_at_rate};
+use crate::render::trajectory_format::RosTrajectory;
 use crate::render::{
-    PlanRecord, ROS_MEDIA_TYPE, TrajectoryFormat, history_json, motion_json, plan_json,
+    MotionBody, PlanBody, PlanRecord, ROS_MEDIA_TYPE, TrajectoryFormat, TrajectoryTable,
+    history_json, motion_json, plan_json,
 };
 use crate::store::{JobId, JobRecord, JobState};
 use crate::validation::{FieldError, ValidationErrors};
@@ -21,6 +25,7 @@ use axum::http::request::Parts;
 use axum::http::{HeaderMap, header};
 use axum::response::Response;
 use serde::Deserialize;
+use utoipa::IntoParams;
 
 /// Media type of the JSON downloads.
 const JSON: &str = "application/json";
@@ -98,6 +103,21 @@ impl DownloadRequest {
 }
 
 /// The plan of a succeeded job
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/plan",
+    operation_id = "getPlan",
+    params(params::JobId, params::Conditional),
+    responses(
+        (
+            status = 200,
+            description = "Stops, segments, energies, seed and solver version, feasibility",
+            body = PlanBody,
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+        ),
+        answers::Download,
+    ),
+)]
 pub async fn plan(request: DownloadRequest, Path(id): Path<String>) -> Result<Response, ApiError> {
     let plan = ("plan.json", None);
     request.send(&id, plan, JSON, |_, r| Ok(plan_json(r))).await
@@ -106,6 +126,21 @@ pub async fn plan(request: DownloadRequest, Path(id): Path<String>) -> Result<Re
 /// The continuous motion of the plan: per segment its path and time law
 ///
 /// Per segment its kind, task, start and duration, the path coefficients (quartic q(s) = q0 + p3 s² + p4 s³ + p5 s⁴ + p6 (−s² + 4s³ − 5s⁴ + 2s⁵), or the task line) and the time law s(t) (quadratic or a squared-speed profile), from which the state at any instant follows (docs/service.md). 404 for a plan stored before the motion was kept.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/motion",
+    operation_id = "getMotion",
+    params(params::JobId, params::Conditional),
+    responses(
+        (
+            status = 200,
+            description = "The continuous motion",
+            body = MotionBody,
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+        ),
+        answers::Download,
+    ),
+)]
 pub async fn motion(
     request: DownloadRequest,
     Path(id): Path<String>,
@@ -125,6 +160,21 @@ fn no_motion(id: JobId) -> String {
 /// The energy–cycle-time curve stored with the plan
 ///
 /// For takt times from the fastest cycle the plan's paths allow upwards, the least energy found, with the plan's own point and the benchmark's. Only for jobs whose document asks for it (planner.pareto_points > 0); others answer 404.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/pareto",
+    operation_id = "getPareto",
+    params(params::JobId, params::Conditional),
+    responses(
+        (
+            status = 200,
+            description = "The curve",
+            body = ParetoCurve,
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+        ),
+        answers::Download,
+    ),
+)]
 pub async fn pareto(
     request: DownloadRequest,
     Path(id): Path<String>,
@@ -143,6 +193,21 @@ pub async fn pareto(
 }
 
 /// Convergence histories per stage and segment
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/history",
+    operation_id = "getHistory",
+    params(params::JobId, params::Conditional),
+    responses(
+        (
+            status = 200,
+            description = "Convergence histories",
+            body = ConvergenceHistory,
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+        ),
+        answers::Download,
+    ),
+)]
 pub async fn history(
     request: DownloadRequest,
     Path(id): Path<String>,
@@ -154,14 +219,28 @@ pub async fn history(
 }
 
 /// Query of `GET /v1/jobs/{id}/trajectory`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct TrajectoryQuery {
     /// json (default), csv or ros; else chosen by Accept
+    #[param(inline, value_type = Option<FormatName>)]
     format: Option<String>,
     /// Sample every 1/rate_hz s from 0 to the plan's duration (the last sample at the end), evaluated from the continuous motion; 1..1000 Hz, integer or real. Without it the plan's stored samples.
+    #[param(value_type = Option<f64>, minimum = 1, maximum = 1000)]
     rate_hz: Option<String>,
 }
+
+/// The names of `?format=`.
+struct FormatName;
+
+impl utoipa::PartialSchema for FormatName {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        super::openapi::one_of_names(&["json", "csv", "ros"])
+    }
+}
+
+impl utoipa::ToSchema for FormatName {}
 
 /// The rule of `rate_hz`, as problems state it.
 const RATE_RULE: &str = "must be a number from 1 to 1000 Hz";
@@ -248,6 +327,27 @@ fn choose_format(
 /// The sampled trajectory (JSON, CSV or ROS JointTrajectory layout)
 ///
 /// The plan's stored samples, or with rate_hz the motion sampled every 1/rate_hz s from its continuous form. A rate_hz that is not a number is 400; one outside 1..1000 (or one giving more than 500000 samples) 422 with errors[].field rate_hz; 409 when the plan was stored before its continuous motion was kept.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/trajectory",
+    operation_id = "getTrajectory",
+    params(params::JobId, params::Conditional, TrajectoryQuery),
+    responses(
+        (
+            status = 200,
+            description = "The trajectory",
+            headers(("ETag" = String, description = "Strong ETag of the representation")),
+            content(
+                (TrajectoryTable = "application/json"),
+                (inline(bodies::TrajectoryCsv) = "text/csv"),
+                (RosTrajectory = "application/vnd.ros.joint-trajectory+json"),
+            ),
+        ),
+        answers::Download,
+        answers::NotAcceptable,
+        answers::Unprocessable,
+    ),
+)]
 // The stored samples, or with `?rate_hz=R` the motion sampled every 1/R s from the continuous
 // form (`sample_at_rate`).
 pub async fn trajectory(

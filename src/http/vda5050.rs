@@ -18,9 +18,11 @@
 use super::AppState;
 use super::download_cache::Prepared;
 use super::error::ApiError;
+use super::openapi::{answers, params};
 use super::resource::parse_id;
 use super::results::require_succeeded;
 use crate::auth::Caller;
+use crate::fleet::vda5050::Order;
 use crate::fleet::{DEFAULT_TOLERANCE_M, ExportError, ExportOptions, OrderIds};
 use crate::render::{PlanRecord, vda5050_order};
 use crate::validation::{FieldError, ValidationErrors};
@@ -30,6 +32,7 @@ use axum::http::{HeaderMap, HeaderValue, header};
 use axum::response::Response;
 use serde::Deserialize;
 use std::sync::atomic::{AtomicU32, Ordering};
+use utoipa::IntoParams;
 
 /// `manufacturer` when the query names none.
 pub const DEFAULT_MANUFACTURER: &str = "mmplan";
@@ -43,16 +46,45 @@ const MAX_TEXT: usize = 128;
 /// `headerId` of the next order this process generates (VDA 5050: incremented per message).
 static HEADER_ID: AtomicU32 = AtomicU32::new(0);
 
-#[derive(Debug, Deserialize)]
+/// Query of `GET /v1/jobs/{id}/vda5050` (numbers as text: one that is not a number is 400,
+/// one breaking its rule 422).
+#[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[into_params(parameter_in = Query)]
 pub struct OrderQuery {
+    /// VDA 5050 manufacturer, 1-128 characters (default mmplan)
+    #[param(value_type = Option<String>, min_length = 1, max_length = 128, pattern = r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$")]
     manufacturer: Option<String>,
+    /// VDA 5050 serialNumber, 1-128 of A-Z a-z 0-9 _ . : - (default mm-1)
+    #[param(value_type = Option<String>, pattern = "^[A-Za-z0-9_.:-]{1,128}$")]
     serial_number: Option<String>,
+    /// mapId of every node, 1-128 characters (default workspace: the job's world frame)
+    #[param(value_type = Option<String>, min_length = 1, max_length = 128, pattern = r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$")]
     map_id: Option<String>,
+    /// Largest distance of an edge's NURBS from the planned path [m], 0.0001..1 (default 0.01)
     #[serde(rename = "allowedDeviationXY")]
+    #[param(value_type = Option<f64>, minimum = 0.0001, maximum = 1.0)]
     allowed_deviation_xy: Option<String>,
+    /// allowedDeviationTheta of every node [rad], (0, pi] (default 0.01)
+    #[param(inline, value_type = Option<DeviationTheta>)]
     allowed_deviation_theta: Option<String>,
 }
+
+/// The values of `allowedDeviationTheta`: a number in (0, π].
+struct DeviationTheta;
+
+impl utoipa::PartialSchema for DeviationTheta {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        utoipa::openapi::ObjectBuilder::new()
+            .schema_type(utoipa::openapi::Type::Number)
+            .exclusive_minimum(Some(0.0))
+            .maximum(Some(std::f64::consts::PI))
+            .build()
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for DeviationTheta {}
 
 /// The validated parameters of an order request.
 #[derive(Debug, Clone, PartialEq)]
@@ -190,7 +222,24 @@ fn order_json(
     serde_json::to_vec(&order).map_err(|e| ApiError::Internal(e.to_string()))
 }
 
-/// `GET /v1/jobs/{id}/vda5050`.
+/// The plan as a VDA 5050 2.0.0 order
+///
+/// Generated per request: a fresh headerId and timestamp, orderId = the job id, orderUpdateId 0. A node at the start and after every platform move, an edge per platform move with its path as a NURBS within allowedDeviationXY, arm motions as HARD-blocking actions (mmplan.armTrajectory) and the timed platform motion as edge actions (mmplan.platformTrajectory). Not cacheable (Cache-Control: no-store). An unknown parameter or a non-number is 400; a value breaking its rule 422 with errors[].field naming the parameter.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/vda5050",
+    operation_id = "getVda5050Order",
+    params(params::JobId, params::AcceptEncoding, OrderQuery),
+    responses(
+        (status = 200, description = "The order", body = Order),
+        answers::BadRequest,
+        answers::NotFound,
+        answers::Conflict,
+        answers::Unprocessable,
+        answers::Internal,
+        answers::Unavailable,
+    ),
+)]
 pub async fn order(
     State(state): State<AppState>,
     caller: Caller,
