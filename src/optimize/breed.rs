@@ -11,12 +11,10 @@ use super::operators::{crossover, mutate, randomize};
 use super::population::{GenerationView, Population};
 use super::problem::{CombineTools, Problem, SegmentCombiner};
 use super::rng::StreamKey;
-use super::speculate::Lookahead;
 use super::variables::{SearchBounds, fill_values};
 use super::variation::{VariationContext, vary};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, PoisonError, TryLockError};
 
 /// One scratch per rayon worker, created on first need and reused across iterations.
@@ -71,8 +69,6 @@ pub(crate) struct BreedContext<'a, P: Problem> {
     pub scratch: &'a ScratchPool<P::Scratch>,
     /// The evaluations of earlier generations.
     pub memo: &'a EvaluationMemo,
-    /// With a crew: the guesses at the next generation and what the solver knows for them.
-    pub lookahead: Option<Lookahead<'a, P>>,
 }
 
 /// Fill the first `ops.len()` slots of `cur` with the children of `ctx.prev`, evaluated —
@@ -113,39 +109,11 @@ pub(crate) fn breed_generation<P: Problem>(
                     })
                 })
                 .collect();
-            let finished: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
-            if let Some(look) = &ctx.lookahead {
-                look.speculation.begin(ctx.iteration);
-            }
-            let guess = || {
-                let Some(look) = &ctx.lookahead else { return };
-                look.speculation.guess(ctx, look, |pop| {
-                    pop.set_len(n);
-                    let mut len = 0;
-                    for (slot, done) in slots.iter().zip(&finished) {
-                        if !done.load(Ordering::Acquire) {
-                            continue;
-                        }
-                        let slot = slot.lock().unwrap_or_else(PoisonError::into_inner);
-                        let at = len * dim..(len + 1) * dim;
-                        pop.indices[at.clone()].copy_from_slice(slot.indices);
-                        pop.x[at].copy_from_slice(slot.x);
-                        pop.evals[len].clone_from(slot.eval);
-                        pop.evaluated[len] = *slot.evaluated;
-                        len += 1;
-                    }
-                    pop.len = len;
-                });
-            };
             let work = |k: usize| {
                 let mut slot = slots[k].lock().unwrap_or_else(PoisonError::into_inner);
                 breed_child(ctx, k, &mut slot);
-                finished[k].store(true, Ordering::Release);
             };
-            match ctx.lookahead {
-                Some(_) => crew.for_each_guessing(n, &work, Some(&guess)),
-                None => crew.for_each(n, &work),
-            }
+            crew.for_each(n, &work);
         }
         None => indices
             .par_chunks_mut(dim)
@@ -205,14 +173,6 @@ fn breed_child<P: Problem>(ctx: &BreedContext<'_, P>, k: usize, slot: &mut Child
         return;
     }
     **done = true;
-    if let Some(guessed) = ctx
-        .lookahead
-        .as_ref()
-        .and_then(|look| look.speculation.take(ctx.iteration, child))
-    {
-        **eval = guessed;
-        return;
-    }
     **eval = ctx
         .scratch
         .with(ctx.problem, |s| ctx.problem.evaluate(xs, s))

@@ -2,12 +2,11 @@
 //! generations, for runs whose generations are short (stage 1: a dozen children of about
 //! 60 µs each). Rayon hands every generation out afresh: a worker that found nothing to do
 //! for a few dozen µs parks, and waking it and the waiting caller costs about as much as a
-//! child. Crew members instead wait for the next generation spinning, for at most
-//! [`SPIN_LIMIT`], and park only after that. Spinning threads yield their core every few
-//! dozen spins (and the caller waiting for the last child after a few hundred), so that on
-//! a host with more runnable threads than cores — several jobs, each with its own pool —
-//! a waiting crew hands its core to the work of another thread instead of holding it
-//! (thesis cases 6, 4, 5 and 3 at once on two cores: 15–16 s instead of 20–22 s).
+//! child. Crew members instead wait for the next generation spinning, and the caller for
+//! the round's last index, each for at most [`SPIN_LIMIT`], and park only after that.
+//! Spinning threads yield their core every few dozen spins, so that on a host with more
+//! runnable threads than cores — several jobs, each with its own pool — a waiting crew
+//! hands its core to the work of another thread instead of holding it.
 //!
 //! [`Crew::with`] spawns one member per other worker of the current pool into a rayon scope;
 //! a worker that is busy elsewhere joins when it is free, and the caller evaluates whatever
@@ -15,14 +14,6 @@
 //! [`Crew::for_each`] hands out its indices one at a time and returns when every index has
 //! been processed; which thread processes which index is left to the schedule, so the work
 //! must write its results by index (as the engine's children do).
-//!
-//! A thread that finds no index left while another is still being processed would idle until
-//! the round ends (the caller) or the next one begins (a member). [`Crew::for_each_guessing`]
-//! lets the first such thread call a `guess` once per round, before the round ends (so the
-//! guess may read the round's finished results), and [`Crew::with`] can give the crew idle
-//! work of the run's own (stage 1: evaluating the guesses at the next generation's
-//! children). A member does idle work until the next round begins, the caller only while the
-//! round's last index is being processed: a round ends at most one piece of idle work late.
 
 use std::any::Any;
 use std::cell::Cell;
@@ -31,7 +22,8 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
-/// How long a member waits for the next generation spinning before it parks.
+/// How long a member waits for the next generation, and the caller for the round's last
+/// index, spinning before it parks.
 pub(crate) const SPIN_LIMIT: Duration = Duration::from_millis(1);
 
 thread_local! {
@@ -58,10 +50,6 @@ impl Drop for Duty {
 
 /// The work of one [`Crew::for_each`], borrowed for the duration of that call.
 type Work = &'static (dyn Fn(usize) + Sync);
-/// The guess of one [`Crew::for_each_guessing`], borrowed for the duration of that call.
-type Work0 = &'static (dyn Fn() + Sync);
-/// Work a member does while it waits for the next round: returns whether it did any.
-pub(crate) type Idle<'a> = &'a (dyn Fn() -> bool + Sync);
 
 /// What the members read under the lock.
 struct Shift {
@@ -72,15 +60,15 @@ struct Shift {
     len: usize,
     /// A `for_each` is running (a second one at the same time is refused).
     busy: bool,
-    /// The current round's guess, until a member has taken it.
-    guess: Option<Work0>,
+    /// The caller waits, parked, for the round's last index.
+    caller_parked: bool,
     dismissed: bool,
     sleepers: usize,
     panic: Option<Box<dyn Any + Send>>,
 }
 
 /// See the module documentation.
-pub(crate) struct Crew<'i> {
+pub(crate) struct Crew {
     shift: Mutex<Shift>,
     wake: Condvar,
     /// `Shift::epoch`, readable without the lock while spinning.
@@ -88,11 +76,12 @@ pub(crate) struct Crew<'i> {
     /// Indices of the current `for_each` not yet processed.
     pending: AtomicUsize,
     members: usize,
-    idle: Option<Idle<'i>>,
+    /// Where the caller parks until the round's last index has been processed.
+    done: Condvar,
 }
 
-impl<'i> Crew<'i> {
-    fn new(members: usize, idle: Option<Idle<'i>>) -> Self {
+impl Crew {
+    fn new(members: usize) -> Self {
         Self {
             shift: Mutex::new(Shift {
                 epoch: 0,
@@ -100,7 +89,7 @@ impl<'i> Crew<'i> {
                 next: 0,
                 len: 0,
                 busy: false,
-                guess: None,
+                caller_parked: false,
                 dismissed: false,
                 sleepers: 0,
                 panic: None,
@@ -109,21 +98,16 @@ impl<'i> Crew<'i> {
             epoch: AtomicU64::new(0),
             pending: AtomicUsize::new(0),
             members,
-            idle,
+            done: Condvar::new(),
         }
     }
 
     /// Run `body` with a crew of the current pool's other workers. With one thread the crew
     /// has no members and [`Crew::for_each`] runs on the caller. A worker that leads or
     /// serves a crew already does not join (see [`ON_DUTY`]); the caller then does more.
-    ///
-    /// With `idle`, a member that waits for the next round calls it until it returns false
-    /// or the next round begins. `idle` runs outside any round, so it must not borrow a
-    /// round's data; a panic in it ends that member (the caller then does its share) and is
-    /// resumed when the body has returned.
-    pub fn with<R>(idle: Option<Idle<'i>>, body: impl FnOnce(&Crew<'i>) -> R) -> R {
+    pub fn with<R>(body: impl FnOnce(&Crew) -> R) -> R {
         let members = rayon::current_num_threads().saturating_sub(1);
-        let crew = Crew::new(members, idle);
+        let crew = Crew::new(members);
         let _duty = Duty::take();
         if members == 0 {
             return body(&crew);
@@ -143,19 +127,6 @@ impl<'i> Crew<'i> {
     /// after all calls have finished (without members: at once). One `for_each` at a time:
     /// a second call while one runs (from `work`, or from another thread) panics.
     pub fn for_each(&self, len: usize, work: &(dyn Fn(usize) + Sync)) {
-        self.for_each_guessing(len, work, None);
-    }
-
-    /// [`Crew::for_each`]; besides, the first thread that finds no index left to claim while
-    /// one is still being processed calls `guess` (at most once per round), and the round
-    /// ends only after it has returned. A panic in `guess` or in the idle work is resumed
-    /// like one in `work`.
-    pub fn for_each_guessing(
-        &self,
-        len: usize,
-        work: &(dyn Fn(usize) + Sync),
-        guess: Option<&(dyn Fn() + Sync)>,
-    ) {
         if self.members == 0 || len <= 1 {
             (0..len).for_each(work);
             return;
@@ -174,16 +145,10 @@ impl<'i> Crew<'i> {
         // so the reference is never used after the borrow ends — also when a call panics,
         // since every call runs under `catch_unwind`.
         let work: Work = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Work>(work) };
-        // SAFETY: as for `work`: a member takes the guess under the lock only while `pending`
-        // is above 0, counts its call in `pending` before it releases the lock, and this
-        // function clears `Shift::guess` after `pending` has reached 0.
-        let guess: Option<Work0> =
-            guess.map(|g| unsafe { std::mem::transmute::<&(dyn Fn() + Sync), Work0>(g) });
         {
             let mut shift = self.lock();
             self.pending.store(len, Ordering::SeqCst);
             shift.work = Some(work);
-            shift.guess = guess;
             shift.next = 0;
             shift.len = len;
             shift.epoch += 1;
@@ -192,33 +157,11 @@ impl<'i> Crew<'i> {
                 self.wake.notify_all();
             }
         }
-        self.work_off(false);
-        // Out of indices while a member still works, the caller takes the guess if no member
-        // has, and does idle work while the round runs.
-        if self.pending.load(Ordering::Acquire) > 0 {
-            if let Some(guess) = self.take_guess(false) {
-                self.run_caught(&|| guess());
-            }
-            if let Some(idle) = self.idle {
-                let more = Cell::new(true);
-                while more.replace(false) && self.pending.load(Ordering::Acquire) > 0 {
-                    self.run_caught(&|| more.set(idle()));
-                }
-            }
-        }
-        let mut spins = 0u32;
-        while self.pending.load(Ordering::Acquire) > 0 {
-            spins = spins.saturating_add(1);
-            if spins < 1 << 8 {
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
-        }
+        self.work_off();
+        self.wait_for_round();
         let panic = {
             let mut shift = self.lock();
             shift.work = None;
-            shift.guess = None;
             shift.busy = false;
             shift.panic.take()
         };
@@ -227,29 +170,45 @@ impl<'i> Crew<'i> {
         }
     }
 
-    /// Claim and process indices of the current `for_each` until none is left. A member
-    /// that finds none left takes the round's guess if no one has and the round is still
-    /// running: while another index is being processed, or before it counts out its own
-    /// last one (so the guess sees every result but those still being computed).
-    fn work_off(&self, member: bool) {
-        let mut next = self.claim();
-        if next.is_none() {
-            if member && let Some(guess) = self.take_guess(true) {
-                self.run_caught(&|| guess());
-                self.pending.fetch_sub(1, Ordering::Release);
+    /// The caller, out of indices, waits for the members' last calls of the round: spinning
+    /// (yielding its core every few dozen spins) for at most [`SPIN_LIMIT`], then parked
+    /// until the member that finishes the last call wakes it.
+    fn wait_for_round(&self) {
+        let started = Instant::now();
+        let mut spins = 0u32;
+        while self.pending.load(Ordering::Acquire) > 0 {
+            std::hint::spin_loop();
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(64) {
+                if started.elapsed() >= SPIN_LIMIT {
+                    let mut shift = self.lock();
+                    shift.caller_parked = true;
+                    // A member counts out its call and then takes the lock to look for a
+                    // parked caller: checked under the lock, no wake-up is missed.
+                    while self.pending.load(Ordering::Acquire) > 0 {
+                        shift = self
+                            .done
+                            .wait(shift)
+                            .unwrap_or_else(PoisonError::into_inner);
+                    }
+                    shift.caller_parked = false;
+                    return;
+                }
+                std::thread::yield_now();
             }
-            return;
         }
-        while let Some((k, work)) = next {
+    }
+
+    /// Claim and process indices of the current `for_each` until none is left.
+    fn work_off(&self) {
+        while let Some((k, work)) = self.claim() {
             self.run_caught(&|| work(k));
-            next = self.claim();
-            if next.is_none()
-                && member
-                && let Some(guess) = self.take_guess(false)
-            {
-                self.run_caught(&|| guess());
+            if self.pending.fetch_sub(1, Ordering::AcqRel) == 1 {
+                let shift = self.lock();
+                if shift.caller_parked {
+                    self.done.notify_all();
+                }
             }
-            self.pending.fetch_sub(1, Ordering::Release);
         }
     }
 
@@ -263,23 +222,6 @@ impl<'i> Crew<'i> {
             }
             _ => None,
         }
-    }
-
-    /// The round's guess if no one has taken it. With `count_in`, only while the round is
-    /// still running (`pending` above 0; at 0 the caller may be ending it), the call then
-    /// counted in `pending`; without, the round cannot end meanwhile (the caller of
-    /// `for_each`, or a member holding a call counted in `pending`).
-    fn take_guess(&self, count_in: bool) -> Option<Work0> {
-        let mut shift = self.lock();
-        shift.guess?;
-        let running = !count_in
-            || self
-                .pending
-                .fetch_update(Ordering::AcqRel, Ordering::Acquire, |p| {
-                    (p > 0).then_some(p + 1)
-                })
-                .is_ok();
-        if running { shift.guess.take() } else { None }
     }
 
     /// Run one call and keep its panic for the caller of the `for_each`.
@@ -305,10 +247,7 @@ impl<'i> Crew<'i> {
         let _duty = Duty::take();
         let mut seen = 0;
         loop {
-            self.work_off(true);
-            if let Some(idle) = self.idle {
-                while self.epoch.load(Ordering::Acquire) == seen && idle() {}
-            }
+            self.work_off();
             let started = Instant::now();
             let mut spins = 0u32;
             while self.epoch.load(Ordering::Acquire) == seen {
@@ -344,9 +283,9 @@ impl<'i> Crew<'i> {
 }
 
 /// Dismisses the crew's members when dropped.
-struct Dismiss<'a, 'i>(&'a Crew<'i>);
+struct Dismiss<'a>(&'a Crew);
 
-impl Drop for Dismiss<'_, '_> {
+impl Drop for Dismiss<'_> {
     fn drop(&mut self) {
         let mut shift = self.0.lock();
         shift.dismissed = true;
@@ -373,7 +312,7 @@ mod tests {
         for threads in [1, 2, 3] {
             pool(threads).install(|| {
                 let counts: Vec<AtomicU32> = (0..37).map(|_| AtomicU32::new(0)).collect();
-                Crew::with(None, |crew| {
+                Crew::with(|crew| {
                     for round in 0..200 {
                         let len = round % 37 + 1;
                         crew.for_each(len, &|k| {
@@ -396,7 +335,7 @@ mod tests {
         pool(2).install(|| {
             let threads = Mutex::new(std::collections::BTreeSet::new());
             let started = Instant::now();
-            Crew::with(None, |crew| {
+            Crew::with(|crew| {
                 // Until the member has taken part (it joins once its worker runs), or 10 s.
                 while threads.lock().unwrap().len() < 2 && started.elapsed().as_secs() < 10 {
                     crew.for_each(8, &|_| {
@@ -418,7 +357,7 @@ mod tests {
         pool(2).install(|| {
             let finished = AtomicU32::new(0);
             let result = catch_unwind(AssertUnwindSafe(|| {
-                Crew::with(None, |crew| {
+                Crew::with(|crew| {
                     crew.for_each(len, &|k| {
                         work(crew, k);
                         finished.fetch_add(1, Ordering::SeqCst);
@@ -450,9 +389,9 @@ mod tests {
     fn a_crew_inside_a_crew_runs_its_rounds_without_waiting_for_busy_members() {
         pool(3).install(|| {
             let sum = AtomicU32::new(0);
-            Crew::with(None, |outer| {
+            Crew::with(|outer| {
                 outer.for_each(4, &|_| {
-                    Crew::with(None, |inner| {
+                    Crew::with(|inner| {
                         inner.for_each(5, &|k| {
                             sum.fetch_add(k as u32, Ordering::SeqCst);
                         });
@@ -474,110 +413,10 @@ mod tests {
     }
 
     #[test]
-    fn a_member_guesses_at_most_once_a_round_and_the_round_ends_after_its_guess() {
-        pool(2).install(|| {
-            let (guesses, rounds_guessed) = (AtomicU32::new(0), AtomicU32::new(0));
-            let open = std::sync::atomic::AtomicBool::new(false);
-            let closed_seen = AtomicU32::new(0);
-            let started = Instant::now();
-            Crew::with(None, |crew| {
-                let mut round = 0;
-                // Until a member has guessed in 20 rounds (it joins once its worker runs), or 10 s.
-                while rounds_guessed.load(Ordering::SeqCst) < 20 && started.elapsed().as_secs() < 10
-                {
-                    round += 1;
-                    let before = guesses.load(Ordering::SeqCst);
-                    open.store(true, Ordering::SeqCst);
-                    crew.for_each_guessing(
-                        5,
-                        &|k| std::thread::sleep(Duration::from_micros(50 + 40 * k as u64)),
-                        Some(&|| {
-                            std::thread::sleep(Duration::from_micros(300));
-                            if !open.load(Ordering::SeqCst) {
-                                closed_seen.fetch_add(1, Ordering::SeqCst);
-                            }
-                            guesses.fetch_add(1, Ordering::SeqCst);
-                        }),
-                    );
-                    open.store(false, Ordering::SeqCst);
-                    let during = guesses.load(Ordering::SeqCst) - before;
-                    assert!(during <= 1, "round {round}: {during} guesses");
-                    rounds_guessed.fetch_add(during, Ordering::SeqCst);
-                }
-            });
-            assert_eq!(rounds_guessed.load(Ordering::SeqCst), 20);
-            assert_eq!(closed_seen.load(Ordering::SeqCst), 0);
-        });
-    }
-
-    #[test]
-    fn a_panic_in_the_guess_reaches_the_caller() {
-        pool(2).install(|| {
-            let started = Instant::now();
-            let result = catch_unwind(AssertUnwindSafe(|| {
-                Crew::with(None, |crew| {
-                    while started.elapsed().as_secs() < 10 {
-                        crew.for_each_guessing(
-                            4,
-                            &|_| std::thread::sleep(Duration::from_micros(100)),
-                            Some(&|| panic!("the guess fails")),
-                        );
-                    }
-                })
-            }));
-            let payload = result.expect_err("a member guesses within 10 s");
-            assert_eq!(payload.downcast_ref::<&str>(), Some(&"the guess fails"));
-        });
-    }
-
-    #[test]
-    fn idle_work_runs_on_members_between_rounds_and_on_the_caller_only_within_one() {
-        pool(2).install(|| {
-            let left = AtomicU32::new(0);
-            let open = std::sync::atomic::AtomicBool::new(false);
-            // (on the caller, within a round) per piece of idle work.
-            let done = Mutex::new(Vec::new());
-            let caller = rayon::current_thread_index();
-            let idle = || {
-                let took =
-                    left.fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1));
-                if took.is_err() {
-                    return false;
-                }
-                let on_caller = rayon::current_thread_index() == caller;
-                done.lock()
-                    .unwrap()
-                    .push((on_caller, open.load(Ordering::SeqCst)));
-                std::thread::sleep(Duration::from_micros(30));
-                true
-            };
-            let started = Instant::now();
-            Crew::with(Some(&idle), |crew| {
-                left.store(40, Ordering::SeqCst);
-                while left.load(Ordering::SeqCst) > 0 && started.elapsed().as_secs() < 10 {
-                    open.store(true, Ordering::SeqCst);
-                    crew.for_each(3, &|k| {
-                        std::thread::sleep(Duration::from_micros(40 * k as u64))
-                    });
-                    open.store(false, Ordering::SeqCst);
-                    std::thread::sleep(Duration::from_micros(100));
-                }
-            });
-            let done = done.into_inner().unwrap();
-            assert_eq!(done.len(), 40);
-            assert!(done.iter().any(|&(on_caller, _)| !on_caller), "{done:?}");
-            assert!(
-                done.iter().all(|&(on_caller, open)| !on_caller || open),
-                "{done:?}"
-            );
-        });
-    }
-
-    #[test]
     fn members_that_parked_between_rounds_wake_for_the_next() {
         pool(2).install(|| {
             let sum = AtomicU32::new(0);
-            Crew::with(None, |crew| {
+            Crew::with(|crew| {
                 for _ in 0..3 {
                     crew.for_each(4, &|k| {
                         sum.fetch_add(k as u32, Ordering::SeqCst);
@@ -586,6 +425,54 @@ mod tests {
                 }
             });
             assert_eq!(sum.load(Ordering::SeqCst), 18);
+        });
+    }
+
+    /// CPU time of the calling thread [s].
+    fn thread_cpu_s() -> f64 {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid timespec for the call to fill.
+        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+
+    #[test]
+    fn the_caller_parks_while_a_member_finishes_a_long_call() {
+        pool(2).install(|| {
+            let caller = std::thread::current().id();
+            let started = Instant::now();
+            let mut measured = None;
+            Crew::with(|crew| {
+                // Until the member has taken the long call (it joins once its worker runs),
+                // or 10 s.
+                while measured.is_none() && started.elapsed().as_secs() < 10 {
+                    let on_member = AtomicU32::new(0);
+                    let (cpu0, wall0) = (thread_cpu_s(), Instant::now());
+                    crew.for_each(2, &|_| {
+                        if std::thread::current().id() != caller {
+                            std::thread::sleep(SPIN_LIMIT * 50);
+                            on_member.store(1, Ordering::SeqCst);
+                        }
+                    });
+                    let (cpu, wall) = (thread_cpu_s() - cpu0, wall0.elapsed());
+                    if on_member.load(Ordering::SeqCst) == 1 {
+                        measured = Some((cpu, wall));
+                    }
+                }
+            });
+            let (cpu_s, wall) = measured.expect("the member takes a call within 10 s");
+            assert!(
+                wall >= SPIN_LIMIT * 50,
+                "the round ended before its last call"
+            );
+            // Spinning would cost the whole wait; parked, the caller uses about SPIN_LIMIT.
+            assert!(
+                cpu_s < (SPIN_LIMIT * 20).as_secs_f64(),
+                "caller used {cpu_s} s of CPU"
+            );
         });
     }
 }

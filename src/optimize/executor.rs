@@ -19,7 +19,6 @@ use super::observer::{HistoryEntry, HistoryRecorder, Observer};
 use super::problem::Problem;
 use super::rng::StreamKey;
 use super::solver::{GeneticSolver, IterationReport};
-use super::speculate::Speculation;
 use super::termination::{ExecutorConfig, TerminationReason};
 use super::variables::Candidate;
 use serde::{Deserialize, Serialize};
@@ -127,32 +126,13 @@ impl<'a, P: Problem> Executor<'a, P> {
     /// initial solution); every field error is reported.
     pub fn run(self) -> Result<OptimizationResult, OptimizeError> {
         if self.crew && rayon::current_thread_index().is_some() {
-            let speculation = Speculation::new();
-            let problem = self.problem;
-            let idle = || speculation.run_one(problem);
-            let (key, result) = (
-                self.key,
-                Crew::with(Some(&idle), |crew| self.run_on(Some((crew, &speculation)))),
-            );
-            let counts = speculation.counts();
-            tracing::debug!(
-                stage = key.stage,
-                segment = key.segment,
-                guessed = counts.guessed,
-                evaluated = counts.evaluated,
-                taken = counts.taken,
-                "children guessed by idle crew members"
-            );
-            result
+            Crew::with(|crew| self.run_on(Some(crew)))
         } else {
             self.run_on(None)
         }
     }
 
-    fn run_on(
-        mut self,
-        crew: Option<(&Crew, &Speculation<P>)>,
-    ) -> Result<OptimizationResult, OptimizeError> {
+    fn run_on(mut self, crew: Option<&Crew>) -> Result<OptimizationResult, OptimizeError> {
         let start = Instant::now();
         let deadline = self.config.time_budget.and_then(|b| start.checked_add(b));
         let budget = self.budget;
@@ -181,9 +161,7 @@ impl<'a, P: Problem> Executor<'a, P> {
             if self.cancel.as_ref().is_some_and(CancelToken::is_cancelled) {
                 break TerminationReason::Cancelled;
             }
-            let report =
-                self.solver
-                    .next_iter_on(self.problem, crew.map(|c| c.0), crew.map(|c| c.1))?;
+            let report = self.solver.next_iter_on(self.problem, crew)?;
             self.publish(&report, start, &mut history);
             let feasible = report.best_penalty == 0.0;
             if feasible && report.unchanged_iterations >= n_stop {

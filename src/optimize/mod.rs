@@ -58,7 +58,6 @@ mod population;
 mod problem;
 mod rng;
 mod solver;
-mod speculate;
 mod termination;
 mod variables;
 mod variation;

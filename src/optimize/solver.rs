@@ -14,7 +14,6 @@ use super::operators::randomize;
 use super::population::{GenerationView, Member, Population};
 use super::problem::Problem;
 use super::rng::StreamKey;
-use super::speculate::{Lookahead, Speculation};
 use super::variables::{SearchBounds, VariableSpec, check_variables, fill_values};
 use super::variation::VariationContext;
 use crate::validation::Validator;
@@ -121,16 +120,14 @@ impl<P: Problem> GeneticSolver<P> {
 
     /// Breed, evaluate and rank one generation.
     pub fn next_iter(&mut self, problem: &P) -> Result<IterationReport, OptimizeError> {
-        self.next_iter_on(problem, None, None)
+        self.next_iter_on(problem, None)
     }
 
-    /// [`Self::next_iter`], the children evaluated by `crew` if given, whose idle members
-    /// guess at the next generation into `speculation` if given.
+    /// [`Self::next_iter`], the children evaluated by `crew` if given.
     pub(crate) fn next_iter_on(
         &mut self,
         problem: &P,
         crew: Option<&Crew>,
-        speculation: Option<&Speculation<P>>,
     ) -> Result<IterationReport, OptimizeError> {
         let state = self.state.as_mut().ok_or(OptimizeError::NotInitialized)?;
         let found = problem.variables().len();
@@ -160,13 +157,6 @@ impl<P: Problem> GeneticSolver<P> {
             iteration: state.iteration,
             scratch: &self.scratch,
             memo: &state.memo,
-            lookahead: speculation
-                .filter(|_| crew.is_some())
-                .map(|speculation| Lookahead {
-                    speculation,
-                    best: &state.best.evals[0],
-                    keep: self.config.plan.keep,
-                }),
         };
         breed_generation(&ctx, &mut state.cur, crew);
         std::mem::swap(&mut state.prev, &mut state.cur);
