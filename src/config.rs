@@ -81,6 +81,11 @@ pub struct ServeArgs {
     /// Largest accepted request body in bytes (larger: 413).
     #[arg(long, env = "MMPLAN_MAX_BODY_BYTES", default_value_t = 1 << 20)]
     pub max_body_bytes: usize,
+    /// Seconds a request may take until its answer starts (larger: 503 request-timeout). The
+    /// event stream of a job is not limited, and the body of a large download may take longer
+    /// to send.
+    #[arg(long = "request-timeout-seconds", env = "MMPLAN_REQUEST_TIMEOUT_SECONDS", default_value = "30", value_parser = positive_seconds)]
+    pub request_timeout_s: f64,
     /// Wall-clock budget of one job in seconds; a job over it fails.
     #[arg(long = "job-time-budget-seconds", env = "MMPLAN_JOB_TIME_BUDGET", default_value = "300", value_parser = positive_seconds)]
     pub job_time_budget_s: f64,
@@ -160,6 +165,7 @@ impl ServeArgs {
             max_body_bytes: self.max_body_bytes,
             queue_capacity: self.queue_capacity,
             download_cache_bytes: self.download_cache_mb.saturating_mul(1 << 20),
+            request_timeout: Duration::from_secs_f64(self.request_timeout_s),
         }
     }
 
@@ -188,6 +194,18 @@ mod tests {
                 burst: 100
             }
         );
+    }
+
+    #[test]
+    fn requests_time_out_after_30_s_unless_configured() {
+        let mut args = ServeArgs::with("127.0.0.1:8080".parse().unwrap(), "sqlite://unused.db");
+        assert_eq!(args.http_config().request_timeout, Duration::from_secs(30));
+        args.request_timeout_s = 0.25;
+        assert_eq!(
+            args.http_config().request_timeout,
+            Duration::from_millis(250)
+        );
+        assert!(positive_seconds("0").is_err());
     }
 
     #[test]

@@ -31,6 +31,8 @@ mod api_planner;
 mod api_plots;
 #[path = "api_rate.rs"]
 mod api_rate;
+#[path = "api_timeout.rs"]
+mod api_timeout;
 #[path = "benchmark_planner.rs"]
 mod benchmark_planner;
 #[path = "crash.rs"]

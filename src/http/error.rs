@@ -55,6 +55,9 @@ pub enum ApiError {
     QueueFull { depth: u64, retry_after_s: u64 },
     #[error("{0}")]
     Unavailable(String),
+    /// The answer did not start within the request timeout (503 with `Retry-After`).
+    #[error("the request was not answered within the request timeout of {limit_s} s; retry later")]
+    Timeout { limit_s: f64 },
     /// The storage cannot be read or written now (503 with `Retry-After`).
     #[error("{}; retry later", .0.detail())]
     StorageUnavailable(Unavailable),
@@ -95,9 +98,10 @@ impl ApiError {
             Self::Conflict(_) => StatusCode::CONFLICT,
             Self::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             Self::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            Self::QueueFull { .. } | Self::Unavailable(_) | Self::StorageUnavailable(_) => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            Self::QueueFull { .. }
+            | Self::Unavailable(_)
+            | Self::Timeout { .. }
+            | Self::StorageUnavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -112,6 +116,7 @@ impl ApiError {
             Self::PlotNotRendered(_) => "urn:mmplan:problem:plot-not-rendered",
             Self::QueueFull { .. } => "urn:mmplan:problem:queue-full",
             Self::Unavailable(_) => "urn:mmplan:problem:shutting-down",
+            Self::Timeout { .. } => "urn:mmplan:problem:request-timeout",
             Self::StorageUnavailable(_) => super::openapi::STORAGE_UNAVAILABLE,
             Self::Unauthorized { .. } => "urn:mmplan:problem:unauthorized",
             Self::Forbidden(_) => "urn:mmplan:problem:forbidden",
@@ -241,7 +246,7 @@ impl IntoResponse for ApiError {
                 .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_S));
             response.extensions_mut().insert(StorageFault(kind));
         }
-        if let Self::Unavailable(_) = self {
+        if let Self::Unavailable(_) | Self::Timeout { .. } = self {
             response
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(5u32));

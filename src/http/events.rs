@@ -128,7 +128,7 @@ impl Follow {
         answers::BadRequest,
         answers::NotFound,
         answers::Internal,
-        answers::Unavailable,
+        answers::StreamUnavailable,
     ),
 )]
 pub async fn events(

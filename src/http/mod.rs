@@ -1,8 +1,8 @@
 //! The HTTP API (axum 0.8): routes under `/v1` plus health, metrics and the dashboard (`/`).
 //! Every route is registered from its handler's OpenAPI declaration (`#[utoipa::path]`,
 //! collected by `utoipa_axum`'s `routes!`), so the router and the operations of
-//! `openapi/openapi.json` come from one list, [`api`]. Every error answer is
-//! `application/problem+json`:
+//! `openapi/openapi.json` come from one list, [`api`]. Every route but the event stream answers
+//! within the configured request timeout. Every error answer is `application/problem+json`:
 //! handlers return [`ApiError`], and a middleware turns any other error response (from axum
 //! rejections, for instance) into problem details and fills in `instance`. Access control
 //! (tokens, roles, rate limits) is the middleware of [`auth`].
@@ -33,13 +33,16 @@ use axum::extract::{DefaultBodyLimit, Request, State};
 use axum::http::{HeaderValue, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
+use std::time::Duration;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-/// Every route with its OpenAPI operation, one `routes!` per path.
-fn api() -> OpenApiRouter<AppState> {
-    OpenApiRouter::with_openapi(openapi::Components::openapi())
+/// Every route with its OpenAPI operation, one `routes!` per path. Every route but the event
+/// stream is answered within `request_timeout` (503 `request-timeout` after it); the stream
+/// lasts as long as its job.
+fn api(request_timeout: Duration) -> OpenApiRouter<AppState> {
+    let answered = OpenApiRouter::with_openapi(openapi::Components::openapi())
         .routes(routes!(jobs::submit, jobs::list))
         .routes(routes!(jobs::get))
         .routes(routes!(jobs::cancel))
@@ -55,7 +58,9 @@ fn api() -> OpenApiRouter<AppState> {
         .routes(routes!(ops::readyz))
         .routes(routes!(metrics::prometheus))
         .routes(routes!(dashboard::page))
-        .routes(routes!(events::events))
+        .route_layer(middleware::from_fn_with_state(request_timeout, time_limit));
+    let streamed = OpenApiRouter::default().routes(routes!(events::events));
+    answered.merge(streamed)
 }
 
 /// Every (method, path template) the router serves.
@@ -66,7 +71,7 @@ pub fn route_table() -> Vec<(String, String)> {
 /// The router of the service.
 pub fn router(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
-    let (routes, _) = api().split_for_parts();
+    let (routes, _) = api(state.config.request_timeout).split_for_parts();
     routes
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
@@ -83,6 +88,19 @@ pub fn router(state: AppState) -> Router {
         .layer(trace_layer())
         .layer(middleware::from_fn(metrics::record_http))
         .with_state(state)
+}
+
+/// The request timeout: a handler that has not produced its answer (status and headers)
+/// within `limit` is dropped and answered 503 `request-timeout`. Sending the body of an answer
+/// is not limited.
+async fn time_limit(State(limit): State<Duration>, request: Request, next: Next) -> Response {
+    match tokio::time::timeout(limit, next.run(request)).await {
+        Ok(response) => response,
+        Err(_) => ApiError::Timeout {
+            limit_s: limit.as_secs_f64(),
+        }
+        .into_response(),
+    }
 }
 
 /// Request logging: method, URI path and query, version (never headers, so never the

@@ -307,9 +307,20 @@ pub mod answers {
     answer!(Internal: "500" => problem(
         "An error inside the service (logged with the reference in detail)"
     ));
-    answer!(Unavailable: "503" => problem(
+    answer!(
+        /// 503 of an operation the request timeout applies to.
+        Unavailable: "503" => problem(
             "Unavailable: the storage cannot be read or written (type storage-unavailable), \
-             the service is shutting down (shutting-down), or the queue is full (queue-full)",
+             the service is shutting down (shutting-down), the queue is full (queue-full), or \
+             the answer did not start within the request timeout (request-timeout)",
+        )
+        .header("Retry-After", retry_after("Seconds after which a retry may succeed"))
+    );
+    answer!(
+        /// 503 of the event stream, which no request timeout cuts.
+        StreamUnavailable: "503" => problem(
+            "Unavailable: the storage cannot be read or written (type storage-unavailable) or \
+             the service is shutting down (shutting-down)",
         )
         .header("Retry-After", retry_after("Seconds after which a retry may succeed"))
     );
@@ -618,7 +629,7 @@ fn close_objects(schemas: &mut Map<String, Value>, roots: &[&str]) {
 
 /// The whole document.
 pub fn document() -> Value {
-    let api = super::api().into_openapi();
+    let api = super::api(std::time::Duration::MAX).into_openapi();
     let mut doc = serde_json::to_value(api).expect("the document is JSON");
     let schemas = doc["components"]["schemas"]
         .as_object_mut()
@@ -690,7 +701,7 @@ pub fn document() -> Value {
 
 /// The document's operations: (method in capitals, path template), as the router serves them.
 pub fn operations() -> Vec<(String, String)> {
-    let api = super::api().into_openapi();
+    let api = super::api(std::time::Duration::MAX).into_openapi();
     let paths = serde_json::to_value(api.paths).expect("the paths are JSON");
     let mut out = Vec::new();
     for (path, item) in paths.as_object().expect("paths") {

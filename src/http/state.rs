@@ -19,6 +19,8 @@ pub struct HttpConfig {
     pub queue_capacity: u64,
     /// Memory for rendered downloads [bytes] (0: no cache).
     pub download_cache_bytes: u64,
+    /// Longest a request may take until its answer starts (every route but the event stream).
+    pub request_timeout: std::time::Duration,
 }
 
 /// Handle on everything the handlers need; cheap to clone.

@@ -1,9 +1,10 @@
 //! `TestEngine`: a deterministic **test double** of the planner. Its job document is
 //! `{"tasks": [[x_m, y_m], ...], "seed": 1, "iterations": 3, "sleep_ms": 0,
-//!   "panic": false, "infeasible": false, "nan": false}` (unknown fields rejected). It
-//! "plans" straight lines through the tasks (a synthetic record of thesis case 1's job, see
-//! `tests/support/demo_engine.rs`), reports one progress event per iteration,
-//! checks the cancel token each iteration, and can be told to sleep, panic, fail or emit NaN.
+//!   "panic": false, "infeasible": false, "nan": false, "validate_sleep_ms": 0}` (unknown
+//! fields rejected). It "plans" straight lines through the tasks (a synthetic record of thesis
+//! case 1's job, see `tests/support/demo_engine.rs`), reports one progress event per
+//! iteration, checks the cancel token each iteration, and can be told to sleep, panic, fail or
+//! emit NaN, or to take `validate_sleep_ms` to accept the document (a slow request).
 
 use super::demo_engine::{record_of, straight_line_trajectory};
 use mmplan::planning::{Progress, Stage};
@@ -33,6 +34,12 @@ struct TestJob {
     infeasible: bool,
     #[serde(default)]
     nan: bool,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    validate_sleep_ms: u64,
+}
+
+fn is_zero(ms: &u64) -> bool {
+    *ms == 0
 }
 
 fn three() -> u32 {
@@ -72,6 +79,7 @@ impl PlanEngine for TestEngine {
             "must be at most 10000",
         );
         v.finish(()).map_err(EngineRejection::Invalid)?;
+        std::thread::sleep(Duration::from_millis(job.validate_sleep_ms));
         Ok(ValidatedJob {
             seed: job.seed,
             document: serde_json::to_value(&job).unwrap(),
