@@ -20,7 +20,7 @@ fn document() -> Value {
 #[test]
 fn the_checked_in_document_is_the_generated_one() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
-    let generated = mmplan::http::openapi::document_text();
+    let generated = mmplan::http::openapi_document_text();
     if std::env::var_os("MMPLAN_WRITE_OPENAPI").is_some() {
         std::fs::write(path, &generated).unwrap();
     }

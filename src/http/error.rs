@@ -13,6 +13,8 @@ use serde_json::json;
 
 /// Media type of problem details.
 pub const PROBLEM_JSON: &str = "application/problem+json";
+/// Problem types this API answers with besides `about:blank`.
+pub const STORAGE_UNAVAILABLE: &str = "urn:mmplan:problem:storage-unavailable";
 
 /// An error answer of the API.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -117,7 +119,7 @@ impl ApiError {
             Self::QueueFull { .. } => "urn:mmplan:problem:queue-full",
             Self::Unavailable(_) => "urn:mmplan:problem:shutting-down",
             Self::Timeout { .. } => "urn:mmplan:problem:request-timeout",
-            Self::StorageUnavailable(_) => super::openapi::STORAGE_UNAVAILABLE,
+            Self::StorageUnavailable(_) => STORAGE_UNAVAILABLE,
             Self::Unauthorized { .. } => "urn:mmplan:problem:unauthorized",
             Self::Forbidden(_) => "urn:mmplan:problem:forbidden",
             Self::RateLimited { .. } => "urn:mmplan:problem:rate-limited",

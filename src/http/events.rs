@@ -4,8 +4,8 @@
 //! and closes (reconnect to another instance).
 
 use super::AppState;
+use super::describe::{answers, bodies, params};
 use super::error::ApiError;
-use super::openapi::{answers, bodies, params};
 use super::resource::{job_json, parse_id, visible_job};
 use crate::auth::Caller;
 use crate::planning::Progress;

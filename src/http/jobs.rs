@@ -1,8 +1,8 @@
 //! `POST /v1/jobs`, `GET /v1/jobs`, `GET /v1/jobs/{id}`, `POST /v1/jobs/{id}/cancel`.
 
 use super::AppState;
+use super::describe::{answers, example_job, params};
 use super::error::ApiError;
-use super::openapi::{answers, example_job, params};
 use super::pagination::next_link;
 use super::resource::{JobList, JobResource, job_json, parse_id, parse_time, visible_job};
 use crate::auth::Caller;

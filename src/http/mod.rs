@@ -9,6 +9,7 @@
 
 pub mod auth;
 mod dashboard;
+mod describe;
 pub mod download_cache;
 pub mod error;
 mod events;
@@ -21,6 +22,7 @@ mod pagination;
 mod plots;
 mod resource;
 mod results;
+mod schemas;
 mod state;
 mod vda5050;
 
@@ -65,7 +67,12 @@ fn api(request_timeout: Duration) -> OpenApiRouter<AppState> {
 
 /// Every (method, path template) the router serves.
 pub fn route_table() -> Vec<(String, String)> {
-    openapi::operations()
+    openapi::operations(api(Duration::MAX).into_openapi())
+}
+
+/// The OpenAPI document of the router, as written to `openapi/openapi.json`.
+pub fn openapi_document_text() -> String {
+    openapi::document_text(api(Duration::MAX).into_openapi())
 }
 
 /// The router of the service.

@@ -1,8 +1,8 @@
 //! Health (`/livez`, `/readyz`) and the energy aggregates of `/v1/metrics/energy`.
 
 use super::AppState;
+use super::describe::answers;
 use super::error::ApiError;
-use super::openapi::answers;
 use super::resource::parse_time;
 use crate::store::{EnergyAggregate, EnergyWindow, Unavailable};
 use axum::Json;

@@ -3,8 +3,8 @@
 //! rendered from its plan record, with a strong ETag, `If-None-Match` → 304 and gzip, like the
 //! other downloads.
 
+use super::describe::{answers, bodies, params};
 use super::error::ApiError;
-use super::openapi::{answers, bodies, params};
 use super::resource::parse_id;
 use super::results::DownloadRequest;
 use crate::plots::PlotError;
@@ -67,7 +67,7 @@ struct PlotName;
 
 impl utoipa::PartialSchema for PlotName {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        super::openapi::one_of_names(&PLOTS)
+        super::describe::one_of_names(&PLOTS)
     }
 }
 

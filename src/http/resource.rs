@@ -2,7 +2,7 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::openapi::schemas::{JobFailure, Progress as ProgressSchema};
+use super::schemas::{JobFailure, Progress as ProgressSchema};
 use crate::auth::Caller;
 use crate::planning::Progress;
 use crate::store::JobId;

@@ -5,9 +5,9 @@
 //! [`super::plots`], [`super::vda5050`]).
 
 use super::AppState;
+use super::describe::{answers, bodies, params};
 use super::download_cache::Variant;
 use super::error::ApiError;
-use super::openapi::{answers, bodies, params};
 use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
 use crate::planning::optimized::ConvergenceHistory;
@@ -236,7 +236,7 @@ struct FormatName;
 
 impl utoipa::PartialSchema for FormatName {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        super::openapi::one_of_names(&["json", "csv", "ros"])
+        super::describe::one_of_names(&["json", "csv", "ros"])
     }
 }
 

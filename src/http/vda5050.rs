@@ -16,9 +16,9 @@
 //! fitted within `allowedDeviationXY`).
 
 use super::AppState;
+use super::describe::{answers, params};
 use super::download_cache::Prepared;
 use super::error::ApiError;
-use super::openapi::{answers, params};
 use super::resource::parse_id;
 use super::results::require_succeeded;
 use crate::auth::Caller;
