@@ -86,6 +86,7 @@ impl Application {
                 time_budget: Duration::from_secs_f64(config.job_time_budget_s),
                 max_attempts: config.max_attempts,
             },
+            planned: crate::runner::worker::planned_records(),
         });
         let listener = TcpListener::bind(config.listen)
             .await

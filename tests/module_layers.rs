@@ -520,6 +520,9 @@ mod files {
             self.idents.insert((self.module.clone(), ident.to_string()));
         }
 
+        // `pub(in crate::x)` names the module an item is visible in, not one it uses.
+        fn visit_vis_restricted(&mut self, _: &'ast syn::VisRestricted) {}
+
         fn visit_path(&mut self, p: &'ast syn::Path) {
             let segments: ModPath = p.segments.iter().map(|s| s.ident.to_string()).collect();
             // `::name::…` names another crate.

@@ -43,6 +43,8 @@ mod dashboard_browser;
 mod deploy_manifests;
 #[path = "examples.rs"]
 mod examples;
+#[path = "job_seam.rs"]
+mod job_seam;
 #[path = "layouts.rs"]
 mod layouts;
 #[path = "load_determinism.rs"]

@@ -49,13 +49,21 @@ fn benches(c: &mut Criterion) {
         b.iter(|| StoredResult::encode(black_box(&output)).map(|_| ()))
     });
     let stored = output.encode().expect("the record encodes");
+    // A stored record read back: the job rebuilt from its canonical document (robot model
+    // shared through the engine) and joined with the decoded result.
     group.bench_function("decode_record_case4", |b| {
-        b.iter(|| PlanRecord::decode(black_box(&stored.gzip)).map(|_| ()))
+        b.iter(|| {
+            let job = engine
+                .stored_job(black_box(&job.document))
+                .expect("the job reads");
+            PlanRecord::decode(black_box(&stored.gzip), job).map(|_| ())
+        })
     });
     group.bench_function("prepare_trajectory_json_case4", |b| {
         b.iter(|| {
             let body = TrajectoryFormat::Json.render(black_box(&output.result.plan.samples));
-            mmplan::http::download_cache::Prepared::new("application/json", body).weight()
+            mmplan::http::downloads::download_cache::Prepared::new("application/json", body)
+                .weight()
         })
     });
     group.finish();

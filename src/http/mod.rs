@@ -10,21 +10,13 @@
 pub mod auth;
 mod dashboard;
 mod describe;
-pub mod download_cache;
+pub mod downloads;
 pub mod error;
-mod events;
 mod jobs;
 pub mod metrics;
-mod negotiate;
 pub mod openapi;
 mod ops;
-mod pagination;
-mod plots;
-mod resource;
-mod results;
-mod schemas;
 mod state;
-mod vda5050;
 
 pub use error::{ApiError, PROBLEM_JSON};
 pub use state::{AppState, HttpConfig};
@@ -45,23 +37,23 @@ use utoipa_axum::routes;
 /// lasts as long as its job.
 fn api(request_timeout: Duration) -> OpenApiRouter<AppState> {
     let answered = OpenApiRouter::with_openapi(openapi::Components::openapi())
-        .routes(routes!(jobs::submit, jobs::list))
-        .routes(routes!(jobs::get))
-        .routes(routes!(jobs::cancel))
-        .routes(routes!(results::plan))
-        .routes(routes!(results::trajectory))
-        .routes(routes!(results::motion))
-        .routes(routes!(results::history))
-        .routes(routes!(results::pareto))
-        .routes(routes!(plots::plot))
-        .routes(routes!(vda5050::order))
+        .routes(routes!(jobs::endpoints::submit, jobs::endpoints::list))
+        .routes(routes!(jobs::endpoints::get))
+        .routes(routes!(jobs::endpoints::cancel))
+        .routes(routes!(downloads::results::plan))
+        .routes(routes!(downloads::results::trajectory))
+        .routes(routes!(downloads::results::motion))
+        .routes(routes!(downloads::results::history))
+        .routes(routes!(downloads::results::pareto))
+        .routes(routes!(downloads::plots::plot))
+        .routes(routes!(downloads::vda5050::order))
         .routes(routes!(ops::energy))
         .routes(routes!(ops::livez))
         .routes(routes!(ops::readyz))
         .routes(routes!(metrics::prometheus))
         .routes(routes!(dashboard::page))
         .route_layer(middleware::from_fn_with_state(request_timeout, time_limit));
-    let streamed = OpenApiRouter::default().routes(routes!(events::events));
+    let streamed = OpenApiRouter::default().routes(routes!(jobs::events::events));
     answered.merge(streamed)
 }
 

@@ -14,8 +14,8 @@
 use super::auth::{Access, access_for};
 use super::describe::{problem, retry_after, string_header};
 use super::error::Problem;
+use super::jobs::resource::{JobLinks, JobList, JobResource};
 use super::ops::{EnergyReport, EnergyWindowEcho, Health};
-use super::resource::{JobLinks, JobList, JobResource};
 use crate::dynamics::Energy;
 use crate::fleet::vda5050::{
     Action, ActionParameter, BlockingType, Edge, Node, NodePosition, Order, OrientationType,
@@ -32,8 +32,8 @@ use crate::planning::optimized::{
     Truncation, TruncationReason,
 };
 use crate::planning::{
-    Check, EnergyTotals, FeasibilityReport, ParetoCurve, ParetoPoint, PlanSummary, SegmentEnergy,
-    Stop, Violation,
+    Check, EnergyTotals, FailureKind, FeasibilityReport, JobFailure, ParetoCurve, ParetoPoint,
+    PlanSummary, Progress, SegmentEnergy, Stage, Stop, Violation,
 };
 use crate::render::trajectory_format::{
     Header, JointTrajectory, JointTrajectoryPoint, RosDuration, RosTrajectory,
@@ -106,9 +106,10 @@ use utoipa::openapi::response::ResponseBuilder;
     JobLinks,
     JobList,
     JobState,
-    super::schemas::Progress,
-    super::schemas::JobFailure,
-    super::schemas::FailureKind,
+    Progress,
+    Stage,
+    JobFailure,
+    FailureKind,
     TrajectoryTable,
     TrajectorySample,
     RosTrajectory,

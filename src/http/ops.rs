@@ -3,7 +3,7 @@
 use super::AppState;
 use super::describe::answers;
 use super::error::ApiError;
-use super::resource::parse_time;
+use super::jobs::resource::parse_time;
 use crate::store::{EnergyAggregate, EnergyWindow, Unavailable};
 use axum::Json;
 use axum::extract::rejection::QueryRejection;

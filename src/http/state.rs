@@ -1,6 +1,6 @@
 //! Shared state of the HTTP handlers.
 
-use super::download_cache::DownloadCache;
+use super::downloads::download_cache::DownloadCache;
 use crate::auth::{AuthConfig, RateLimiter};
 use crate::runner::engine::PlanEngine;
 use crate::runner::worker::Worker;
@@ -55,7 +55,7 @@ impl AppState {
         metrics: PrometheusHandle,
         auth: AuthConfig,
     ) -> Self {
-        let downloads = DownloadCache::new(config.download_cache_bytes);
+        let downloads = DownloadCache::new(config.download_cache_bytes, worker.planned.clone());
         Self(Arc::new(Shared {
             store,
             engine,

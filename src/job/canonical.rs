@@ -76,6 +76,17 @@ impl JobLimits {
 }
 
 impl Job {
+    /// The canonical document as text: the text a service stores (once) and hashes to
+    /// recognise an idempotent replay. Object keys are in lexical order (the order of
+    /// serde_json's maps), so equal documents give equal text whatever the order of the
+    /// fields of the types.
+    pub fn canonical_text(&self) -> std::sync::Arc<str> {
+        serde_json::to_value(self.document())
+            .expect("a job document serialises")
+            .to_string()
+            .into()
+    }
+
     /// The canonical document of this job (defaults filled in, the robot written out).
     pub fn document(&self) -> JobDocument {
         let start = self.start_platform;

@@ -10,7 +10,7 @@ use super::limits::{GEOMETRY_TOLERANCE_M, MAX_OBSTACLES, MAX_TASKS};
 use super::precedence::Precedence;
 use super::reach::{footprint_fits, reach_shortfall_m};
 use crate::kinematics::forward_kinematics;
-use crate::robot::RobotModel;
+use crate::robot::{ModelRegistry, RobotModel};
 use crate::validation::{FieldError, ValidationErrors, Validator};
 use nalgebra::Vector3;
 use std::sync::{Arc, OnceLock};
@@ -119,26 +119,44 @@ pub fn default_robot() -> Arc<RobotModel> {
 impl Job {
     /// Parse and validate a JSON job document.
     pub fn from_json_str(json: &str, limits: &JobLimits) -> Result<Job, JobError> {
-        // Text that is not JSON is refused as such, whatever its shape up to the first
-        // syntax error (or its end) would have been.
-        serde_json::from_str::<serde::de::IgnoredAny>(json).map_err(|e| JobError::Syntax {
-            message: e.to_string(),
-            line: e.line(),
-            column: e.column(),
-        })?;
-        let de = &mut serde_json::Deserializer::from_str(json);
-        let doc: JobDocument = serde_path_to_error::deserialize(de).map_err(JobError::of_json)?;
-        Ok(Job::from_document(doc, limits)?)
+        Ok(Job::from_document(parse_document(json)?, limits)?)
+    }
+
+    /// [`Job::from_json_str`] with the robot model taken from (or added to) `models`.
+    pub fn from_json_str_with(
+        json: &str,
+        limits: &JobLimits,
+        models: &ModelRegistry,
+    ) -> Result<Job, JobError> {
+        Ok(Job::from_document_with(
+            parse_document(json)?,
+            limits,
+            models,
+        )?)
     }
 
     /// Validate a parsed document against `limits`.
-    pub fn from_document(
+    pub fn from_document(doc: JobDocument, limits: &JobLimits) -> Result<Job, ValidationErrors> {
+        Job::validate(doc, limits, None)
+    }
+
+    /// [`Job::from_document`] with the robot model taken from (or added to) `models`.
+    pub fn from_document_with(
+        doc: JobDocument,
+        limits: &JobLimits,
+        models: &ModelRegistry,
+    ) -> Result<Job, ValidationErrors> {
+        Job::validate(doc, limits, Some(models))
+    }
+
+    fn validate(
         mut doc: JobDocument,
         limits: &JobLimits,
+        models: Option<&ModelRegistry>,
     ) -> Result<Job, ValidationErrors> {
         let mut v = Validator::new();
         let workspace = absorb(&mut v, "workspace", Workspace::try_from(doc.workspace));
-        let robot = resolve_robot(doc.robot.take());
+        let robot = resolve_robot(doc.robot.take(), models);
         let model = robot.as_ref().ok().cloned();
         // Checks that need the robot are skipped when the workspace does not fit it.
         let room = match (&workspace, &model) {
@@ -196,12 +214,34 @@ type Room<'a> = Option<(&'a Workspace, &'a RobotModel)>;
 /// The robot of the document, or the built-in one when it brings none.
 fn resolve_robot(
     spec: Option<crate::robot::RobotSpec>,
+    models: Option<&ModelRegistry>,
 ) -> Result<Arc<RobotModel>, ValidationErrors> {
-    match spec {
-        None => Ok(default_robot()),
-        Some(spec) => RobotModel::from_spec(spec)
-            .map(Arc::new)
-            .map_err(|e| e.prefixed("robot")),
+    let built = match (spec, models) {
+        (None, _) => return Ok(default_robot()),
+        (Some(spec), Some(models)) => models.model(spec),
+        (Some(spec), None) => RobotModel::from_spec(spec).map(Arc::new),
+    };
+    built.map_err(|e| e.prefixed("robot"))
+}
+
+/// The document in `json`, parsed in one pass. Text that is not JSON is refused as such,
+/// whatever its shape up to the first syntax error (or its end) would have been.
+fn parse_document(json: &str) -> Result<JobDocument, JobError> {
+    let syntax = |e: serde_json::Error| JobError::Syntax {
+        message: e.to_string(),
+        line: e.line(),
+        column: e.column(),
+    };
+    let de = &mut serde_json::Deserializer::from_str(json);
+    match serde_path_to_error::deserialize::<_, JobDocument>(&mut *de) {
+        Ok(doc) => {
+            de.end().map_err(syntax)?;
+            Ok(doc)
+        }
+        Err(e) => {
+            serde_json::from_str::<serde::de::IgnoredAny>(json).map_err(syntax)?;
+            Err(JobError::of_json(e))
+        }
     }
 }
 

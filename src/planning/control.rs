@@ -5,8 +5,11 @@
 use crate::optimize::{CancelToken, HistoryEntry, WorkClock};
 use serde::{Deserialize, Serialize};
 
-/// The step a job is in.
+/// The step a job is in: `planning` (started; the benchmark planner reports nothing else),
+/// `stop_optimization` (stage 1 of the optimizer: platform stops and paths) or
+/// `segment_optimization` (stage 2: per-segment paths and time laws).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// Planning has started (the benchmark planner reports nothing else).
@@ -18,16 +21,21 @@ pub enum Stage {
     SegmentOptimization,
 }
 
-/// Where a job is.
+/// Where a running job is.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Progress {
     pub stage: Stage,
     /// Segment k (1-based) of `segments`; stage 2 only.
+    #[cfg_attr(feature = "service", schema(minimum = 1))]
     pub segment: Option<u32>,
+    /// Segments of stage 2.
+    #[cfg_attr(feature = "service", schema(minimum = 1))]
     pub segments: Option<u32>,
+    /// Optimizer iteration of the current run.
     pub iteration: u64,
-    /// Best cost so far (stage 1: the cost of (4.17) [m]; stage 2: energy [J]); `None` while
-    /// the best is penalized or not finite.
+    /// Best cost so far (stage 1: path cost [m], the cost of (4.17); stage 2: energy [J]);
+    /// `null` while the best is penalized or not finite.
     pub best_cost: Option<f64>,
     /// Cost-function evaluations so far in the current run (stage 1, or this segment's run
     /// in stage 2).

@@ -33,7 +33,7 @@ pub use check::report::{FeasibilityReport, Violation};
 pub use check::segment::{SegmentCheck, check_segment};
 pub use control::{PlanControl, Progress, ProgressSink, Stage};
 pub use error::{BlockingCheck, PlanError};
-pub use failure::{FailureKind, PlanFailureReport};
+pub use failure::{FailureKind, JobFailure};
 pub use job_pool::JobPool;
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};

@@ -1,10 +1,10 @@
-//! The stored form of a finished plan: the job's canonical document and its [`PlanResult`]
-//! as one gzip-compressed JSON document. This is where a result is encoded, so this is where
+//! The stored form of a finished plan: its [`PlanResult`] as one gzip-compressed JSON
+//! document (the job is stored once, as its canonical document, beside it). This is where a result is encoded, so this is where
 //! it is checked: every number must be finite (serde_json would write NaN and ∞ as `null`
 //! and the record would not read back), which the encoder proves by decoding what it wrote
 //! and comparing it with what it was given. Only on failure are paths formatted.
 
-use crate::job::{Job, JobDocument, JobLimits};
+use crate::job::Job;
 use crate::planning::PlanResult;
 use flate2::Compression;
 use flate2::read::GzDecoder;
@@ -39,15 +39,16 @@ pub struct EncodedRecord {
     pub json_bytes: usize,
 }
 
+/// The stored form: the result alone. The job is stored once, as the job's canonical
+/// document, and joins the result again when the record is read ([`PlanRecord::decode`]);
+/// a record written with a copy of the job (`"job"`) still reads, the copy skipped.
 #[derive(Serialize)]
 struct RecordOut<'a> {
-    job: JobDocument,
     result: &'a PlanResult,
 }
 
 #[derive(Deserialize)]
 struct RecordIn {
-    job: JobDocument,
     result: PlanResult,
 }
 
@@ -55,7 +56,6 @@ impl PlanRecord {
     /// Encode for storage; refuses a result with a non-finite number.
     pub fn encode(&self) -> Result<EncodedRecord, RecordError> {
         let json = serde_json::to_vec(&RecordOut {
-            job: self.job.document(),
             result: &self.result,
         })
         .map_err(|e| RecordError::Corrupt(format!("serialising: {e}")))?;
@@ -73,14 +73,11 @@ impl PlanRecord {
         })
     }
 
-    /// Read a stored record back; the job document is validated again (without the service's
-    /// limits: it passed them when it was submitted).
-    pub fn decode(gzip_bytes: &[u8]) -> Result<PlanRecord, RecordError> {
+    /// Read a stored record back, joined with the `job` it is the result of.
+    pub fn decode(gzip_bytes: &[u8], job: Job) -> Result<PlanRecord, RecordError> {
         let json = gunzip(gzip_bytes).map_err(|e| RecordError::Corrupt(e.to_string()))?;
         let stored: RecordIn =
             serde_json::from_slice(&json).map_err(|e| RecordError::Corrupt(e.to_string()))?;
-        let job = Job::from_document(stored.job, &JobLimits::NONE)
-            .map_err(|e| RecordError::Corrupt(format!("job: {e}")))?;
         Ok(PlanRecord {
             job,
             result: stored.result,
@@ -116,11 +113,11 @@ pub fn gunzip(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
 #[cfg(test)]
 pub(crate) fn case1_benchmark_record() -> PlanRecord {
     let text = include_str!("../../examples/thesis-case1.json");
-    let mut document = Job::from_json_str(text, &JobLimits::default())
+    let mut document = Job::from_json_str(text, &crate::job::JobLimits::default())
         .unwrap()
         .document();
     document.planner.kind = crate::job::PlannerKind::Benchmark;
-    let job = Job::from_document(document, &JobLimits::default()).unwrap();
+    let job = Job::from_document(document, &crate::job::JobLimits::default()).unwrap();
     let result = crate::planning::plan(&job, crate::planning::PlanControl::default()).unwrap();
     PlanRecord { job, result }
 }
@@ -138,9 +135,14 @@ mod tests {
         let record = case1_benchmark();
         let encoded = record.encode().unwrap();
         assert!(encoded.gzip.len() < encoded.json_bytes);
-        let back = PlanRecord::decode(&encoded.gzip).unwrap();
+        let back = PlanRecord::decode(&encoded.gzip, record.job.clone()).unwrap();
         assert_eq!(back.result, record.result);
-        assert_eq!(back.job.document(), record.job.document());
+        let json = gunzip(&encoded.gzip).unwrap();
+        let stored: serde_json::Value = serde_json::from_slice(&json).unwrap();
+        assert!(
+            stored.get("job").is_none(),
+            "the job is stored once, beside the record"
+        );
     }
 
     #[test]
@@ -193,13 +195,13 @@ mod tests {
     #[test]
     fn a_record_stored_with_externally_tagged_termination_reasons_still_reads() {
         let text = include_str!("../../examples/thesis-case1.json");
-        let mut document = Job::from_json_str(text, &JobLimits::default())
+        let mut document = Job::from_json_str(text, &crate::job::JobLimits::default())
             .unwrap()
             .document();
         document.tasks.truncate(1);
         document.planner.kind = crate::job::PlannerKind::Optimized;
         document.planner.max_iterations = 5;
-        let job = Job::from_document(document, &JobLimits::default()).unwrap();
+        let job = Job::from_document(document, &crate::job::JobLimits::default()).unwrap();
         let result = crate::planning::plan(&job, crate::planning::PlanControl::default()).unwrap();
         let record = PlanRecord { job, result };
         let encoded = record.encode().unwrap();
@@ -213,18 +215,31 @@ mod tests {
                 || old.contains(r#""termination":"IterationCap""#),
             "{old}"
         );
-        let back = PlanRecord::decode(&gzip(old.as_bytes())).unwrap();
+        let back = PlanRecord::decode(&gzip(old.as_bytes()), record.job.clone()).unwrap();
+        assert_eq!(back.result, record.result);
+    }
+
+    #[test]
+    fn a_record_written_with_a_copy_of_its_job_still_reads() {
+        let record = case1_benchmark();
+        let old = serde_json::json!({
+            "job": record.job.document(),
+            "result": record.result,
+        });
+        let back =
+            PlanRecord::decode(&gzip(old.to_string().as_bytes()), record.job.clone()).unwrap();
         assert_eq!(back.result, record.result);
     }
 
     #[test]
     fn bytes_that_are_not_a_record_are_corrupt() {
+        let job = case1_benchmark().job;
         assert!(matches!(
-            PlanRecord::decode(b"not gzip"),
+            PlanRecord::decode(b"not gzip", job.clone()),
             Err(RecordError::Corrupt(_))
         ));
         assert!(matches!(
-            PlanRecord::decode(&gzip(b"{\"job\": 1}")),
+            PlanRecord::decode(&gzip(b"{\"job\": 1}"), job),
             Err(RecordError::Corrupt(_))
         ));
     }

@@ -16,6 +16,7 @@
 mod data;
 mod limits;
 mod model;
+mod registry;
 mod spec;
 
 pub use data::RobotData;
@@ -23,6 +24,7 @@ pub use limits::{MotionLimits, MotionLimitsSpec, check_limits_spec};
 #[cfg(test)]
 pub(crate) use limits::{realistic_jerk_limits, realistic_limits};
 pub use model::{Body, DhJoint, LinkGeometry, ModelError, Platform, RobotModel};
+pub use registry::{MODELS_KEPT, ModelRegistry};
 pub use spec::{DhRowSpec, JointLimitSpec, LinkSpec, PlatformSpec, RobotSpec};
 
 /// Number of arm joints.

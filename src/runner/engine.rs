@@ -2,8 +2,9 @@
 //! a [`PlanEngine`] validates job documents and plans them. This file is on the numerical side
 //! and imports neither axum nor sqlx.
 
+use crate::job::{Job, JobLimits};
 use crate::optimize::{CancelToken, WorkClock};
-use crate::planning::{PlanControl, Progress, ProgressSink};
+use crate::planning::{JobFailure, PlanControl, Progress, ProgressSink};
 use crate::render::PlanRecord;
 use crate::validation::ValidationErrors;
 use std::sync::Arc;
@@ -19,6 +20,11 @@ pub trait PlanEngine: Send + Sync + 'static {
     /// [`PlanContext::cancelled`] at least once per optimizer iteration. The record holds the
     /// job as planned and its result; every representation is rendered from it.
     fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure>;
+    /// The job of a canonical document this engine validated (to join a stored plan record
+    /// with its job); an error names what no longer holds.
+    fn stored_job(&self, document: &str) -> Result<Job, String> {
+        Job::from_json_str(document, &JobLimits::NONE).map_err(|e| e.to_string())
+    }
 }
 
 /// Limits a service applies to each job; the engine is built with them (`max_tasks` is
@@ -32,8 +38,8 @@ pub struct ServiceLimits {
 /// A job that passed validation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidatedJob {
-    /// Canonical job document (stored as is and handed back to `plan`).
-    pub document: serde_json::Value,
+    /// The canonical job document: stored as is, once, and handed back to `plan`.
+    pub document: Arc<str>,
     pub seed: u64,
     /// Planner name (e.g. `benchmark`, `optimizer`), used in metrics and dashboards.
     pub planner: String,
@@ -107,20 +113,24 @@ impl From<serde_json::Error> for MalformedBody {
 /// Why a job produced no plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanFailure {
-    #[error("infeasible: {reason}")]
-    Infeasible {
-        reason: String,
-        /// The structured form: the task, the blocking check and the amount.
-        failure: Option<Box<crate::planning::PlanFailureReport>>,
-    },
+    /// The job fails: the failure as it is stored and served.
+    #[error("{}", .0.summary())]
+    Failed(Box<JobFailure>),
     #[error("cancelled")]
     Cancelled,
-    /// The time budget ran out and the job asks to fail then, or no plan was found within
-    /// it.
-    #[error("{0}")]
-    TimeBudgetExceeded(String),
-    #[error("internal error: {0}")]
-    Internal(String),
+}
+
+impl PlanFailure {
+    /// An error inside the service.
+    pub fn internal(detail: impl Into<String>) -> Self {
+        PlanFailure::Failed(Box::new(JobFailure::internal(detail)))
+    }
+}
+
+impl From<JobFailure> for PlanFailure {
+    fn from(failure: JobFailure) -> Self {
+        PlanFailure::Failed(Box::new(failure))
+    }
 }
 
 /// What a running job sees of the service: a progress sink, a cancel token, its budget and

@@ -7,16 +7,18 @@ use super::engine::{
     EngineRejection, MalformedBody, PlanContext, PlanEngine, PlanFailure, ServiceLimits,
     ValidatedJob,
 };
-use crate::job::{Job, JobDocument, JobError, PlannerKind};
-use crate::planning::PlanError;
+use crate::job::{Job, JobError, JobLimits, PlannerKind};
+use crate::planning::{FailureKind, JobFailure, PlanError};
 use crate::render::PlanRecord;
+use crate::robot::ModelRegistry;
 use crate::validation::{FieldError, ValidationErrors};
-use serde::Deserialize;
 
-/// The planning engine of `mmplan serve`.
+/// The planning engine of `mmplan serve`. Robot models are shared by their document
+/// between the jobs it validates and plans.
 #[derive(Debug, Clone)]
 pub struct PlannerEngine {
     limits: crate::job::JobLimits,
+    models: ModelRegistry,
 }
 
 impl PlannerEngine {
@@ -26,11 +28,12 @@ impl PlannerEngine {
                 max_tasks: limits.max_tasks,
                 ..crate::job::JobLimits::default()
             },
+            models: ModelRegistry::default(),
         }
     }
 
     fn parse(&self, text: &str) -> Result<Job, EngineRejection> {
-        Job::from_json_str(text, &self.limits).map_err(|e| match e {
+        Job::from_json_str_with(text, &self.limits, &self.models).map_err(|e| match e {
             JobError::Syntax {
                 message,
                 line,
@@ -49,13 +52,9 @@ impl PlannerEngine {
 }
 
 fn failure(e: PlanError) -> PlanFailure {
-    match e {
-        PlanError::Cancelled => PlanFailure::Cancelled,
-        e @ PlanError::TimeBudget(_) => PlanFailure::TimeBudgetExceeded(e.to_string()),
-        other => PlanFailure::Infeasible {
-            reason: other.to_string(),
-            failure: other.failure().map(Box::new),
-        },
+    match e.failure() {
+        Some(failure) => failure.into(),
+        None => PlanFailure::Cancelled,
     }
 }
 
@@ -69,7 +68,7 @@ impl PlanEngine for PlannerEngine {
             PlannerKind::Optimized => "optimized",
         };
         Ok(ValidatedJob {
-            document: serde_json::to_value(job.document()).expect("a job document serialises"),
+            document: job.canonical_text(),
             seed: job.planner().seed(),
             planner: planner.into(),
         })
@@ -77,21 +76,24 @@ impl PlanEngine for PlannerEngine {
 
     fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
         // The canonical document passed validation (and this service's limits) on submission.
-        let stored = |e: String| PlanFailure::Internal(format!("stored job no longer valid: {e}"));
-        let document =
-            JobDocument::deserialize(&job.document).map_err(|e| stored(e.to_string()))?;
-        let job = Job::from_document(document, &crate::job::JobLimits::NONE)
-            .map_err(|e| stored(e.to_string()))?;
+        let job = self
+            .stored_job(&job.document)
+            .map_err(|e| PlanFailure::internal(format!("stored job no longer valid: {e}")))?;
         let result = crate::planning::plan(&job, ctx.control()).map_err(failure)?;
         if ctx.cancelled() {
             return Err(PlanFailure::Cancelled);
         }
         if !result.plan.feasible {
-            return Err(PlanFailure::Infeasible {
-                reason: result.plan.feasibility.describe(),
-                failure: result.plan.feasibility.failure().map(Box::new),
-            });
+            let report = &result.plan.feasibility;
+            let failure = report
+                .failure()
+                .unwrap_or_else(|| JobFailure::new(FailureKind::InfeasiblePlan, report.describe()));
+            return Err(failure.into());
         }
         Ok(PlanRecord { job, result })
+    }
+
+    fn stored_job(&self, document: &str) -> Result<Job, String> {
+        Job::from_json_str_with(document, &JobLimits::NONE, &self.models).map_err(|e| e.to_string())
     }
 }

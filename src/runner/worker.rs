@@ -9,8 +9,8 @@
 //! threads answering requests. The loops that call it live in `dispatch.rs`.
 
 use crate::optimize::CancelReason;
-use crate::planning::{JobPool, Progress};
-use crate::render::RecordError;
+use crate::planning::{JobFailure, JobPool, Progress};
+use crate::render::{PlanRecord, RecordError};
 use crate::runner::engine::{PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use crate::runner::progress::RunningJobs;
 use crate::runner::thread_priority::PlannerPriority;
@@ -46,8 +46,6 @@ pub enum JobOutcome {
     Lost(JobId),
 }
 
-/// What the planning thread hands back: the plan record encoded for storage (or why it could
-/// not be encoded), or why planning failed.
 /// How long the outcome of a job is retried while the storage is unavailable: an outcome
 /// computed during a short outage is stored once the storage is back; after a longer one
 /// the lease has expired and the job runs again.
@@ -86,10 +84,21 @@ where
     }
 }
 
-/// Type of the failure object of a job that failed for a reason inside the service.
-const INTERNAL: &str = "internal-error";
+/// What the planning thread hands back: the plan record and its encoding for storage (or why
+/// it could not be encoded), or why planning failed.
+type Planned = Result<(Arc<PlanRecord>, Result<StoredResult, RecordError>), PlanFailure>;
 
-type Planned = Result<Result<StoredResult, RecordError>, PlanFailure>;
+/// Plan records this process made, kept after they are stored: downloads of a job just
+/// planned are rendered from the record in memory instead of reading and parsing it back.
+pub type PlannedRecords = moka::future::Cache<JobId, Arc<PlanRecord>>;
+
+/// Records kept in [`PlannedRecords`] (a record is megabytes in memory).
+pub const RECORDS_KEPT: u64 = 8;
+
+/// An empty cache of recent plan records.
+pub fn planned_records() -> PlannedRecords {
+    moka::future::Cache::new(RECORDS_KEPT)
+}
 
 /// Claims and runs jobs.
 pub struct Worker {
@@ -103,6 +112,8 @@ pub struct Worker {
     /// Lease owner name of this process.
     pub owner: String,
     pub config: WorkerConfig,
+    /// The records of the jobs this worker planned last.
+    pub planned: PlannedRecords,
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
@@ -150,15 +161,16 @@ impl Worker {
                 Ok(pool) => pool,
                 Err(e) => {
                     let reason = format!("no thread pool for the job: {e}");
-                    return Ok(Err(PlanFailure::Internal(reason)));
+                    return Ok(Err(PlanFailure::internal(reason)));
                 }
             };
             let ctx = ctx.with_clock(pool.shared_clock());
             pool.install(|| {
                 std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    engine
-                        .plan(&job, &ctx)
-                        .map(|record| StoredResult::encode(&record))
+                    engine.plan(&job, &ctx).map(|record| {
+                        let stored = StoredResult::encode(&record);
+                        (Arc::new(record), stored)
+                    })
                 }))
             })
         });
@@ -215,8 +227,8 @@ impl Worker {
         if reason == Some(CancelReason::LeaseLost) {
             return Ok(JobOutcome::Lost(id));
         }
-        let (kind, failure) = match result {
-            Ok(Ok(Ok(Ok(stored)))) => {
+        let failure = match result {
+            Ok(Ok(Ok((record, Ok(stored))))) => {
                 if let Some(t) = stored.truncated() {
                     tracing::warn!(job = %id, "plan cut short: {}", t.describe());
                 }
@@ -234,24 +246,22 @@ impl Worker {
                             metrics::counter!("mmplan_plans_truncated_total", "reason" => reason)
                                 .increment(1);
                         }
+                        self.planned.insert(id, record).await;
                         return Ok(JobOutcome::Succeeded(id));
                     }
                     Ok(false) => return Ok(JobOutcome::Lost(id)),
-                    Err(StoreError::NonFinite(what)) => (
-                        INTERNAL,
-                        format!("the planner produced a non-finite number: {what}"),
-                    ),
+                    Err(StoreError::NonFinite(what)) => JobFailure::internal(format!(
+                        "the planner produced a non-finite number: {what}"
+                    )),
                     Err(e) => return Err(e),
                 }
             }
-            Ok(Ok(Ok(Err(RecordError::NonFinite { path })))) => (
-                INTERNAL,
-                format!("the planner produced a non-finite number at {path}"),
-            ),
-            Ok(Ok(Ok(Err(e @ RecordError::Corrupt(_))))) => (
-                INTERNAL,
-                format!("the planner produced a result that cannot be stored: {e}"),
-            ),
+            Ok(Ok(Ok((_, Err(RecordError::NonFinite { path }))))) => JobFailure::internal(format!(
+                "the planner produced a non-finite number at {path}"
+            )),
+            Ok(Ok(Ok((_, Err(e @ RecordError::Corrupt(_)))))) => JobFailure::internal(format!(
+                "the planner produced a result that cannot be stored: {e}"
+            )),
             Ok(Ok(Err(PlanFailure::Cancelled))) => match reason {
                 Some(CancelReason::User) => {
                     let owned = self
@@ -278,62 +288,45 @@ impl Worker {
                         JobOutcome::Lost(id)
                     });
                 }
-                Some(CancelReason::TimeBudget) => (
-                    "time-budget-exceeded",
-                    format!(
-                        "time budget of {} s exceeded",
-                        self.config.time_budget.as_secs_f64()
-                    ),
-                ),
-                _ => (
-                    INTERNAL,
-                    "the planner stopped as cancelled without a cancel request".to_string(),
+                Some(CancelReason::TimeBudget) => {
+                    let budget_s = self.config.time_budget.as_secs_f64();
+                    JobFailure::time_budget(
+                        format!("time budget of {budget_s} s exceeded"),
+                        budget_s,
+                    )
+                }
+                _ => JobFailure::internal(
+                    "the planner stopped as cancelled without a cancel request",
                 ),
             },
-            Ok(Ok(Err(PlanFailure::Infeasible {
-                reason,
-                failure: Some(report),
-            }))) => {
-                let text = format!("infeasible: {reason}");
-                let report = serde_json::to_value(&report).unwrap_or_default();
-                return self.fail(lease, id, &text, &report, progress).await;
+            Ok(Ok(Err(PlanFailure::Failed(failure)))) => *failure,
+            Ok(Err(panic)) => JobFailure::internal(format!(
+                "the planner panicked: {}",
+                panic_message(panic.as_ref())
+            )),
+            Err(join) => {
+                JobFailure::internal(format!("the planning task ended abnormally: {join}"))
             }
-            Ok(Ok(Err(PlanFailure::TimeBudgetExceeded(detail)))) => {
-                ("time-budget-exceeded", detail)
-            }
-            Ok(Ok(Err(failure @ PlanFailure::Infeasible { .. }))) => {
-                ("infeasible-plan", failure.to_string())
-            }
-            Ok(Ok(Err(failure))) => (INTERNAL, failure.to_string()),
-            Ok(Err(panic)) => (
-                INTERNAL,
-                format!("the planner panicked: {}", panic_message(panic.as_ref())),
-            ),
-            Err(join) => (
-                INTERNAL,
-                format!("the planning task ended abnormally: {join}"),
-            ),
         };
-        let report = serde_json::json!({ "type": kind, "detail": failure });
-        self.fail(lease, id, &failure, &report, progress).await
+        self.fail(lease, id, &failure, progress).await
     }
 
-    /// End the job failed with `text` and the structured `failure` object.
+    /// End the job failed with `failure`.
     async fn fail(
         &self,
         lease: Lease<'_>,
         id: JobId,
-        text: &str,
-        failure: &serde_json::Value,
+        failure: &JobFailure,
         progress: Option<&Progress>,
     ) -> Result<JobOutcome, StoreError> {
         let store = &self.store;
+        let text = failure.summary();
         let owned = while_unavailable(store, || {
-            store.finish_unsuccessful(lease, JobState::Failed, text, Some(failure), progress)
+            store.finish_unsuccessful(lease, JobState::Failed, &text, Some(failure), progress)
         })
         .await?;
         Ok(if owned {
-            JobOutcome::Failed(id, text.to_string())
+            JobOutcome::Failed(id, text)
         } else {
             JobOutcome::Lost(id)
         })

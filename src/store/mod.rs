@@ -12,40 +12,36 @@
 //!   start-up recovery touches only expired leases (other replicas' jobs are alive).
 //!
 //! Migrations live in `migrations/sqlite` and `migrations/postgres` with the same versions;
-//! results stored in the earlier four-table format are converted by `legacy.rs` on open.
+//! results stored in the earlier four-table format are converted by `operations/legacy.rs` on
+//! open. The files: the vocabulary at the top (ids, rows, errors, timestamps, submissions),
+//! `connection/` (the backends, their health and the [`Store`] handle) and `operations/` (what
+//! the service does with its jobs: queue, results, lookups, metrics, conversion).
 
-#[macro_use]
-mod backend;
 #[macro_use]
 mod records;
 #[macro_use]
 mod submit;
+#[macro_use]
+mod connection;
 mod begin_write;
 mod error;
-mod group_commit;
-mod handle;
-mod health;
 mod id;
-mod jobs;
-mod legacy;
-mod metrics;
-mod queue;
-mod results;
+mod operations;
 #[cfg(test)]
 #[path = "../../tests/support/test_db.rs"]
 mod test_db;
 mod timestamp;
 
-pub use backend::{BUSY_TIMEOUT, Dialect};
+pub use connection::backend::{BUSY_TIMEOUT, Dialect};
+pub use connection::handle::Store;
+pub use connection::health::{ACQUIRE_TIMEOUT, RETRY_AFTER_S, StorageHealth, Unavailable};
 pub use error::{StoreError, StoreResult};
-pub use handle::Store;
-pub use health::{ACQUIRE_TIMEOUT, RETRY_AFTER_S, StorageHealth, Unavailable};
 pub use id::{BadJobId, JobId};
-pub use jobs::{CancelOutcome, JobFilter};
-pub use metrics::{EnergyAggregate, EnergyWindow};
-pub use queue::{ClaimedJob, HeartbeatOutcome, Lease};
+pub use operations::jobs::{CancelOutcome, JobFilter};
+pub use operations::metrics::{EnergyAggregate, EnergyWindow};
+pub use operations::queue::{ClaimedJob, HeartbeatOutcome, Lease};
+pub use operations::results::{StoredPlan, StoredResult};
 pub use records::{JobRecord, JobState};
-pub use results::StoredResult;
 pub use submit::{NewJob, SubmitOutcome};
 pub use timestamp::{now_text, time_text};
 
@@ -74,6 +70,3 @@ mod tests {
         store.close().await;
     }
 }
-
-#[cfg(test)]
-mod queue_tests;

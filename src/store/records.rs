@@ -2,7 +2,8 @@
 //! progress column's encoding.
 
 use super::error::{StoreError, StoreResult};
-use crate::planning::Progress;
+use crate::planning::optimized::Truncation;
+use crate::planning::{JobFailure, Progress};
 use crate::store::JobId;
 use serde::{Deserialize, Serialize};
 
@@ -54,8 +55,8 @@ pub struct JobRecord {
     pub cancel_requested: bool,
     pub progress: Option<Progress>,
     pub failure_reason: Option<String>,
-    /// The structured failure of a failed job: `{"type", "detail", ...}`.
-    pub failure: Option<serde_json::Value>,
+    /// The structured failure of a failed job.
+    pub failure: Option<JobFailure>,
     pub created_at: String,
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
@@ -63,7 +64,7 @@ pub struct JobRecord {
     /// Name of the token that submitted the job; None when access control was off.
     pub owner: Option<String>,
     /// How the time budget cut a succeeded job's plan short, if it did.
-    pub truncated: Option<serde_json::Value>,
+    pub truncated: Option<Truncation>,
 }
 
 #[derive(sqlx::FromRow)]

@@ -11,7 +11,8 @@ use crate::store::JobId;
 #[derive(Debug, Clone)]
 pub struct NewJob {
     pub id: JobId,
-    pub document: serde_json::Value,
+    /// The canonical job document, as validated on submission.
+    pub document: std::sync::Arc<str>,
     pub seed: u64,
     pub planner: String,
     pub idempotency_key: Option<String>,
@@ -80,7 +81,7 @@ macro_rules! submit_in_tx {
                  VALUES ($1, $2, $3, $4, $5, $6, 'queued', $7, $7, $8)",
             )
             .bind(job.id.to_string())
-            .bind(job.document.to_string())
+            .bind(&*job.document)
             // u64 seeds are stored bit for bit in the signed 64-bit integer column.
             .bind(job.seed as i64)
             .bind(&job.planner)

@@ -6,8 +6,9 @@
 //! iteration, checks the cancel token each iteration, and can be told to sleep, panic, fail or
 //! emit NaN, or to take `validate_sleep_ms` to accept the document (a slow request).
 
-use super::demo_engine::{record_of, straight_line_trajectory};
-use mmplan::planning::{Progress, Stage};
+use super::demo_engine::{record_job, record_of, straight_line_trajectory};
+use mmplan::job::Job;
+use mmplan::planning::{FailureKind, JobFailure, Progress, Stage};
 use mmplan::render::PlanRecord;
 use mmplan::runner::engine::{EngineRejection, PlanContext, PlanEngine, PlanFailure, ValidatedJob};
 use mmplan::validation::{ValidationErrors, Validator};
@@ -82,13 +83,13 @@ impl PlanEngine for TestEngine {
         std::thread::sleep(Duration::from_millis(job.validate_sleep_ms));
         Ok(ValidatedJob {
             seed: job.seed,
-            document: serde_json::to_value(&job).unwrap(),
+            document: serde_json::to_string(&job).unwrap().into(),
             planner: "test".into(),
         })
     }
 
     fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
-        let doc: TestJob = serde_json::from_value(job.document.clone()).unwrap();
+        let doc: TestJob = serde_json::from_str(&job.document).unwrap();
         for iteration in 1..=u64::from(doc.iterations) {
             if ctx.cancelled() {
                 return Err(PlanFailure::Cancelled);
@@ -107,15 +108,19 @@ impl PlanEngine for TestEngine {
             panic!("test engine told to panic");
         }
         if doc.infeasible {
-            return Err(PlanFailure::Infeasible {
-                reason: "tasks[0] cannot be reached".into(),
-                failure: None,
-            });
+            return Err(
+                JobFailure::new(FailureKind::InfeasiblePlan, "tasks[0] cannot be reached").into(),
+            );
         }
         let mut record = record_of(&straight_line_trajectory(&doc.tasks, 0.25), job.seed);
         if doc.nan {
             record.result.plan.samples[0].q[2] = f64::NAN;
         }
         Ok(record)
+    }
+
+    /// Every record of this engine belongs to the one synthetic job.
+    fn stored_job(&self, _document: &str) -> Result<Job, String> {
+        Ok(record_job())
     }
 }

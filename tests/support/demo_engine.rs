@@ -248,15 +248,17 @@ impl PlanEngine for DemoEngine {
         v.check(job.planner == "demo", "planner", "must be \"demo\"");
         v.finish(()).map_err(EngineRejection::Invalid)?;
         Ok(ValidatedJob {
-            document: serde_json::to_value(&job).expect("a job serialises"),
+            document: serde_json::to_string(&job)
+                .expect("a job serialises")
+                .into(),
             seed: job.seed,
             planner: job.planner,
         })
     }
 
     fn plan(&self, job: &ValidatedJob, ctx: &PlanContext) -> Result<PlanRecord, PlanFailure> {
-        let doc: DemoJob = serde_json::from_value(job.document.clone())
-            .map_err(|e| PlanFailure::Internal(format!("stored document: {e}")))?;
+        let doc: DemoJob = serde_json::from_str(&job.document)
+            .map_err(|e| PlanFailure::internal(format!("stored document: {e}")))?;
         let segments = doc.tasks.len() as u32;
         for iteration in 1..=u64::from(doc.iterations) {
             if ctx.cancelled() {
@@ -274,5 +276,10 @@ impl PlanEngine for DemoEngine {
         }
         let points: Vec<[f64; 2]> = doc.tasks.iter().map(|t| [t.x_m, t.y_m]).collect();
         Ok(record_of(&straight_line_trajectory(&points, 0.1), job.seed))
+    }
+
+    /// Every record of this engine belongs to the one synthetic job.
+    fn stored_job(&self, _document: &str) -> Result<Job, String> {
+        Ok(record_job())
     }
 }

@@ -1,7 +1,7 @@
 //! Throw-away databases for tests: a fresh SQLite file in a temporary directory, or a fresh
 //! database on the PostgreSQL server named by `MMPLAN_TEST_POSTGRES_URL` (default
 //! the server `.ci/services` starts), dropped again when the guard goes out of scope.
-//! Test code only: the store's unit tests (`src/store/queue_tests.rs`) and the integration
+//! Test code only: the store's unit tests (`src/store/operations/queue_tests.rs`) and the integration
 //! tests include this file with `#[path]`; it uses no item of the crate, so it compiles in
 //! both.
 #![allow(dead_code)]

@@ -8,13 +8,13 @@
 //! draining service hands back ([`Store::requeue`]) also counts in `drain_requeues`; only the
 //! others, claims that crashed or whose lease expired, count toward the attempts limit.
 
-use super::begin_write::BeginWrite;
-use super::error::StoreResult;
-use super::handle::Store;
-use super::records::{JobState, finite_json};
-use super::timestamp::{now_text, time_text};
-use crate::planning::Progress;
+use crate::planning::{JobFailure, Progress};
 use crate::store::JobId;
+use crate::store::begin_write::BeginWrite;
+use crate::store::connection::handle::Store;
+use crate::store::error::{StoreError, StoreResult};
+use crate::store::records::{JobState, finite_json};
+use crate::store::timestamp::{now_text, time_text};
 use std::time::Duration;
 
 /// A job handed to a worker.
@@ -23,7 +23,8 @@ pub struct ClaimedJob {
     pub id: JobId,
     /// Attempt number of this claim (1 for the first run).
     pub attempt: u32,
-    pub document: serde_json::Value,
+    /// The canonical job document, as it was stored on submission.
+    pub document: std::sync::Arc<str>,
     pub seed: u64,
     pub planner: String,
 }
@@ -82,7 +83,7 @@ impl Store {
         let Some((id, attempts, document, seed, planner)) = row else {
             return Ok(None);
         };
-        let corrupt = |d: String| super::error::StoreError::Corrupt {
+        let corrupt = |d: String| crate::store::error::StoreError::Corrupt {
             table: "jobs",
             detail: d,
         };
@@ -91,7 +92,7 @@ impl Store {
                 .parse()
                 .map_err(|e: crate::store::BadJobId| corrupt(e.to_string()))?,
             attempt: attempts as u32,
-            document: serde_json::from_str(&document).map_err(|e| corrupt(e.to_string()))?,
+            document: document.into(),
             seed: seed as u64,
             planner,
         }))
@@ -141,10 +142,15 @@ impl Store {
         lease: Lease<'_>,
         state: JobState,
         reason: &str,
-        failure: Option<&serde_json::Value>,
+        failure: Option<&JobFailure>,
         progress: Option<&Progress>,
     ) -> StoreResult<bool> {
-        let failure = failure.map(|f| f.to_string());
+        if let Some(amount) = failure.and_then(|f| f.amount)
+            && !amount.is_finite()
+        {
+            return Err(StoreError::NonFinite(format!("failure.amount = {amount}")));
+        }
+        let failure = failure.map(|f| serde_json::to_string(f).expect("a failure serialises"));
         debug_assert!(matches!(state, JobState::Failed | JobState::Cancelled));
         let progress = progress.map(|p| finite_json(p, "progress")).transpose()?;
         let now = now_text();
@@ -206,13 +212,9 @@ impl Store {
         } else {
             "state = 'running' AND $1 = $1"
         };
-        let fail = format!(
-            "UPDATE jobs SET state = 'failed', finished_at = $1, updated_at = $1, \
-             lease_owner = NULL, lease_expires_at = NULL, failure_reason = \
-             'abandoned after ' || (attempts - drain_requeues) || ' attempts that did not finish', \
-             failure = '{{\"type\":\"abandoned\",\"detail\":\"abandoned after ' || \
-             (attempts - drain_requeues) || ' attempts that did not finish\"}}' \
-             WHERE {scope} AND attempts - drain_requeues >= $2"
+        let worn_out = format!(
+            "SELECT id, attempts - drain_requeues FROM jobs \
+             WHERE {scope} AND attempts - drain_requeues >= $2 ORDER BY id"
         );
         let requeue = format!(
             "UPDATE jobs SET state = 'queued', updated_at = $1, lease_owner = NULL, \
@@ -220,19 +222,32 @@ impl Store {
         );
         let (requeued, failed) = on_writer!(self, |db, dialect| {
             let mut tx = db.begin_write().await?;
-            let failed = sqlx::query(sqlx::AssertSqlSafe(fail))
+            let rows: Vec<(String, i64)> = sqlx::query_as(sqlx::AssertSqlSafe(worn_out))
                 .bind(&now)
                 .bind(i64::from(max_attempts))
+                .fetch_all(&mut *tx)
+                .await?;
+            for (id, attempts) in &rows {
+                let failure = JobFailure::abandoned(u32::try_from(*attempts).unwrap_or(u32::MAX));
+                sqlx::query(
+                    "UPDATE jobs SET state = 'failed', finished_at = $1, updated_at = $1, \
+                     lease_owner = NULL, lease_expires_at = NULL, failure_reason = $2, \
+                     failure = $3 WHERE id = $4",
+                )
+                .bind(&now)
+                .bind(failure.summary())
+                .bind(serde_json::to_string(&failure).expect("a failure serialises"))
+                .bind(id)
                 .execute(&mut *tx)
-                .await?
-                .rows_affected();
+                .await?;
+            }
             let requeued = sqlx::query(sqlx::AssertSqlSafe(requeue))
                 .bind(&now)
                 .execute(&mut *tx)
                 .await?
                 .rows_affected();
             tx.commit().await?;
-            (requeued, failed)
+            (requeued, rows.len() as u64)
         });
         Ok((requeued, failed))
     }

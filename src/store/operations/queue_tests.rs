@@ -1,12 +1,12 @@
 //! Queue guarantees at the storage level: leases, attempts, recovery and the stale-writer guard.
 
-use super::*;
 use crate::render::PlanRecord;
 use crate::store::JobId;
+use crate::store::*;
 use std::sync::OnceLock;
 use std::time::Duration;
 
-use test_db::TestDatabase;
+use crate::store::test_db::TestDatabase;
 
 /// Each test runs on a fresh SQLite file and on a fresh PostgreSQL database.
 macro_rules! on_both_backends {
@@ -158,7 +158,7 @@ async fn a_worker_whose_job_was_requeued_cannot_write_its_result(store: &Store) 
     );
     assert!(!store.complete(stale, &output(), 1.0, None).await.unwrap());
     assert!(
-        store.plan_record(id).await.unwrap().is_none(),
+        store.stored_plan(id).await.unwrap().is_none(),
         "nothing written"
     );
     let owner = Lease {
@@ -173,9 +173,14 @@ async fn a_worker_whose_job_was_requeued_cannot_write_its_result(store: &Store) 
     );
     let record = store.job(id).await.unwrap().unwrap();
     assert_eq!((record.state, record.attempts), (JobState::Succeeded, 2));
-    let stored = store.plan_record(id).await.unwrap().unwrap();
-    assert_eq!(stored.result, plan_record().result);
-    assert_eq!(stored.job.document(), plan_record().job.document());
+    let stored = store.stored_plan(id).await.unwrap().unwrap();
+    let submitted = new_job(None, "h", None).document;
+    assert_eq!(
+        stored.document, submitted,
+        "the record refers to the stored document"
+    );
+    let record = stored.decode(plan_record().job.clone()).unwrap();
+    assert_eq!(record.result, plan_record().result);
 }
 
 async fn expired_leases_are_recovered_and_jobs_crashing_too_often_fail(store: &Store) {
@@ -290,7 +295,7 @@ async fn a_non_finite_progress_is_refused_before_anything_is_written(store: &Sto
         store.job(id).await.unwrap().unwrap().state,
         JobState::Running
     );
-    assert!(store.plan_record(id).await.unwrap().is_none());
+    assert!(store.stored_plan(id).await.unwrap().is_none());
 }
 
 async fn the_energy_dashboard_view_aggregates_succeeded_jobs(store: &Store) {
@@ -328,7 +333,7 @@ async fn the_energy_dashboard_view_aggregates_succeeded_jobs(store: &Store) {
 fn new_job(key: Option<&str>, body_hash: &str, owner: Option<&str>) -> NewJob {
     NewJob {
         id: JobId::new(),
-        document: serde_json::json!({"tasks": [{"x_m": 1.0, "y_m": 0.0}]}),
+        document: r#"{"tasks":[{"x_m":1.0,"y_m":0.0}]}"#.into(),
         seed: 7,
         planner: "demo".into(),
         idempotency_key: key.map(str::to_string),

@@ -6,8 +6,8 @@
 //! waiting for company. If a batch fails, its submissions are retried one by one so that one
 //! bad job cannot fail the others.
 
-use super::error::{StoreError, StoreResult};
-use super::submit::{NewJob, SubmitOutcome, commit_batch};
+use crate::store::error::{StoreError, StoreResult};
+use crate::store::submit::{NewJob, SubmitOutcome, commit_batch};
 use sqlx::SqlitePool;
 use tokio::sync::{mpsc, oneshot};
 
@@ -22,7 +22,7 @@ struct Submission {
 
 /// Handle on the group-commit task; cheap to clone. The task ends when every handle is gone.
 #[derive(Clone, Debug)]
-pub(super) struct GroupCommit {
+pub(in crate::store) struct GroupCommit {
     submissions: mpsc::Sender<Submission>,
 }
 
@@ -36,7 +36,7 @@ impl std::fmt::Debug for Submission {
 
 impl GroupCommit {
     /// Start the task committing through `writer` (must be called inside a tokio runtime).
-    pub(super) fn start(writer: SqlitePool) -> Self {
+    pub(in crate::store) fn start(writer: SqlitePool) -> Self {
         let (submissions, mut received) = mpsc::channel::<Submission>(4 * MAX_BATCH);
         tokio::spawn(async move {
             let mut batch = Vec::with_capacity(MAX_BATCH);
@@ -48,7 +48,11 @@ impl GroupCommit {
     }
 
     /// Submit `job` in the next group; its outcome once that group is durable.
-    pub(super) async fn submit(&self, job: NewJob, capacity: u64) -> StoreResult<SubmitOutcome> {
+    pub(in crate::store) async fn submit(
+        &self,
+        job: NewJob,
+        capacity: u64,
+    ) -> StoreResult<SubmitOutcome> {
         let (reply, outcome) = oneshot::channel();
         let stopped = || StoreError::Database(sqlx::Error::PoolClosed);
         self.submissions

@@ -3,10 +3,10 @@
 //! rendered from its plan record, with a strong ETag, `If-None-Match` → 304 and gzip, like the
 //! other downloads.
 
-use super::describe::{answers, bodies, params};
-use super::error::ApiError;
-use super::resource::parse_id;
 use super::results::DownloadRequest;
+use crate::http::describe::{answers, bodies, params};
+use crate::http::error::ApiError;
+use crate::http::jobs::resource::parse_id;
 use crate::plots::PlotError;
 use crate::render::plots::{CONVERGENCE_SVG, PARETO_SVG, PLOTS, SVG_MEDIA_TYPE, plot as draw};
 use crate::store::JobId;
@@ -67,7 +67,7 @@ struct PlotName;
 
 impl utoipa::PartialSchema for PlotName {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        super::describe::one_of_names(&PLOTS)
+        crate::http::describe::one_of_names(&PLOTS)
     }
 }
 

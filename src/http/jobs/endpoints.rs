@@ -1,11 +1,11 @@
 //! `POST /v1/jobs`, `GET /v1/jobs`, `GET /v1/jobs/{id}`, `POST /v1/jobs/{id}/cancel`.
 
-use super::AppState;
-use super::describe::{answers, example_job, params};
-use super::error::ApiError;
 use super::pagination::next_link;
 use super::resource::{JobList, JobResource, job_json, parse_id, parse_time, visible_job};
 use crate::auth::Caller;
+use crate::http::AppState;
+use crate::http::describe::{answers, example_job, params};
+use crate::http::error::ApiError;
 use crate::job::JobDocument;
 use crate::optimize::CancelReason;
 use crate::runner::engine::{EngineRejection, MalformedBody};
@@ -115,10 +115,9 @@ pub async fn submit(
             EngineRejection::Malformed(m) => ApiError::Malformed(m),
             EngineRejection::Invalid(v) => ApiError::Validation(v),
         })?;
-    let canonical = validated.document.to_string();
     let new = NewJob {
         id: JobId::new(),
-        body_hash: Sha256::digest(canonical.as_bytes())
+        body_hash: Sha256::digest(validated.document.as_bytes())
             .iter()
             .map(|b| format!("{b:02x}"))
             .collect(),

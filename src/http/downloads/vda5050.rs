@@ -15,15 +15,15 @@
 //! 422 with `errors: [{field, rule}]` naming the parameter (also when the path cannot be
 //! fitted within `allowedDeviationXY`).
 
-use super::AppState;
-use super::describe::{answers, params};
 use super::download_cache::Prepared;
-use super::error::ApiError;
-use super::resource::parse_id;
 use super::results::require_succeeded;
 use crate::auth::Caller;
 use crate::fleet::vda5050::Order;
 use crate::fleet::{DEFAULT_TOLERANCE_M, ExportError, ExportOptions, OrderIds};
+use crate::http::AppState;
+use crate::http::describe::{answers, params};
+use crate::http::error::ApiError;
+use crate::http::jobs::resource::parse_id;
 use crate::render::{PlanRecord, vda5050_order};
 use crate::validation::{FieldError, ValidationErrors};
 use axum::extract::rejection::QueryRejection;
@@ -251,7 +251,10 @@ pub async fn order(
     let Query(query) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let params = query.params()?;
     let id = require_succeeded(&state, &caller, &raw_id).await?.id;
-    let record = state.downloads.record(&state.store, id).await?;
+    let record = state
+        .downloads
+        .record(&state.store, &state.engine, id)
+        .await?;
     let ids = OrderIds {
         header_id: HEADER_ID.fetch_add(1, Ordering::Relaxed),
         timestamp: chrono::Utc::now(),

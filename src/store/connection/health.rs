@@ -5,7 +5,7 @@
 //! the gauge `mmplan_storage_available` (1 or 0) and the counter
 //! `mmplan_storage_unavailable_total{cause}`.
 
-use super::error::StoreError;
+use crate::store::error::StoreError;
 use sqlx::error::DatabaseError;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};

@@ -1,8 +1,8 @@
 //! Aggregates for dashboards and Prometheus: jobs by state, queue depth, energy over a window.
 
-use super::error::StoreResult;
-use super::handle::Store;
-use super::records::JobState;
+use crate::store::connection::handle::Store;
+use crate::store::error::StoreResult;
+use crate::store::records::JobState;
 use serde::Serialize;
 
 /// A time window `[from, to)` in the stored time format; `None` is unbounded.

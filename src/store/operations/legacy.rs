@@ -8,15 +8,15 @@
 //! saving stays in the plan). Jobs whose result cannot be converted are failed with the
 //! reason. The old tables are then dropped, in the same transaction.
 
-use super::backend::Dialect;
-use super::begin_write::BeginWrite;
-use super::error::StoreResult;
-use super::handle::Store;
-use super::timestamp::now_text;
 use crate::job::{Job, JobDocument, JobLimits};
 use crate::planning::optimized::ConvergenceHistory;
 use crate::planning::{Plan, PlanResult};
 use crate::render::{PlanRecord, TrajectoryTable, gunzip};
+use crate::store::begin_write::BeginWrite;
+use crate::store::connection::backend::Dialect;
+use crate::store::connection::handle::Store;
+use crate::store::error::StoreResult;
+use crate::store::timestamp::now_text;
 use sqlx::Row;
 
 /// The tables of the earlier format, dropped once converted (children first).
@@ -82,7 +82,7 @@ impl OldResult {
 impl Store {
     /// Convert every result of the earlier format into a plan record and drop the old
     /// tables; returns (converted, failed). Does nothing once the old tables are gone.
-    pub(super) async fn convert_old_results(&self) -> StoreResult<(u64, u64)> {
+    pub(in crate::store) async fn convert_old_results(&self) -> StoreResult<(u64, u64)> {
         let (mut converted, mut failed) = (0, 0);
         on_writer!(self, |db, dialect| {
             let mut tx = db.begin_write().await?;
@@ -248,10 +248,12 @@ mod tests {
         let (good, broken) = old_database(&url, &record).await;
         let store = Store::open(&url, 2).await.unwrap();
         let converted = store
-            .plan_record(good.parse().unwrap())
+            .stored_plan(good.parse().unwrap())
             .await
             .unwrap()
-            .expect("the result was converted");
+            .expect("the result was converted")
+            .decode(record.job.clone())
+            .unwrap();
         // The samples come back bit for bit (tool pose by forward kinematics).
         assert_eq!(converted.result, record.result);
         let failed = store.job(broken.parse().unwrap()).await.unwrap().unwrap();

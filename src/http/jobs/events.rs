@@ -3,11 +3,11 @@
 //! has ended, is named `end` and closes the stream. On shutdown the stream sends `shutdown`
 //! and closes (reconnect to another instance).
 
-use super::AppState;
-use super::describe::{answers, bodies, params};
-use super::error::ApiError;
 use super::resource::{job_json, parse_id, visible_job};
 use crate::auth::Caller;
+use crate::http::AppState;
+use crate::http::describe::{answers, bodies, params};
+use crate::http::error::ApiError;
 use crate::planning::Progress;
 use crate::store::JobId;
 use axum::extract::{Path, State};

@@ -1,10 +1,10 @@
 //! JSON renderings of jobs and the parsing of ids and times in requests.
 
-use super::AppState;
-use super::error::ApiError;
-use super::schemas::{JobFailure, Progress as ProgressSchema};
 use crate::auth::Caller;
-use crate::planning::Progress;
+use crate::http::AppState;
+use crate::http::error::ApiError;
+use crate::planning::optimized::Truncation;
+use crate::planning::{JobFailure, Progress};
 use crate::store::JobId;
 use crate::store::{JobRecord, JobState};
 use serde::Serialize;
@@ -31,19 +31,16 @@ pub struct JobResource {
     /// A cancellation was asked for and the job has not ended yet.
     pub cancel_requested: bool,
     /// Where the planner is; `null` before it starts.
-    #[schema(value_type = Option<ProgressSchema>)]
     pub progress: Option<Progress>,
     /// Why a failed job failed, in one line; `null` otherwise.
     pub failure_reason: Option<String>,
     /// The structured failure of a failed job; `null` otherwise.
-    #[schema(value_type = Option<JobFailure>)]
-    pub failure: Option<Value>,
+    pub failure: Option<JobFailure>,
     /// Set on a succeeded job whose plan the time budget (`planner.time_budget_s`) cut short:
     /// why, in which stage and after how much of the budget; its plan says the same
     /// (`optimization.truncated`). `null` for a plan that was not cut, which is the same bit
     /// for bit on any host and under any load.
-    #[schema(value_type = Option<crate::planning::optimized::Truncation>)]
-    pub truncated: Option<Value>,
+    pub truncated: Option<Truncation>,
     /// When the job was accepted (RFC 3339, UTC).
     #[schema(format = DateTime)]
     pub created_at: String,

@@ -5,12 +5,16 @@
 //! async runtime — and later requests are answered from the cache: a lookup, an ETag
 //! comparison and a reference-counted body. Concurrent first requests for one representation
 //! render it once (moka's `try_get_with`). The cache is bounded by the bytes it holds
-//! (`--download-cache-mb`); evicted entries are rendered again. The last few decoded records
-//! are kept too, so that the representations of one job decode its record once.
+//! (`--download-cache-mb`); evicted entries are rendered again. The last few records are
+//! kept too, shared with the worker, which adds each record it plans: a job planned here is
+//! rendered from the record the planner made; another is read back once, its stored
+//! document joined with its record by the engine.
 
-use super::error::ApiError;
 use super::negotiate::{accepts_gzip, etag, none_match};
+use crate::http::error::ApiError;
 use crate::render::{PlanRecord, gzip};
+use crate::runner::engine::PlanEngine;
+use crate::runner::worker::PlannedRecords;
 use crate::store::{JobId, Store};
 use axum::body::Body;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
@@ -18,9 +22,6 @@ use axum::response::Response;
 use bytes::Bytes;
 use std::future::Future;
 use std::sync::Arc;
-
-/// Decoded plan records kept for rendering (a record is megabytes in memory).
-const RECORDS_KEPT: u64 = 8;
 
 /// One representation in both codings, with their strong ETags.
 #[derive(Debug)]
@@ -90,18 +91,19 @@ pub type Variant = (&'static str, Option<u64>);
 #[derive(Clone)]
 pub struct DownloadCache {
     cache: moka::future::Cache<(JobId, Variant), Arc<Prepared>>,
-    records: moka::future::Cache<JobId, Arc<PlanRecord>>,
+    records: PlannedRecords,
 }
 
 impl DownloadCache {
-    /// A cache holding at most `max_bytes` of bodies (0: nothing is kept).
-    pub fn new(max_bytes: u64) -> Self {
+    /// A cache holding at most `max_bytes` of bodies (0: nothing is kept), reading records
+    /// through `records`.
+    pub fn new(max_bytes: u64, records: PlannedRecords) -> Self {
         DownloadCache {
             cache: moka::future::Cache::builder()
                 .max_capacity(max_bytes)
                 .weigher(|_, v: &Arc<Prepared>| u32::try_from(v.weight()).unwrap_or(u32::MAX))
                 .build(),
-            records: moka::future::Cache::new(if max_bytes == 0 { 0 } else { RECORDS_KEPT }),
+            records,
         }
     }
 
@@ -145,17 +147,35 @@ impl DownloadCache {
             .map_err(|e: Arc<ApiError>| (*e).clone())
     }
 
-    /// The plan record of succeeded job `id` (decoded once while it is kept).
-    pub async fn record(&self, store: &Store, id: JobId) -> Result<Arc<PlanRecord>, ApiError> {
+    /// The plan record of succeeded job `id`: the one in memory, or the stored one, its job
+    /// rebuilt by `engine` from the stored document (once while it is kept).
+    pub async fn record(
+        &self,
+        store: &Store,
+        engine: &Arc<dyn PlanEngine>,
+        id: JobId,
+    ) -> Result<Arc<PlanRecord>, ApiError> {
+        let engine = engine.clone();
         self.records
             .try_get_with(id, async move {
-                match store.plan_record(id).await {
-                    Ok(Some(record)) => Ok(Arc::new(record)),
-                    Ok(None) => Err(ApiError::Internal(format!(
-                        "succeeded job {id} has no stored plan record"
-                    ))),
-                    Err(e) => Err(ApiError::from(e)),
-                }
+                let stored = match store.stored_plan(id).await {
+                    Ok(Some(stored)) => stored,
+                    Ok(None) => {
+                        return Err(ApiError::Internal(format!(
+                            "succeeded job {id} has no stored plan record"
+                        )));
+                    }
+                    Err(e) => return Err(ApiError::from(e)),
+                };
+                let decoded = tokio::task::spawn_blocking(move || {
+                    let job = engine.stored_job(&stored.document).map_err(|e| {
+                        ApiError::Internal(format!("the stored job of {id} no longer reads: {e}"))
+                    })?;
+                    stored.decode(job).map_err(ApiError::from)
+                })
+                .await
+                .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))??;
+                Ok(Arc::new(decoded))
             })
             .await
             .map_err(|e: Arc<ApiError>| (*e).clone())
@@ -166,13 +186,14 @@ impl DownloadCache {
     pub async fn rendered_variant(
         &self,
         store: &Store,
+        engine: &Arc<dyn PlanEngine>,
         id: JobId,
         variant: Variant,
         content_type: &'static str,
         render: impl FnOnce(&PlanRecord) -> Result<Vec<u8>, ApiError> + Send + 'static,
     ) -> Result<Arc<Prepared>, ApiError> {
         self.get_or_render_variant(id, variant, content_type, async move {
-            let record = self.record(store, id).await?;
+            let record = self.record(store, engine, id).await?;
             tokio::task::spawn_blocking(move || render(&record))
                 .await
                 .map_err(|e| ApiError::Internal(format!("rendering task: {e}")))?
@@ -202,7 +223,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_representation_is_rendered_once_and_then_served_from_memory() {
-        let cache = DownloadCache::new(1 << 20);
+        let cache = DownloadCache::new(1 << 20, crate::runner::worker::planned_records());
         let renders = AtomicUsize::new(0);
         let id = JobId::new();
         for _ in 0..3 {
@@ -221,7 +242,7 @@ mod tests {
 
     #[tokio::test]
     async fn representations_rendered_with_different_parameters_are_cached_apart() {
-        let cache = DownloadCache::new(1 << 20);
+        let cache = DownloadCache::new(1 << 20, crate::runner::worker::planned_records());
         let id = JobId::new();
         for (rate, body) in [
             (Some(50f64.to_bits()), "50"),
@@ -271,7 +292,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_failed_render_is_an_error_and_is_not_cached() {
-        let cache = DownloadCache::new(1 << 20);
+        let cache = DownloadCache::new(1 << 20, crate::runner::worker::planned_records());
         let id = JobId::new();
         let err = cache
             .get_or_render(id, "t.json", "application/json", async {

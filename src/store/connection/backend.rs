@@ -4,9 +4,9 @@
 //! same `sqlx::query(..)` text serves both. [`BeginWrite::begin_write`] opens a write
 //! transaction the backend's way (`BEGIN IMMEDIATE` on SQLite).
 
-use super::error::{StoreError, StoreResult};
 use super::group_commit::GroupCommit;
 use super::health::ACQUIRE_TIMEOUT;
+use crate::store::error::{StoreError, StoreResult};
 use std::time::Duration;
 
 /// How long a connection waits for the write lock before SQLITE_BUSY.
@@ -51,7 +51,7 @@ impl Dialect {
 }
 
 #[derive(Clone, Debug)]
-pub(super) enum Backend {
+pub(in crate::store) enum Backend {
     Sqlite {
         writer: SqlitePool,
         readers: SqlitePool,
@@ -66,12 +66,12 @@ pub(super) enum Backend {
 macro_rules! on_writer {
     ($store:expr, |$db:ident, $dialect:ident| $body:expr) => {
         match &$store.backend {
-            $crate::store::backend::Backend::Sqlite { writer: $db, .. } => {
+            $crate::store::connection::backend::Backend::Sqlite { writer: $db, .. } => {
                 #[allow(unused_variables)]
                 let $dialect = $crate::store::Dialect::Sqlite;
                 $body
             }
-            $crate::store::backend::Backend::Postgres { pool: $db } => {
+            $crate::store::connection::backend::Backend::Postgres { pool: $db } => {
                 #[allow(unused_variables)]
                 let $dialect = $crate::store::Dialect::Postgres;
                 $body
@@ -84,14 +84,14 @@ macro_rules! on_writer {
 macro_rules! on_reader {
     ($store:expr, |$db:ident| $body:expr) => {
         match &$store.backend {
-            $crate::store::backend::Backend::Sqlite { readers: $db, .. } => $body,
-            $crate::store::backend::Backend::Postgres { pool: $db } => $body,
+            $crate::store::connection::backend::Backend::Sqlite { readers: $db, .. } => $body,
+            $crate::store::connection::backend::Backend::Postgres { pool: $db } => $body,
         }
     };
 }
 
 impl Backend {
-    pub(super) async fn open(url: &str, connections: u32) -> StoreResult<Self> {
+    pub(in crate::store) async fn open(url: &str, connections: u32) -> StoreResult<Self> {
         if url.starts_with("postgres://") || url.starts_with("postgresql://") {
             let options = PgConnectOptions::from_str(url)?.application_name("mmplan");
             let pool = PgPoolOptions::new()
@@ -137,21 +137,21 @@ impl Backend {
     }
 
     /// The group-commit task of submissions (SQLite only).
-    pub(super) fn group_commit(&self) -> Option<&GroupCommit> {
+    pub(in crate::store) fn group_commit(&self) -> Option<&GroupCommit> {
         match self {
             Backend::Sqlite { group, .. } => Some(group),
             Backend::Postgres { .. } => None,
         }
     }
 
-    pub(super) fn dialect(&self) -> Dialect {
+    pub(in crate::store) fn dialect(&self) -> Dialect {
         match self {
             Backend::Sqlite { .. } => Dialect::Sqlite,
             Backend::Postgres { .. } => Dialect::Postgres,
         }
     }
 
-    pub(super) async fn close(&self) {
+    pub(in crate::store) async fn close(&self) {
         match self {
             Backend::Sqlite {
                 writer, readers, ..
@@ -163,7 +163,7 @@ impl Backend {
         }
     }
 
-    pub(super) async fn pragma(&self, name: &str) -> StoreResult<String> {
+    pub(in crate::store) async fn pragma(&self, name: &str) -> StoreResult<String> {
         let allowed = [
             "journal_mode",
             "synchronous",

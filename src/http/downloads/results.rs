@@ -4,12 +4,12 @@
 //! [`DownloadRequest::send`], with ETag/304 and gzip (plots and the VDA 5050 order:
 //! [`super::plots`], [`super::vda5050`]).
 
-use super::AppState;
-use super::describe::{answers, bodies, params};
 use super::download_cache::Variant;
-use super::error::ApiError;
-use super::resource::{parse_id, visible_job};
 use crate::auth::Caller;
+use crate::http::AppState;
+use crate::http::describe::{answers, bodies, params};
+use crate::http::error::ApiError;
+use crate::http::jobs::resource::{parse_id, visible_job};
 use crate::planning::optimized::ConvergenceHistory;
 use crate::planning::{ParetoCurve, RateError, SampleRate, sample_at_rate};
 use crate::render::trajectory_format::RosTrajectory;
@@ -32,7 +32,7 @@ const JSON: &str = "application/json";
 
 /// The record of job `raw`: 404 for an unknown job (or one `caller` may not see), 409 unless
 /// it succeeded.
-pub(super) async fn require_succeeded(
+pub(in crate::http) async fn require_succeeded(
     state: &AppState,
     caller: &Caller,
     raw: &str,
@@ -58,7 +58,7 @@ pub(super) async fn require_succeeded(
 
 /// What a download handler needs of its request besides the path: the service, the caller
 /// and the headers (conditional and compressed answers, content negotiation).
-pub(super) struct DownloadRequest {
+pub(in crate::http) struct DownloadRequest {
     state: AppState,
     caller: Caller,
     headers: HeaderMap,
@@ -83,7 +83,7 @@ impl DownloadRequest {
     /// ask (304 for a matching `If-None-Match`, gzip when accepted). 400 for a malformed id,
     /// 404 for an unknown job (or one the caller may not see), 409 unless it succeeded, and
     /// whatever `render` answers.
-    pub(super) async fn send(
+    pub(in crate::http) async fn send(
         &self,
         raw_id: &str,
         variant: Variant,
@@ -94,9 +94,14 @@ impl DownloadRequest {
         let id = require_succeeded(state, &self.caller, raw_id).await?.id;
         let prepared = state
             .downloads
-            .rendered_variant(&state.store, id, variant, content_type, move |r| {
-                render(id, r)
-            })
+            .rendered_variant(
+                &state.store,
+                &state.engine,
+                id,
+                variant,
+                content_type,
+                move |r| render(id, r),
+            )
             .await?;
         Ok(prepared.respond(&self.headers))
     }
@@ -236,7 +241,7 @@ struct FormatName;
 
 impl utoipa::PartialSchema for FormatName {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        super::describe::one_of_names(&["json", "csv", "ros"])
+        crate::http::describe::one_of_names(&["json", "csv", "ros"])
     }
 }
 

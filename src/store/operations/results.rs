@@ -1,18 +1,20 @@
-//! Results of succeeded jobs: one [`PlanRecord`] per job (the job's canonical document and
-//! its plan result, gzip-compressed JSON) and its row of energy metrics, written in one
-//! transaction together with the state change. Every representation a client downloads is
-//! rendered from the record ([`crate::render`]).
+//! Results of succeeded jobs: one [`PlanRecord`] per job (its plan result, gzip-compressed
+//! JSON; the job is the job's canonical document, stored once in `jobs`) and its row of
+//! energy metrics, written in one transaction together with the state change. Every
+//! representation a client downloads is rendered from the record ([`crate::render`]).
 
-use super::begin_write::BeginWrite;
-use super::error::{StoreError, StoreResult};
-use super::handle::Store;
 use super::queue::Lease;
-use super::records::finite_json;
-use super::timestamp::now_text;
+use crate::job::Job;
 use crate::planning::Progress;
 use crate::planning::optimized::Truncation;
 use crate::render::{EnergySummary, PlanRecord, RecordError, energy_summary};
 use crate::store::JobId;
+use crate::store::begin_write::BeginWrite;
+use crate::store::connection::handle::Store;
+use crate::store::error::{StoreError, StoreResult};
+use crate::store::records::finite_json;
+use crate::store::timestamp::now_text;
+use std::sync::Arc;
 
 /// A plan record encoded for storage (CPU work: a record holds megabytes of samples, so the
 /// worker encodes it on the planning thread, not on the async runtime).
@@ -126,23 +128,37 @@ impl Store {
         Ok(true)
     }
 
-    /// The plan record of a succeeded job, decompressed and parsed on a blocking thread
-    /// (megabytes of JSON: CPU work that must not stall the async runtime).
-    pub async fn plan_record(&self, id: JobId) -> StoreResult<Option<PlanRecord>> {
-        let gzip: Option<Vec<u8>> = on_reader!(self, |db| {
-            sqlx::query_scalar("SELECT record_gzip FROM plan_records WHERE job_id = $1")
-                .bind(id.to_string())
-                .fetch_optional(db)
-                .await?
+    /// The stored plan of a succeeded job: its canonical document and its encoded record.
+    pub async fn stored_plan(&self, id: JobId) -> StoreResult<Option<StoredPlan>> {
+        let row: Option<(String, Vec<u8>)> = on_reader!(self, |db| {
+            sqlx::query_as(
+                "SELECT j.document, r.record_gzip FROM plan_records r \
+                 JOIN jobs j ON j.id = r.job_id WHERE r.job_id = $1",
+            )
+            .bind(id.to_string())
+            .fetch_optional(db)
+            .await?
         });
-        let Some(gzip) = gzip else {
-            return Ok(None);
-        };
-        tokio::task::spawn_blocking(move || PlanRecord::decode(&gzip))
-            .await
-            .map_err(|e| corrupt(format!("decoding task: {e}")))?
-            .map(Some)
-            .map_err(corrupt)
+        Ok(row.map(|(document, record_gzip)| StoredPlan {
+            document: document.into(),
+            record_gzip,
+        }))
+    }
+}
+
+/// A succeeded job's plan as stored: the job's canonical document and its encoded record.
+#[derive(Debug, Clone)]
+pub struct StoredPlan {
+    /// The canonical job document, as validated on submission.
+    pub document: Arc<str>,
+    record_gzip: Vec<u8>,
+}
+
+impl StoredPlan {
+    /// The record, joined with `job` (the job of [`Self::document`]): decompressed and
+    /// parsed, megabytes of JSON — CPU work for a blocking thread, not the async runtime.
+    pub fn decode(&self, job: Job) -> StoreResult<PlanRecord> {
+        PlanRecord::decode(&self.record_gzip, job).map_err(corrupt)
     }
 }
 

@@ -1,13 +1,13 @@
 //! The `jobs` table: submission (with idempotency and queue capacity), lookup, listing and
 //! cancellation. The queue side (claim, lease, results) is in `queue.rs`.
 
-use super::begin_write::BeginWrite;
-use super::error::{StoreError, StoreResult};
-use super::handle::Store;
-use super::records::{JOB_COLUMNS, JobRecord, JobRow, JobState, corrupt};
-use super::submit::{NewJob, SubmitOutcome};
-use super::timestamp::now_text;
 use crate::store::JobId;
+use crate::store::begin_write::BeginWrite;
+use crate::store::connection::handle::Store;
+use crate::store::error::{StoreError, StoreResult};
+use crate::store::records::{JOB_COLUMNS, JobRecord, JobRow, JobState, corrupt};
+use crate::store::submit::{NewJob, SubmitOutcome};
+use crate::store::timestamp::now_text;
 use sqlx::QueryBuilder;
 
 /// Filters and cursor of `GET /v1/jobs`; newest first.
@@ -66,18 +66,6 @@ impl Store {
 
     pub async fn job(&self, id: JobId) -> StoreResult<Option<JobRecord>> {
         on_reader!(self, |db| fetch_job!(db, id, ""))
-    }
-
-    /// The stored canonical document of a job.
-    pub async fn job_document(&self, id: JobId) -> StoreResult<Option<serde_json::Value>> {
-        let text: Option<String> = on_reader!(self, |db| {
-            sqlx::query_scalar("SELECT document FROM jobs WHERE id = $1")
-                .bind(id.to_string())
-                .fetch_optional(db)
-                .await?
-        });
-        text.map(|t| serde_json::from_str(&t).map_err(corrupt))
-            .transpose()
     }
 
     /// Up to `filter.limit` jobs, newest first.

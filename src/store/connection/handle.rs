@@ -2,14 +2,14 @@
 //! earlier format), its backend and the storage's health.
 
 use super::backend::{Backend, Dialect};
-use super::begin_write::BeginWrite;
-use super::error::StoreResult;
 use super::health::StorageHealth;
+use crate::store::begin_write::BeginWrite;
+use crate::store::error::StoreResult;
 
 /// Handle on the database; cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Store {
-    pub(super) backend: Backend,
+    pub(in crate::store) backend: Backend,
     health: std::sync::Arc<StorageHealth>,
 }
 
