@@ -3,7 +3,7 @@
 //! random initial solutions) — with our numbers beside the thesis'.
 
 use super::plan::{InitialChoice, Overrides, parse_job_with};
-use crate::job::{Job, PlannerKind, Stage1Cost};
+use crate::job::{Durations, Job, PlannerKind, Stage1Cost};
 use crate::planning::{Plan, PlanControl, plan};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -33,6 +33,10 @@ pub struct ReproduceArgs {
     /// What stage 1 minimises: `path-length` (4.17, the thesis) or `energy`.
     #[arg(long, value_enum, default_value = "path-length")]
     pub stage1_cost: Stage1CostChoice,
+    /// Allocate the segments' durations within the rule's cycle time for least energy (a
+    /// job's default, `planner.durations` `allocated`) instead of the thesis' rule.
+    #[arg(long)]
+    pub allocated_durations: bool,
 }
 
 /// Thesis Table 5.4: total, arm, platform [J], wheel path [m].
@@ -69,13 +73,19 @@ fn load(
     };
     let job = parse_job_with(&text, &overrides).map_err(|e| format!("{}: {e}", path.display()))?;
     let stage1_cost = match args.stage1_cost {
-        Stage1CostChoice::PathLength => job.planner().stage1_cost(),
+        Stage1CostChoice::PathLength => Stage1Cost::PathLength,
         Stage1CostChoice::Energy => Stage1Cost::Energy,
+    };
+    let durations = if args.allocated_durations {
+        Durations::Allocated
+    } else {
+        Durations::Rule
     };
     let options = job
         .planner()
         .with_speed_shaping(job.planner().speed_shaping() && !args.no_speed_shaping)
-        .with_stage1_cost(stage1_cost);
+        .with_stage1_cost(stage1_cost)
+        .with_durations(durations);
     job.with_planner(options)
         .map_err(|e| format!("{}: {e}", path.display()))
 }

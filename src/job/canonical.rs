@@ -63,6 +63,7 @@ impl From<&PlannerOptions> for PlannerOptionsDoc {
             on_time_budget: p.on_time_budget,
             pareto_points: p.pareto_points,
             order: p.order,
+            durations: p.durations,
         }
     }
 }

@@ -6,7 +6,8 @@
 //! default.
 
 use super::domain::{
-    InitialSolution, Objective, OnTimeBudget, PlannerKind, PlannerOptions, Stage1Cost, TaskOrder,
+    Durations, InitialSolution, Objective, OnTimeBudget, PlannerKind, PlannerOptions, Stage1Cost,
+    TaskOrder,
 };
 use crate::robot::RobotSpec;
 use serde::{Deserialize, Serialize};
@@ -233,6 +234,12 @@ pub struct PlannerOptionsDoc {
     /// every `tasks[i].after`.
     #[serde(skip_serializing_if = "TaskOrder::is_given")]
     pub order: TaskOrder,
+    /// How a plan without `cycle_time_s` chooses its segments' durations (objective
+    /// `energy`): `allocated` (default) — the cycle time of the thesis' rule, every move at
+    /// `a_max_m_s2`, spent where it saves the most energy, as for a takt time of that
+    /// length; `rule` — every segment at the rule's duration, as the thesis plans.
+    #[serde(skip_serializing_if = "Durations::is_allocated")]
+    pub durations: Durations,
 }
 
 fn is_zero(x: &u32) -> bool {
@@ -260,6 +267,7 @@ impl Default for PlannerOptionsDoc {
             on_time_budget: OnTimeBudget::Truncate,
             pareto_points: 0,
             order: TaskOrder::Given,
+            durations: Durations::Allocated,
         }
     }
 }

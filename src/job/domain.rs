@@ -113,6 +113,25 @@ impl TaskOrder {
     }
 }
 
+/// How a plan without a takt time (`cycle_time_s`) chooses the durations of its segments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Durations {
+    /// The cycle time of the thesis' rule (every move at `a_max_m_s2`), spent where it saves
+    /// the most energy: the plan of a takt time of that length.
+    #[default]
+    Allocated,
+    /// Every segment at the rule's duration, as the thesis plans.
+    Rule,
+}
+
+impl Durations {
+    pub fn is_allocated(&self) -> bool {
+        *self == Durations::Allocated
+    }
+}
+
 /// What stage 1 minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -331,6 +350,7 @@ pub struct PlannerOptions {
     pub(super) on_time_budget: OnTimeBudget,
     pub(super) pareto_points: u32,
     pub(super) order: TaskOrder,
+    pub(super) durations: Durations,
 }
 
 impl PlannerOptions {
@@ -405,6 +425,20 @@ impl PlannerOptions {
     pub fn order(&self) -> TaskOrder {
         self.order
     }
+    /// How a plan without a takt time chooses its segments' durations.
+    pub fn durations(&self) -> Durations {
+        self.durations
+    }
+    /// The takt time the durations are allocated within: `cycle_time_s`, or, for an energy
+    /// plan with allocated durations, `rule_cycle_s` (the cycle of the rule's durations);
+    /// `None`: every segment keeps its duration.
+    pub fn allocation_cycle_s(&self, rule_cycle_s: f64) -> Option<f64> {
+        match (self.cycle_time_s, self.objective, self.durations) {
+            (Some(takt), _, _) => Some(takt),
+            (None, Objective::Energy, Durations::Allocated) => Some(rule_cycle_s),
+            (None, _, _) => None,
+        }
+    }
 
     // Options every value of which is valid, so that they can be set without validation.
 
@@ -436,6 +470,11 @@ impl PlannerOptions {
     /// The same options with the task order `order`.
     pub fn with_order(mut self, order: TaskOrder) -> Self {
         self.order = order;
+        self
+    }
+    /// The same options with the durations chosen by `durations`.
+    pub fn with_durations(mut self, durations: Durations) -> Self {
+        self.durations = durations;
         self
     }
 }

@@ -22,8 +22,8 @@ pub use document::{
     JobDocument, ObstacleDoc, PlannerOptionsDoc, StartDoc, TaskDoc, WorkspaceDoc,
 };
 pub use domain::{
-    BoxObstacle, InitialSolution, Job, Objective, OnTimeBudget, PlannerKind, PlannerOptions,
-    Stage1Cost, Task, TaskOrder, Workspace, collision_world,
+    BoxObstacle, Durations, InitialSolution, Job, Objective, OnTimeBudget, PlannerKind,
+    PlannerOptions, Stage1Cost, Task, TaskOrder, Workspace, collision_world,
 };
 pub use limits::{
     GEOMETRY_TOLERANCE_M, MAX_CLEARANCE_M, MAX_CYCLE_TIME_S, MAX_ITERATIONS, MAX_OBSTACLES,

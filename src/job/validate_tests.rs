@@ -463,15 +463,28 @@ fn jobs_and_collision_worlds_can_be_shared_between_threads() {
 }
 
 #[test]
-fn stage_1_minimises_energy_by_default_only_under_a_takt_time() {
+fn stage_1_minimises_energy_by_default_where_durations_are_allocated() {
+    // Durations allocated within the rule's cycle (the default) and within a takt time: the
+    // energy of the stops; the rule's durations: the path length.
     let plain = Job::from_document(case3(), &JobLimits::default()).unwrap();
-    assert_eq!(plain.planner().stage1_cost(), Stage1Cost::PathLength);
+    assert_eq!(
+        plain.planner().durations(),
+        crate::job::Durations::Allocated
+    );
+    assert_eq!(plain.planner().stage1_cost(), Stage1Cost::Energy);
     assert_eq!(plain.planner().cycle_time_s(), None);
+    assert_eq!(plain.planner().allocation_cycle_s(12.5), Some(12.5));
+    let mut rule = case3();
+    rule.planner.durations = crate::job::Durations::Rule;
+    let rule = Job::from_document(rule, &JobLimits::default()).unwrap();
+    assert_eq!(rule.planner().stage1_cost(), Stage1Cost::PathLength);
+    assert_eq!(rule.planner().allocation_cycle_s(12.5), None);
     let mut doc = case3();
     doc.planner.cycle_time_s = Some(30.0);
     let takt = Job::from_document(doc.clone(), &JobLimits::default()).unwrap();
     assert_eq!(takt.planner().stage1_cost(), Stage1Cost::Energy);
     assert_eq!(takt.planner().cycle_time_s(), Some(30.0));
+    assert_eq!(takt.planner().allocation_cycle_s(12.5), Some(30.0));
     // Stated explicitly, the cost is kept; the canonical document states the resolved one.
     doc.planner.stage1_cost = Some(Stage1Cost::PathLength);
     let kept = Job::from_document(doc, &JobLimits::default()).unwrap();
@@ -552,4 +565,22 @@ fn the_fastest_plan_and_the_curve_need_every_motion_limit_of_the_robot() {
     });
     assert!(stated.is_empty(), "{stated:?}");
     assert!(errors_after(|d| d.planner.cycle_time_s = Some(30.0)).is_empty());
+}
+
+#[test]
+fn the_durations_are_allocated_by_default_and_an_unknown_choice_names_the_field() {
+    let mut doc = serde_json::to_value(case3()).unwrap();
+    let canonical = Job::from_json_str(&doc.to_string(), &JobLimits::default())
+        .unwrap()
+        .canonical_text();
+    assert!(
+        !canonical.contains("durations"),
+        "the default is left out: {canonical}"
+    );
+    doc["planner"]["durations"] = "rule".into();
+    let rule = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
+    assert_eq!(rule.planner().durations(), crate::job::Durations::Rule);
+    assert!(rule.canonical_text().contains(r#""durations":"rule""#));
+    doc["planner"]["durations"] = "fast".into();
+    assert_eq!(shape_path(&doc.to_string()), "planner.durations");
 }

@@ -61,6 +61,6 @@ pub use timing::scaling::{
 };
 pub use timing::takt::{
     Allocation, DurationLaws, allocate, apply, duration_laws, fastest_cycle_s, pareto_curve,
-    pareto_for, retime,
+    pareto_for, retime, retime_within,
 };
 pub use timing::topp::{ToppError, time_optimal_all, time_optimal_law};

@@ -787,9 +787,22 @@ fn optimize_segments(
         super::stretch_all(job, &mut templates)?;
     }
     let time_objective = job.planner().objective() == crate::job::Objective::Time;
+    // The takt the durations are allocated within: the job's, or (allocated durations) the
+    // cycle of the rule's durations on the stage-1 stops and paths, so that the plan is never
+    // slower than the rule's and spends its time where it saves the most energy.
+    let rule_cycle_s: f64 = templates.iter().map(|s| s.time_law.duration_s()).sum();
+    let mut takt = job.planner().allocation_cycle_s(rule_cycle_s);
     // A takt time: durations allocated on the stage-1 shapes, stage 2 shapes within them.
     if !time_objective {
-        templates = super::retime(job, templates)?;
+        match super::retime_within(job, templates.clone(), takt) {
+            Ok(allocated) => templates = allocated,
+            // The rule's own cycle shorter than the fastest the limits allow (rounding in
+            // the time-optimal laws): the rule's durations are kept.
+            Err(PlanError::CycleTime { .. }) if job.planner().cycle_time_s().is_none() => {
+                takt = None;
+            }
+            Err(e) => return Err(e),
+        }
     }
     let hints = super::q_hints(job, &templates)?;
     let input = Stage2Input {
@@ -821,9 +834,16 @@ fn optimize_segments(
     // fastest plan; for a takt time once more by marginal energy (never worse than stage 2's
     // own durations, the allocation's starting point, and back within the takt where
     // stretching to the limits lengthened a segment).
-    let retimed = time_objective || job.planner().cycle_time_s().is_some();
+    let retimed = time_objective || takt.is_some();
+    // Within the rule's own cycle a path stage 2 changed may not fit (its fastest law longer
+    // than the rule's): the segments keep stage 2's durations then.
+    let own_takt = job.planner().cycle_time_s().is_none();
+    let timed = |segments: Vec<Segment>| match super::retime_within(job, segments.clone(), takt) {
+        Err(PlanError::CycleTime { .. }) if own_takt && !time_objective => Ok(segments),
+        other => other,
+    };
     if retimed {
-        segments = super::retime(job, segments)?;
+        segments = timed(segments)?;
     }
     let mut plan = assemble_plan(job, PlannerKind::Optimized, &segments, world)?;
     // Stage 2 checks its candidates at fewer samples than the plan: a shape it accepted that
@@ -847,7 +867,7 @@ fn optimize_segments(
         }
         super::stretch_all(job, &mut segments)?;
         if retimed {
-            segments = super::retime(job, segments)?;
+            segments = timed(segments)?;
         }
         plan = assemble_plan(job, PlannerKind::Optimized, &segments, world)?;
     }
@@ -1022,6 +1042,37 @@ mod tests {
             serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         doc["obstacles"] = obstacles;
         Job::from_json_str(&doc.to_string(), &crate::job::JobLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn allocated_durations_never_draw_more_nor_take_longer_than_the_rule() {
+        // The same stops (stage 1 on path length for both): the durations of the rule, and
+        // the rule's cycle spent where it saves the most energy.
+        let path = format!("{}/examples/thesis-case2.json", env!("CARGO_MANIFEST_DIR"));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["planner"]["max_iterations"] = 40.into();
+        doc["planner"]["stage1_cost"] = "path_length".into();
+        let plan_with = |durations: &str| {
+            let mut d = doc.clone();
+            d["planner"]["durations"] = durations.into();
+            let job =
+                Job::from_json_str(&d.to_string(), &crate::job::JobLimits::default()).unwrap();
+            plan_optimized(&job, PlanControl::default()).unwrap().plan
+        };
+        let (rule, allocated) = (plan_with("rule"), plan_with("allocated"));
+        assert!(rule.feasible && allocated.feasible);
+        assert!(
+            allocated.duration_s <= rule.duration_s * (1.0 + 1e-9),
+            "{} s against {} s",
+            allocated.duration_s,
+            rule.duration_s
+        );
+        let (e_rule, e_allocated) = (rule.energy.total_j(), allocated.energy.total_j());
+        assert!(
+            e_allocated < 0.8 * e_rule,
+            "{e_allocated} J against {e_rule} J"
+        );
     }
 
     #[test]

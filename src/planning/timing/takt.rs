@@ -312,8 +312,18 @@ pub fn pareto_curve(
 /// total exceeds `cycle_time_s`); `cycle_time_s` with `objective = energy` allocates the
 /// durations ([`allocate`]); otherwise the segments are returned as they are.
 pub fn retime(job: &Job, segments: Vec<Segment>) -> Result<Vec<Segment>, PlanError> {
+    let takt = job.planner().cycle_time_s();
+    retime_within(job, segments, takt)
+}
+
+/// [`retime`] with the takt time `cycle_s` instead of the job's.
+pub fn retime_within(
+    job: &Job,
+    segments: Vec<Segment>,
+    cycle_s: Option<f64>,
+) -> Result<Vec<Segment>, PlanError> {
     let options = job.planner();
-    match (options.objective(), options.cycle_time_s()) {
+    match (options.objective(), cycle_s) {
         (crate::job::Objective::Time, cycle) => {
             let mut out = segments;
             crate::planning::time_optimal_all(job, &mut out)?;
