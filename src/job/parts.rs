@@ -175,16 +175,11 @@ impl TryFrom<PlannerOptionsDoc> for PlannerOptions {
             benchmark_safe_distance_m: d.benchmark_safe_distance_m,
             max_iterations: d.max_iterations,
             speed_shaping: d.speed_shaping,
-            // Durations allocated within a cycle time: stage 1 weighs the energy of its stops.
-            stage1_cost: d.stage1_cost.unwrap_or(
-                if d.cycle_time_s.is_some()
-                    || (d.objective.is_energy() && d.durations.is_allocated())
-                {
-                    Stage1Cost::Energy
-                } else {
-                    Stage1Cost::PathLength
-                },
-            ),
+            stage1_cost: d.stage1_cost.unwrap_or(if d.cycle_time_s.is_some() {
+                Stage1Cost::Energy
+            } else {
+                Stage1Cost::PathLength
+            }),
             cycle_time_s: d.cycle_time_s,
             objective: d.objective,
             on_time_budget: d.on_time_budget,

@@ -463,15 +463,15 @@ fn jobs_and_collision_worlds_can_be_shared_between_threads() {
 }
 
 #[test]
-fn stage_1_minimises_energy_by_default_where_durations_are_allocated() {
-    // Durations allocated within the rule's cycle (the default) and within a takt time: the
-    // energy of the stops; the rule's durations: the path length.
+fn stage_1_minimises_energy_by_default_only_under_a_takt_time() {
+    // Durations allocated within the rule's cycle (the default): stage 1 on path length, as
+    // with the rule's durations; within a takt time: on the energy of the stops.
     let plain = Job::from_document(case3(), &JobLimits::default()).unwrap();
     assert_eq!(
         plain.planner().durations(),
         crate::job::Durations::Allocated
     );
-    assert_eq!(plain.planner().stage1_cost(), Stage1Cost::Energy);
+    assert_eq!(plain.planner().stage1_cost(), Stage1Cost::PathLength);
     assert_eq!(plain.planner().cycle_time_s(), None);
     assert_eq!(plain.planner().allocation_cycle_s(12.5), Some(12.5));
     let mut rule = case3();
