@@ -6,6 +6,8 @@
 //! machine all the same; cargo builds it with the bench profile (release settings) and runs it in
 //! the package root, where `examples/` holds the jobs.
 
+#[path = "../tests/support/shared_maps.rs"]
+mod shared_maps;
 use clap::Parser;
 use mmplan::cli::plan::{InitialChoice, Overrides, parse_job_with};
 use mmplan::dynamics::Coords;
@@ -13,7 +15,7 @@ use mmplan::dynamics::rnea;
 use mmplan::job::{Job, PlannerKind};
 use mmplan::kinematics::forward_kinematics;
 use mmplan::planning::optimized::SegmentProblem;
-use mmplan::planning::{BenchmarkRules, PlanControl, PlanResult, benchmark_segments, q_hints};
+use mmplan::planning::{BenchmarkRules, PlanResult, ReachMaps, benchmark_segments, q_hints};
 use mmplan::robot::{RobotData, RobotModel};
 use mmplan::trajectory::{Segment, segment_state};
 use nalgebra::{Vector3, Vector6};
@@ -105,8 +107,13 @@ fn benchmark_samples(
     String,
 > {
     let model = job.robot().as_ref();
-    let all: Vec<Segment> =
-        benchmark_segments(job, &BenchmarkRules::default(), world).map_err(|e| e.to_string())?;
+    let all: Vec<Segment> = benchmark_segments(
+        job,
+        &BenchmarkRules::default(),
+        world,
+        &ReachMaps::default(),
+    )
+    .map_err(|e| e.to_string())?;
     let all_hints = q_hints(job, &all).map_err(|e| e.to_string())?;
     let (mut segments, mut hints) = (Vec::new(), Vec::new());
     for (seg, hint) in all.iter().zip(&all_hints) {
@@ -246,7 +253,7 @@ fn bench(args: &BenchArgs) -> Result<String, String> {
             for (pool, best) in pools.iter().zip(&mut fastest) {
                 let t0 = Instant::now();
                 let out = pool
-                    .install(|| mmplan::planning::plan(&job, PlanControl::default()))
+                    .install(|| mmplan::planning::plan(&job, shared_maps::control()))
                     .map_err(|e| format!("case {case}: {e}"))?;
                 let wall = t0.elapsed().as_secs_f64();
                 if let Some((first_wall, first)) = best.as_ref() {

@@ -9,9 +9,11 @@
 #[allow(dead_code)]
 mod layouts;
 
+#[path = "../tests/support/shared_maps.rs"]
+mod shared_maps;
 use clap::Parser;
 use layouts::{CLEARANCE_M, PLANNER_HAS_CLEARANCE_OPTION, ReferenceSearch, layout};
-use mmplan::planning::{PlanControl, PlanResult};
+use mmplan::planning::PlanResult;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::process::ExitCode;
@@ -54,7 +56,7 @@ fn run(seed: u64) -> Row {
     let solvable = reference.is_ok();
     let unreachable = reference.is_err_and(|u| u.stop_exists);
     let t0 = Instant::now();
-    let result = mmplan::planning::plan(&job, PlanControl::default()).map_err(|e| e.to_string());
+    let result = mmplan::planning::plan(&job, shared_maps::control()).map_err(|e| e.to_string());
     let wall_s = t0.elapsed().as_secs_f64();
     let clearance_m = result
         .as_ref()

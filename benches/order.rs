@@ -17,10 +17,12 @@
 #[allow(dead_code)]
 mod layouts;
 
+#[path = "../tests/support/shared_maps.rs"]
+mod shared_maps;
 use clap::Parser;
 use layouts::{CLEARANCE_M, Draw, Wall, layout};
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{PlanControl, PlanResult};
+use mmplan::planning::PlanResult;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::process::ExitCode;
@@ -55,7 +57,7 @@ fn run(doc: &Value) -> Run {
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default())
         .unwrap_or_else(|e| panic!("{e}\n{doc}"));
     let t0 = Instant::now();
-    let result: Result<PlanResult, _> = mmplan::planning::plan(&job, PlanControl::default());
+    let result: Result<PlanResult, _> = mmplan::planning::plan(&job, shared_maps::control());
     let wall_s = t0.elapsed().as_secs_f64();
     match result {
         Ok(r) if r.plan.feasible => Run {

@@ -22,9 +22,11 @@
 #[allow(dead_code)]
 mod layouts;
 
+#[path = "../tests/support/shared_maps.rs"]
+mod shared_maps;
 use clap::Parser;
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{JobPool, PlanControl};
+use mmplan::planning::JobPool;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -114,7 +116,7 @@ fn plan_here(threads: usize, doc: &JobDoc) -> Outcome {
     let job = Job::from_json_str(&doc.text, &JobLimits::default()).map_err(|e| e.to_string())?;
     let pool = JobPool::new(threads, "quality", || {}).map_err(|e| e.to_string())?;
     let result = pool
-        .plan(&job, PlanControl::default())
+        .plan(&job, shared_maps::control())
         .map_err(|e| e.to_string())?;
     let truncated = result
         .plan

@@ -9,9 +9,11 @@
 //! 20, 20, 40, 40, 40 rad/s³, platform 5 m/s³: every plan with continuous accelerations). Run
 //! it on a quiet machine, in the package root.
 
+#[path = "../tests/support/shared_maps.rs"]
+mod shared_maps;
 use clap::Parser;
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{Plan, PlanControl, plan};
+use mmplan::planning::{Plan, plan};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -45,7 +47,7 @@ fn run(doc: &Value) -> Result<(Plan, f64), String> {
     let job =
         Job::from_json_str(&doc.to_string(), &JobLimits::default()).map_err(|e| e.to_string())?;
     let t0 = Instant::now();
-    let result = plan(&job, PlanControl::default()).map_err(|e| e.to_string())?;
+    let result = plan(&job, shared_maps::control()).map_err(|e| e.to_string())?;
     Ok((result.plan, t0.elapsed().as_secs_f64()))
 }
 

@@ -343,7 +343,12 @@ async fn a_bad_order_parameter_is_refused_naming_it() {
 async fn spawn_planner_app_with_tokens(tokens: &[TestToken]) -> TestApp {
     let inline = inline_tokens(tokens);
     spawn_app_with_engine(
-        |c| Arc::new(PlannerEngine::new(c.job_limits())),
+        |c| {
+            Arc::new(
+                PlannerEngine::new(c.job_limits())
+                    .with_reach_maps(crate::shared_maps::maps().clone()),
+            )
+        },
         move |c| {
             c.auth = mmplan::auth::AuthMode::Required;
             c.tokens = Some(inline);

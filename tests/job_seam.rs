@@ -31,7 +31,7 @@ struct Counting {
 impl Counting {
     fn new(limits: ServiceLimits) -> Arc<Self> {
         Arc::new(Counting {
-            inner: PlannerEngine::new(limits),
+            inner: PlannerEngine::new(limits).with_reach_maps(crate::shared_maps::maps().clone()),
             validations: AtomicUsize::new(0),
             plans: AtomicUsize::new(0),
             stored_jobs: AtomicUsize::new(0),

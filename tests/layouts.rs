@@ -518,6 +518,7 @@ fn run(l: &Layout) -> Outcome {
             cancel: None,
             progress: None,
             clock: None,
+            reach: Some(crate::shared_maps::maps()),
         },
     ) {
         Err(mmplan::planning::PlanError::Task { task, reason }) => Outcome::Failed {

@@ -8,7 +8,7 @@
 
 use crate::common::{realistic_jerk_limits, realistic_limits, with_realistic_limits};
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{Plan, PlanControl, SampleRate, plan, sample_at_rate};
+use mmplan::planning::{Plan, SampleRate, plan, sample_at_rate};
 use serde_json::Value;
 
 /// Thesis case `n` with the robot's limits (`None`: the built-in robot, unbounded).
@@ -34,7 +34,7 @@ fn run(doc: &Value) -> Plan {
 
 fn run_job(doc: &Value) -> (Job, Plan) {
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
-    let plan = plan(&job, PlanControl::default())
+    let plan = plan(&job, crate::shared_maps::control())
         .unwrap_or_else(|e| panic!("{e}"))
         .plan;
     (job, plan)

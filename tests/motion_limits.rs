@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)] // joint indices address several arrays at once
 use mmplan::dynamics::{Coords, rnea};
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{Plan, PlanControl, plan};
+use mmplan::planning::{Plan, plan};
 use mmplan::robot::{MotionLimitsSpec, RobotModel, RobotSpec};
 use serde_json::Value;
 
@@ -20,7 +20,7 @@ fn case2(kind: &str) -> Value {
 
 fn run(doc: &Value) -> Plan {
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
-    plan(&job, PlanControl::default()).unwrap().plan
+    plan(&job, crate::shared_maps::control()).unwrap().plan
 }
 
 /// Peaks over the samples: platform speed, acceleration, yaw rate, yaw acceleration, and per
@@ -213,7 +213,9 @@ fn a_torque_limit_below_the_holding_torque_fails_naming_the_joint() {
     };
     doc["robot"] = serde_json::to_value(&robot).unwrap();
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
-    let err = plan(&job, PlanControl::default()).unwrap_err().to_string();
+    let err = plan(&job, crate::shared_maps::control())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("joint 2"), "{err}");
     assert!(err.contains("hold"), "{err}");
 }

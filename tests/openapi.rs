@@ -642,7 +642,7 @@ fn errors_of(validator: &ComponentValidator<'_>, body: &Value) -> Vec<String> {
 
 /// The `/plan` and `/history` bodies of a planned job.
 fn bodies(job: mmplan::job::Job) -> (mmplan::render::PlanRecord, Value, Value) {
-    let result = mmplan::planning::plan(&job, mmplan::planning::PlanControl::default()).unwrap();
+    let result = mmplan::planning::plan(&job, crate::shared_maps::control()).unwrap();
     let record = mmplan::render::PlanRecord { job, result };
     let plan = serde_json::from_slice(&mmplan::render::plan_json(&record)).unwrap();
     let history = serde_json::from_slice(&mmplan::render::history_json(&record)).unwrap();

@@ -5,7 +5,7 @@
 use crate::plan_fixtures;
 
 use mmplan::job::Job;
-use mmplan::planning::{OptimizedPlan, Plan, PlanControl, plan_benchmark, plan_optimized};
+use mmplan::planning::{OptimizedPlan, Plan, plan_benchmark, plan_optimized};
 use mmplan::plots::{convergence, cumulative_energy, energy_over_time, top_view};
 use plan_fixtures::{benchmark_case_1, optimized_case_3_job};
 use roxmltree::{Document, Node};
@@ -21,7 +21,7 @@ fn case3() -> &'static (Job, Plan, OptimizedPlan) {
     CASE.get_or_init(|| {
         let job = optimized_case_3_job();
         let benchmark = plan_benchmark(&job).unwrap();
-        let optimized = plan_optimized(&job, PlanControl::default()).unwrap();
+        let optimized = plan_optimized(&job, crate::shared_maps::control()).unwrap();
         (job, benchmark, optimized)
     })
 }

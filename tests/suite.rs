@@ -8,6 +8,8 @@
 mod common;
 #[path = "plan_fixtures/mod.rs"]
 mod plan_fixtures;
+#[path = "support/shared_maps.rs"]
+mod shared_maps;
 #[path = "vda5050_geometry/mod.rs"]
 mod vda5050_geometry;
 #[path = "vda5050_schema/mod.rs"]

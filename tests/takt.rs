@@ -5,7 +5,7 @@
 
 use crate::common::with_realistic_limits;
 use mmplan::job::{Job, JobLimits};
-use mmplan::planning::{Plan, PlanControl, PlanError, plan};
+use mmplan::planning::{Plan, PlanError, plan};
 use serde_json::Value;
 
 fn case(n: u32, kind: &str, iterations: u32) -> Value {
@@ -21,7 +21,7 @@ fn case(n: u32, kind: &str, iterations: u32) -> Value {
 
 fn run(doc: &Value) -> Result<Plan, PlanError> {
     let job = Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap();
-    plan(&job, PlanControl::default()).map(|r| r.plan)
+    plan(&job, crate::shared_maps::control()).map(|r| r.plan)
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::common;
 
 use mmplan::job::{Job, JobLimits, Precedence};
 use mmplan::planning::sequence::{CostModel, best_order, choose_order};
-use mmplan::planning::{Plan, PlanControl, PlanResult, plan};
+use mmplan::planning::{Plan, PlanResult, ReachMaps, plan};
 use mmplan::trajectory::SegmentKind;
 use proptest::prelude::*;
 use serde_json::{Value, json};
@@ -25,7 +25,7 @@ fn job(doc: &Value) -> Job {
 }
 
 fn planned(doc: &Value) -> PlanResult {
-    plan(&job(doc), PlanControl::default()).unwrap()
+    plan(&job(doc), crate::shared_maps::control()).unwrap()
 }
 
 /// The plan without what differs between two runs of the same job (the wall times).
@@ -120,7 +120,7 @@ fn on_eight_tasks_the_chosen_order_is_the_brute_force_optimum_of_the_cost_model(
     doc["planner"]["order"] = json!("optimize");
     doc["end"] = doc["start"].clone();
     let job = job(&doc);
-    let model = CostModel::new(&job, &job.collision_world());
+    let model = CostModel::new(&job, &job.collision_world(), &ReachMaps::default());
     for precedence in [
         Precedence::none(8),
         Precedence::parse(&[
@@ -289,7 +289,7 @@ fn a_plan_with_an_end_pose_ends_there_with_the_arm_at_rest() {
         let end = [1.5, 1.0, -2.0];
         doc["end"] = json!({"x_m": end[0], "y_m": end[1], "theta_rad": end[2]});
         let job = job(&doc);
-        let p = plan(&job, PlanControl::default()).unwrap().plan;
+        let p = plan(&job, crate::shared_maps::control()).unwrap().plan;
         assert!(p.feasible, "{kind}: {}", p.feasibility.describe());
         assert_ends_at_rest(&p, &job, end);
     }
@@ -308,7 +308,7 @@ fn an_end_pose_no_route_reaches_fails_naming_the_end() {
         {"center_m": [-0.6, 1.0], "size_m": [0.1, 1.5, 0.6]}
     ]);
     doc["planner"]["clearance_m"] = json!(0.01);
-    let err = plan(&job(&doc), PlanControl::default()).unwrap_err();
+    let err = plan(&job(&doc), crate::shared_maps::control()).unwrap_err();
     let failure = err.failure().unwrap();
     assert_eq!(
         serde_json::to_value(failure.kind).unwrap(),

@@ -24,7 +24,7 @@ fn load(case: u32, max_iterations: u32, initial: InitialChoice) -> Job {
 #[test]
 fn an_obstacle_case_is_planned_feasibly_and_saves_energy_against_the_benchmark() {
     let job = load(3, 60, InitialChoice::Fixed);
-    let out = plan_optimized(&job, PlanControl::default()).unwrap();
+    let out = plan_optimized(&job, crate::shared_maps::control()).unwrap();
     let plan = &out.plan;
     assert!(plan.feasible, "{}", plan.feasibility.describe());
     let report = plan.optimization.as_ref().unwrap();
@@ -62,7 +62,7 @@ fn the_same_job_and_seed_give_a_bit_identical_plan_with_one_or_two_threads() {
                 .build()
                 .unwrap();
             let mut plan = pool
-                .install(|| plan_optimized(&job, PlanControl::default()).unwrap())
+                .install(|| plan_optimized(&job, crate::shared_maps::control()).unwrap())
                 .plan;
             plan.optimization = plan.optimization.map(|o| o.without_times());
             serde_json::to_string(&plan).unwrap()
@@ -82,6 +82,7 @@ fn cancellation_stops_the_optimizer() {
         cancel: Some(&token),
         progress: None,
         clock: None,
+        reach: Some(crate::shared_maps::maps()),
     };
     let err = plan_optimized(&job, control).unwrap_err();
     assert_eq!(err, mmplan::planning::PlanError::Cancelled);

@@ -10,7 +10,7 @@ use crate::plan_fixtures;
 use chrono::TimeZone;
 use mmplan::fleet::{ExportError, ExportOptions, OrderIds, order_from_plan, order_from_plan_with};
 use mmplan::job::Job;
-use mmplan::planning::{Plan, PlanControl, plan_optimized};
+use mmplan::planning::{Plan, plan_optimized};
 use mmplan::trajectory::SegmentKind;
 use nalgebra::Vector2;
 use plan_fixtures::{benchmark_case_1, optimized_case_3_job};
@@ -19,7 +19,9 @@ use vda5050_geometry::{curve_of, distance_to_curve, distance_to_polyline, polyli
 
 fn optimized_case_3() -> (Job, Plan) {
     let job = optimized_case_3_job();
-    let plan = plan_optimized(&job, PlanControl::default()).unwrap().plan;
+    let plan = plan_optimized(&job, crate::shared_maps::control())
+        .unwrap()
+        .plan;
     (job, plan)
 }
 

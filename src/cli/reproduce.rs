@@ -4,7 +4,7 @@
 
 use super::plan::{InitialChoice, Overrides, parse_job_with};
 use crate::job::{Durations, Job, PlannerKind, Stage1Cost};
-use crate::planning::{Plan, PlanControl, plan};
+use crate::planning::{Plan, PlanControl, ReachMaps, plan};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -90,9 +90,13 @@ fn load(
         .map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Plan case `case` of the thesis.
-fn plan_case(job: &Job, case: u32) -> Result<Plan, String> {
-    plan(job, PlanControl::default())
+/// Plan case `case` of the thesis, the map slices shared with the other cases in `maps`.
+fn plan_case(job: &Job, case: u32, maps: &ReachMaps) -> Result<Plan, String> {
+    let control = PlanControl {
+        reach: Some(maps),
+        ..PlanControl::default()
+    };
+    plan(job, control)
         .map(|r| r.plan)
         .map_err(|e| format!("case {case}: {e}"))
 }
@@ -134,6 +138,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
         );
         b
     };
+    let maps = ReachMaps::default();
     let mut plans: Vec<Plan> = Vec::new(); // cases 1..6 (fixed initial)
     let mut random: Vec<(u32, Plan)> = Vec::new();
     for case in 1..=6u32 {
@@ -144,14 +149,18 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
         } else {
             PlannerKind::Optimized
         };
-        let plan = plan_case(&load(args, case, planner, InitialChoice::Fixed)?, case)?;
+        let plan = plan_case(
+            &load(args, case, planner, InitialChoice::Fixed)?,
+            case,
+            &maps,
+        )?;
         plans.push(plan);
         bar.inc(1);
     }
     for case in [2u32, 3, 5, 6] {
         bar.set_message(format!("case {case}, random initial"));
         let job = load(args, case, PlannerKind::Optimized, InitialChoice::Random)?;
-        let plan = plan_case(&job, case)?;
+        let plan = plan_case(&job, case, &maps)?;
         random.push((case, plan));
         bar.inc(1);
     }

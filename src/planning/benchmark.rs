@@ -39,6 +39,7 @@ use super::assemble::assemble_plan;
 use super::check::segment::check_segment;
 use super::error::PlanError;
 use super::plan::Plan;
+use super::reach::maps::ReachMaps;
 use super::reach::stop_search::map_stops;
 use super::reach::stops::{TaskConfiguration, TaskMargins, arm_segments_for, task_configurations};
 use super::route::router::Router;
@@ -365,6 +366,7 @@ pub fn benchmark_segments(
     job: &Job,
     rules: &BenchmarkRules,
     world: &CollisionWorld,
+    maps: &ReachMaps,
 ) -> Result<Vec<Segment>, PlanError> {
     let model = job.robot().as_ref();
     let walls = job.workspace().walls();
@@ -394,7 +396,7 @@ pub fn benchmark_segments(
         let mut map_reason = None;
         let mut map_tried = 0;
         if visit.is_none() {
-            match map_stops(job, world, &mut ctx.data, i, MAP_STOPS) {
+            match map_stops(job, maps, world, &mut ctx.data, i, MAP_STOPS) {
                 Ok(mut found) => {
                     let rule = stops[0];
                     let nearness = |s: &Vector3<f64>| {
@@ -448,31 +450,44 @@ pub fn benchmark_segments(
 /// and rule durations (slowed where the robot's limits ask), the baseline optimized plans are
 /// compared with.
 pub fn plan_benchmark(job: &Job) -> Result<Plan, PlanError> {
+    plan_benchmark_with(job, &ReachMaps::default())
+}
+
+/// [`plan_benchmark`], taking the stops it cannot place by the rule from the slices of
+/// `maps`.
+pub fn plan_benchmark_with(job: &Job, maps: &ReachMaps) -> Result<Plan, PlanError> {
     let world = job.collision_world();
-    let segments = benchmark_plan_segments(job, &world)?;
+    let segments = benchmark_plan_segments(job, &world, maps)?;
     assemble_plan(job, PlannerKind::Benchmark, &segments, &world)
 }
 
 /// The benchmark plan of a benchmark job: the thesis' plan ([`plan_benchmark`]) with the
 /// durations the job's objective and takt time ask for ([`super::retime`]), and its
 /// energy–cycle-time curve when the job asks for one.
-pub fn plan_benchmark_retimed(job: &Job) -> Result<Plan, PlanError> {
-    let (mut plan, segments) = retimed_benchmark(job)?;
+pub fn plan_benchmark_retimed(job: &Job, maps: &ReachMaps) -> Result<Plan, PlanError> {
+    let (mut plan, segments) = retimed_benchmark(job, maps)?;
     plan.pareto = super::pareto_for(job, &segments, &plan, None)?;
     Ok(plan)
 }
 
 /// The benchmark's segments retimed as the job asks (a takt time, the fastest cycle) and
 /// their plan, without a curve.
-pub(crate) fn retimed_benchmark(job: &Job) -> Result<(Plan, Vec<Segment>), PlanError> {
+pub(crate) fn retimed_benchmark(
+    job: &Job,
+    maps: &ReachMaps,
+) -> Result<(Plan, Vec<Segment>), PlanError> {
     let world = job.collision_world();
-    let segments = super::retime(job, benchmark_plan_segments(job, &world)?)?;
+    let segments = super::retime(job, benchmark_plan_segments(job, &world, maps)?)?;
     let plan = assemble_plan(job, PlannerKind::Benchmark, &segments, &world)?;
     Ok((plan, segments))
 }
 
 /// The benchmark's segments, each stretched where it breaks a motion limit.
-fn benchmark_plan_segments(job: &Job, world: &CollisionWorld) -> Result<Vec<Segment>, PlanError> {
+fn benchmark_plan_segments(
+    job: &Job,
+    world: &CollisionWorld,
+    maps: &ReachMaps,
+) -> Result<Vec<Segment>, PlanError> {
     let rules = BenchmarkRules {
         safe_distance_m: job
             .planner()
@@ -481,7 +496,7 @@ fn benchmark_plan_segments(job: &Job, world: &CollisionWorld) -> Result<Vec<Segm
         clearance_m: job.required_clearance_m() + super::TIGHTNESS_M,
         ..BenchmarkRules::default()
     };
-    let mut segments = benchmark_segments(job, &rules, world)?;
+    let mut segments = benchmark_segments(job, &rules, world, maps)?;
     super::stretch_all(job, &mut segments)?;
     Ok(segments)
 }
@@ -595,6 +610,7 @@ mod tests {
         assert_eq!(plan.stops[1].platform, free.stops[1].platform);
         let map = map_stops(
             &job,
+            &ReachMaps::default(),
             &job.collision_world(),
             &mut model.create_data(),
             2,

@@ -2,6 +2,7 @@
 //! cancellation token. [`Progress`] serialises as the job status of the service
 //! (`GET /v1/jobs/{id}` and its event stream).
 
+use super::reach::maps::ReachMaps;
 use crate::optimize::{CancelToken, HistoryEntry, WorkClock};
 use serde::{Deserialize, Serialize};
 
@@ -83,8 +84,9 @@ pub trait ProgressSink: Send + Sync {
     fn report(&self, progress: &Progress);
 }
 
-/// Cancellation, progress and the clock of the time budget for a run; the default neither
-/// cancels nor reports, and measures the budget in wall time from the start of the plan.
+/// Cancellation, progress, the clock of the time budget and the reachability maps for a
+/// run; the default neither cancels nor reports, measures the budget in wall time from the
+/// start of the plan and builds the map slices it needs into maps of the plan's own.
 #[derive(Default, Clone, Copy)]
 pub struct PlanControl<'a> {
     pub cancel: Option<&'a CancelToken>,
@@ -93,6 +95,9 @@ pub struct PlanControl<'a> {
     /// ([`super::JobPool`]), as `mmplan plan` and the service measure it. `None`: wall time
     /// from the start of the plan.
     pub clock: Option<&'a dyn WorkClock>,
+    /// The maps whose slices the plan uses and adds to, shared with the other plans of the
+    /// caller. `None`: maps of the plan's own, dropped when it ends.
+    pub reach: Option<&'a ReachMaps>,
 }
 
 impl PlanControl<'_> {
@@ -104,6 +109,24 @@ impl PlanControl<'_> {
 
     pub(crate) fn is_cancelled(&self) -> bool {
         self.cancel.is_some_and(CancelToken::is_cancelled)
+    }
+
+    /// Run `work` with this control and its reachability maps: the control's own, or maps
+    /// made for this run when it names none.
+    pub(crate) fn with_reach<R>(self, work: impl FnOnce(PlanControl<'_>, &ReachMaps) -> R) -> R {
+        match self.reach {
+            Some(maps) => work(self, maps),
+            None => {
+                let own = ReachMaps::default();
+                work(
+                    PlanControl {
+                        reach: Some(&own),
+                        ..self
+                    },
+                    &own,
+                )
+            }
+        }
     }
 }
 

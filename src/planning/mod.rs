@@ -22,7 +22,7 @@ mod test_jobs;
 mod timing;
 
 pub use assemble::assemble_plan;
-pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark};
+pub use benchmark::{BenchmarkRules, benchmark_segments, plan_benchmark, plan_benchmark_with};
 pub use check::continuous::{
     CLEARANCE_REPORT_CAP_M, MAX_REFINEMENTS, SegmentCertificate, SegmentSweep, SweepBounds,
     TIGHTNESS_M,
@@ -38,8 +38,8 @@ pub use job_pool::JobPool;
 pub use optimized::{OptimizedPlan, plan_optimized};
 pub use plan::{EnergyTotals, Plan, PlanSummary, SegmentEnergy, Stop};
 pub use planner::plan;
-pub use reach::cache::reach_slices;
 pub use reach::map::{ReachCell, ReachSlice, model_hash};
+pub use reach::maps::{ReachMaps, SLICES_KEPT};
 pub use reach::stop_search::{NoStop, map_stops};
 pub use reach::stops::{
     LINE_CHECK_POINTS, TaskConfiguration, TaskConfigurationError, TaskMargins, check_task_line,

@@ -4,6 +4,7 @@
 use super::control::{PlanControl, Progress};
 use super::error::PlanError;
 use super::optimized::{ConvergenceHistory, plan_optimized, plan_optimized_against};
+use super::reach::maps::ReachMaps;
 use super::relabel::{relabel_error, relabel_history, relabel_plan};
 use super::result::PlanResult;
 use crate::job::{Job, PlannerKind};
@@ -13,21 +14,30 @@ use crate::job::{Job, PlannerKind};
 /// `planner.order` optimize, in the order [`super::sequence::execution_order`] chooses.
 /// Reports [`super::Stage::Planning`] first; a job cancelled before it starts, or while the
 /// optimizer runs, ends in [`PlanError::Cancelled`].
+/// The map slices the plan needs come from `control.reach` (maps of the plan's own without).
 pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError> {
+    control.with_reach(|control, maps| plan_with(job, control, maps))
+}
+
+fn plan_with(
+    job: &Job,
+    control: PlanControl<'_>,
+    maps: &ReachMaps,
+) -> Result<PlanResult, PlanError> {
     control.report(&Progress::default());
     if control.is_cancelled() {
         return Err(PlanError::Cancelled);
     }
-    let order = super::sequence::execution_order(job);
+    let order = super::sequence::execution_order(job, maps);
     if order.iter().enumerate().all(|(k, &i)| k == i) {
-        return plan_as_given(job, control);
+        return plan_as_given(job, control, maps);
     }
     if control.is_cancelled() {
         return Err(PlanError::Cancelled);
     }
     let served = job.in_order(&order);
     let planned = match job.planner().kind() {
-        PlannerKind::Benchmark => plan_as_given(&served, control),
+        PlannerKind::Benchmark => plan_as_given(&served, control, maps),
         PlannerKind::Optimized => plan_optimized_against(&served, Some(job), control),
     };
     let mut result = planned.map_err(|e| relabel_error(e, &order))?;
@@ -37,10 +47,14 @@ pub fn plan(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError
 }
 
 /// Plan `job`'s tasks in its own order with the planner it names.
-fn plan_as_given(job: &Job, control: PlanControl<'_>) -> Result<PlanResult, PlanError> {
+fn plan_as_given(
+    job: &Job,
+    control: PlanControl<'_>,
+    maps: &ReachMaps,
+) -> Result<PlanResult, PlanError> {
     match job.planner().kind() {
         PlannerKind::Benchmark => Ok(PlanResult {
-            plan: super::benchmark::plan_benchmark_retimed(job)?,
+            plan: super::benchmark::plan_benchmark_retimed(job, maps)?,
             history: ConvergenceHistory::default(),
             benchmark: None,
         }),
@@ -54,7 +68,7 @@ mod tests {
     use crate::optimize::{CancelReason, CancelToken};
     use crate::planning::plan_benchmark;
     use crate::planning::result::energy_saving;
-    use crate::planning::{ProgressSink, Stage};
+    use crate::planning::{ProgressSink, ReachMaps, Stage};
     use std::sync::Mutex;
 
     fn case1() -> Job {
@@ -79,6 +93,7 @@ mod tests {
             cancel: None,
             progress: Some(&sink),
             clock: None,
+            reach: None,
         };
         let result = plan(&job, control).unwrap();
         assert_eq!(result.plan, plan_benchmark(&job).unwrap());
@@ -98,8 +113,34 @@ mod tests {
             cancel: Some(&token),
             progress: None,
             clock: None,
+            reach: None,
         };
         assert_eq!(plan(&case1(), control), Err(PlanError::Cancelled));
+    }
+
+    /// The plan of a job whose task only stops of the reachability map serve, without
+    /// wall times.
+    fn corner_plan(control: PlanControl<'_>) -> crate::planning::Plan {
+        let job = crate::planning::test_jobs::corner_task_job();
+        let mut plan = plan(&job, control).unwrap().plan;
+        plan.optimization = plan.optimization.map(|o| o.without_times());
+        plan
+    }
+
+    #[test]
+    fn plans_given_the_same_maps_share_their_slices_and_equal_a_plan_with_maps_of_its_own() {
+        let maps = ReachMaps::default();
+        let shared = PlanControl {
+            reach: Some(&maps),
+            ..PlanControl::default()
+        };
+        let first = corner_plan(shared);
+        let built = maps.slice_count();
+        assert!(built > 0, "the corner task is served from the map");
+        let second = corner_plan(shared);
+        assert_eq!(maps.slice_count(), built, "the second plan built no slice");
+        assert_eq!(first, second);
+        assert_eq!(corner_plan(PlanControl::default()), first);
     }
 
     #[test]

@@ -174,6 +174,7 @@ impl PlanContext {
             cancel: Some(&self.cancel),
             progress: Some(self.sink.as_ref()),
             clock: self.clock.as_deref(),
+            reach: None,
         }
     }
     /// True once the job should stop; the engine then returns `Err(PlanFailure::Cancelled)`.

@@ -8,17 +8,20 @@ use super::engine::{
     ValidatedJob,
 };
 use crate::job::{Job, JobError, JobLimits, PlannerKind};
-use crate::planning::{FailureKind, JobFailure, PlanError};
+use crate::planning::{FailureKind, JobFailure, PlanControl, PlanError, ReachMaps};
 use crate::render::PlanRecord;
 use crate::robot::ModelRegistry;
 use crate::validation::{FieldError, ValidationErrors};
+use std::sync::Arc;
 
 /// The planning engine of `mmplan serve`. Robot models are shared by their document
-/// between the jobs it validates and plans.
+/// between the jobs it validates and plans, and the slices of their reachability maps
+/// between the jobs it plans.
 #[derive(Debug, Clone)]
 pub struct PlannerEngine {
     limits: crate::job::JobLimits,
     models: ModelRegistry,
+    reach: Arc<ReachMaps>,
 }
 
 impl PlannerEngine {
@@ -29,7 +32,20 @@ impl PlannerEngine {
                 ..crate::job::JobLimits::default()
             },
             models: ModelRegistry::default(),
+            reach: Arc::default(),
         }
+    }
+
+    /// The same engine planning with the slices of `reach`, shared with whoever else holds
+    /// them (for example another engine of the same process).
+    pub fn with_reach_maps(mut self, reach: Arc<ReachMaps>) -> Self {
+        self.reach = reach;
+        self
+    }
+
+    /// The reachability maps the engine plans with.
+    pub fn reach_maps(&self) -> &Arc<ReachMaps> {
+        &self.reach
     }
 
     fn parse(&self, text: &str) -> Result<Job, EngineRejection> {
@@ -79,7 +95,11 @@ impl PlanEngine for PlannerEngine {
         let job = self
             .stored_job(&job.document)
             .map_err(|e| PlanFailure::internal(format!("stored job no longer valid: {e}")))?;
-        let result = crate::planning::plan(&job, ctx.control()).map_err(failure)?;
+        let control = PlanControl {
+            reach: Some(&self.reach),
+            ..ctx.control()
+        };
+        let result = crate::planning::plan(&job, control).map_err(failure)?;
         if ctx.cancelled() {
             return Err(PlanFailure::Cancelled);
         }

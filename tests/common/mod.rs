@@ -47,9 +47,10 @@ pub async fn spawn_app_with(configure: impl FnOnce(&mut ServeArgs)) -> TestApp {
 /// The service with the real planning engine (benchmark planner and optimizer).
 pub async fn spawn_planner_app(configure: impl FnOnce(&mut ServeArgs)) -> TestApp {
     let engine = |c: &ServeArgs| -> Arc<dyn mmplan::runner::engine::PlanEngine> {
-        Arc::new(mmplan::runner::planner_engine::PlannerEngine::new(
-            c.job_limits(),
-        ))
+        Arc::new(
+            mmplan::runner::planner_engine::PlannerEngine::new(c.job_limits())
+                .with_reach_maps(crate::shared_maps::maps().clone()),
+        )
     };
     spawn_app_with_engine(engine, |c| {
         c.worker_threads = 2;

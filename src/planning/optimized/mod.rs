@@ -34,10 +34,10 @@ use crate::optimize::{
     uniform_below,
 };
 use crate::planning::assemble::assemble_plan;
-use crate::planning::benchmark::plan_benchmark;
 use crate::planning::control::{PlanControl, Progress};
 use crate::planning::error::PlanError;
 use crate::planning::plan::Plan;
+use crate::planning::reach::maps::ReachMaps;
 use crate::planning::reach::stops::arm_segments_at_stop;
 use crate::planning::result::{PlanResult, energy_saving};
 use crate::trajectory::{
@@ -61,6 +61,7 @@ const ROUTE_STOPS: usize = 16;
 fn route_into(
     job: &Job,
     world: &CollisionWorld,
+    maps: &ReachMaps,
     data: &mut crate::robot::RobotData,
     i: usize,
     here: &Vector3<f64>,
@@ -78,7 +79,7 @@ fn route_into(
     let mut tight = crate::planning::Router::new(model, world, &walls, clearance);
     let mut route = |to: &Vector3<f64>| wide.route(here, to).or_else(|| tight.route(here, to));
     route(stop).or_else(|| {
-        let stops = crate::planning::map_stops(job, world, data, i, ROUTE_STOPS).ok()?;
+        let stops = crate::planning::map_stops(job, maps, world, data, i, ROUTE_STOPS).ok()?;
         stops.iter().find_map(|s| {
             // θ continued from here, as the stage-1 stop's.
             let s = Vector3::new(s.x, s.y, here.z + crate::math::wrap_pi(s.z - here.z));
@@ -174,12 +175,13 @@ impl From<PlanError> for Unfinished {
 fn run_stage1(
     job: &Job,
     world: &CollisionWorld,
+    maps: &ReachMaps,
     control: PlanControl<'_>,
     budget: &JobBudget<'_>,
 ) -> Result<(Stage1Decoded, OptimizationResult, Vec<bool>), Unfinished> {
     let mut problem = Stage1::new(job, world);
     // The stops are the same for C(i,F) and C(i,R): only stage 2 starts at random (5.6).
-    let seed = seed::stage1_seed(job, world, &mut problem);
+    let seed = seed::stage1_seed(job, world, maps, &mut problem);
     let initial = seed.initial;
     let key = StreamKey::new(job.planner().seed(), 1, 0);
     // A stage-1 generation is a dozen short evaluations: a crew evaluates them.
@@ -207,6 +209,7 @@ fn run_stage1(
 fn initial_segments(
     job: &Job,
     world: &CollisionWorld,
+    maps: &ReachMaps,
     decoded: &Stage1Decoded,
     routed: &[bool],
 ) -> Result<Vec<Segment>, PlanError> {
@@ -228,18 +231,19 @@ fn initial_segments(
         decoded_previous_theta = stop.z;
         stop.z += turns * std::f64::consts::TAU;
         let legs: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> = if route_it {
-            let route = route_into(job, world, &mut data, i, &here, &stop).ok_or_else(|| {
-                PlanError::Blocked {
-                    task: i,
-                    check: crate::planning::BlockingCheck::Path,
-                    amount: clearance,
-                    reason: format!(
-                        "no route for the platform into a stop of the task keeps \
+            let route =
+                route_into(job, world, maps, &mut data, i, &here, &stop).ok_or_else(|| {
+                    PlanError::Blocked {
+                        task: i,
+                        check: crate::planning::BlockingCheck::Path,
+                        amount: clearance,
+                        reason: format!(
+                            "no route for the platform into a stop of the task keeps \
                          planner.clearance_m = {:.3} m from the walls and obstacles",
-                        job.required_clearance_m()
-                    ),
-                }
-            })?;
+                            job.required_clearance_m()
+                        ),
+                    }
+                })?;
             // The route's last pose is the stop, up to whole turns of θ.
             stop = *route.last().unwrap_or(&stop);
             route
@@ -676,8 +680,8 @@ fn run_stage2(
 }
 
 /// The benchmark plan of `job` when it is feasible, else why there is none.
-fn feasible_benchmark(job: &Job) -> Result<Plan, String> {
-    match plan_benchmark(job) {
+fn feasible_benchmark(job: &Job, maps: &ReachMaps) -> Result<Plan, String> {
+    match crate::planning::benchmark::plan_benchmark_with(job, maps) {
         Ok(plan) if plan.feasible => Ok(plan),
         Ok(plan) => Err(format!(
             "the benchmark plan is infeasible: {}",
@@ -728,14 +732,15 @@ const FALLBACK_ROUNDS: usize = 4;
 /// Stages 1 and 2 and the assembled plan of their segments.
 fn optimize(
     job: &Job,
+    maps: &ReachMaps,
     control: PlanControl<'_>,
     budget: &JobBudget<'_>,
 ) -> Result<Optimized, Unfinished> {
     let started = Instant::now();
     let world = job.collision_world();
-    let (decoded, stage1, routed) = run_stage1(job, &world, control, budget)?;
+    let (decoded, stage1, routed) = run_stage1(job, &world, maps, control, budget)?;
     let stage1_s = started.elapsed().as_secs_f64();
-    match optimize_segments(job, control, budget, &world, &decoded, routed) {
+    match optimize_segments(job, maps, control, budget, &world, &decoded, routed) {
         Ok((plan, segments, reports, histories)) => Ok(Optimized {
             plan,
             segments,
@@ -763,13 +768,14 @@ type Stage2Plan = (
 /// Stage 2 on the stops and paths `decoded` by stage 1, and the plan assembled from it.
 fn optimize_segments(
     job: &Job,
+    maps: &ReachMaps,
     control: PlanControl<'_>,
     budget: &JobBudget<'_>,
     world: &CollisionWorld,
     decoded: &Stage1Decoded,
     mut routed: Vec<bool>,
 ) -> Result<Stage2Plan, PlanError> {
-    let mut templates = initial_segments(job, world, decoded, &routed)?;
+    let mut templates = initial_segments(job, world, maps, decoded, &routed)?;
     super::stretch_all(job, &mut templates)?;
     // Stage 1 checks its paths at fewer samples with a midpoint rule between them; a path
     // that stage 2's check finds within the clearance is routed instead, so that stage 2
@@ -783,7 +789,7 @@ fn optimize_segments(
         for task in unclear {
             routed[task] = true;
         }
-        templates = initial_segments(job, world, decoded, &routed)?;
+        templates = initial_segments(job, world, maps, decoded, &routed)?;
         super::stretch_all(job, &mut templates)?;
     }
     let time_objective = job.planner().objective() == crate::job::Objective::Time;
@@ -887,8 +893,8 @@ struct Optimized {
 
 /// The benchmark's waypoints retimed as the job asks (takt, fastest), as the plan of an
 /// optimizer job, with their segments; `None` when that plan is not feasible.
-fn benchmark_instead(job: &Job) -> Option<(Plan, Vec<Segment>)> {
-    let (plan, segments) = super::benchmark::retimed_benchmark(job).ok()?;
+fn benchmark_instead(job: &Job, maps: &ReachMaps) -> Option<(Plan, Vec<Segment>)> {
+    let (plan, segments) = super::benchmark::retimed_benchmark(job, maps).ok()?;
     plan.feasible.then(|| {
         let plan = Plan {
             planner: PlannerKind::Optimized,
@@ -916,6 +922,7 @@ fn better_than(job: &Job, a: &Plan, b: &Plan) -> bool {
 /// cuts a search short the plan records it (`optimization.truncated`) and is never worse
 /// than the benchmark's feasible plan, retimed as the job asks, which it is then replaced
 /// by; with `planner.on_time_budget = fail` the plan ends in [`PlanError::TimeBudget`].
+/// The map slices the plan needs come from `control.reach` (maps of the plan's own without).
 pub fn plan_optimized(job: &Job, control: PlanControl<'_>) -> Result<OptimizedPlan, PlanError> {
     plan_optimized_against(job, None, control)
 }
@@ -929,6 +936,15 @@ pub fn plan_optimized_against(
     document: Option<&Job>,
     control: PlanControl<'_>,
 ) -> Result<OptimizedPlan, PlanError> {
+    control.with_reach(|control, maps| optimize_against(job, document, maps, control))
+}
+
+fn optimize_against(
+    job: &Job,
+    document: Option<&Job>,
+    maps: &ReachMaps,
+    control: PlanControl<'_>,
+) -> Result<OptimizedPlan, PlanError> {
     let started = Instant::now();
     let wall = WallClock::start();
     let limit = Duration::from_secs_f64(job.planner().time_budget_s());
@@ -939,10 +955,10 @@ pub fn plan_optimized_against(
     );
     let ((benchmark, in_order), optimized) = rayon::join(
         || {
-            let in_order = document.map(|_| feasible_benchmark(job).ok());
-            (feasible_benchmark(document.unwrap_or(job)), in_order)
+            let in_order = document.map(|_| feasible_benchmark(job, maps).ok());
+            (feasible_benchmark(document.unwrap_or(job), maps), in_order)
         },
-        || optimize(job, control, &budget),
+        || optimize(job, maps, control, &budget),
     );
     let truncated = budget.truncation();
     let (mut plan, mut segments, stage1, stage1_s, reports, histories, mut fallback) =
@@ -963,7 +979,7 @@ pub fn plan_optimized_against(
             }) if truncated.is_some()
                 && !matches!(error, PlanError::Cancelled | PlanError::TimeBudget(_)) =>
             {
-                let Some((plan, segments)) = benchmark_instead(job) else {
+                let Some((plan, segments)) = benchmark_instead(job, maps) else {
                     return Err(PlanError::TimeBudget(truncated.expect("checked above")));
                 };
                 let why = format!(
@@ -987,7 +1003,7 @@ pub fn plan_optimized_against(
     // too where they are better.
     if fallback.is_none()
         && (!plan.feasible || truncated.is_some())
-        && let Some((retimed, retimed_segments)) = benchmark_instead(job)
+        && let Some((retimed, retimed_segments)) = benchmark_instead(job, maps)
         && (!plan.feasible || better_than(job, &retimed, &plan))
     {
         fallback = Some(if plan.feasible {
@@ -1035,6 +1051,7 @@ pub type PlatformPose = Vector3<f64>;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::benchmark::plan_benchmark;
 
     fn case1_with_obstacles(obstacles: serde_json::Value) -> Job {
         let path = format!("{}/examples/thesis-case1.json", env!("CARGO_MANIFEST_DIR"));
@@ -1091,6 +1108,7 @@ mod tests {
             cancel: None,
             progress: None,
             clock: None,
+            reach: None,
         };
         let result = plan_optimized(&job, control).unwrap();
         let plan = &result.plan;
@@ -1158,12 +1176,12 @@ mod tests {
     #[test]
     fn without_a_benchmark_plan_the_reason_names_the_task() {
         let free = case1_with_obstacles(serde_json::json!([]));
-        assert!(feasible_benchmark(&free).is_ok());
+        assert!(feasible_benchmark(&free, &ReachMaps::default()).is_ok());
         // A box filling the room in front of the second task's wall.
         let job = case1_with_obstacles(serde_json::json!([
             {"center_m": [0.4, 4.2], "size_m": [1.6, 1.4, 0.2]}
         ]));
-        let why = feasible_benchmark(&job).unwrap_err();
+        let why = feasible_benchmark(&job, &ReachMaps::default()).unwrap_err();
         assert!(why.contains("tasks[1]"), "{why}");
         assert!(why.contains("no feasible benchmark stop"), "{why}");
     }

@@ -88,7 +88,13 @@ mod tests {
         let world = job.collision_world();
         let model = job.robot().as_ref();
         let rules = crate::planning::BenchmarkRules::default();
-        let templates = crate::planning::benchmark_segments(&job, &rules, &world).unwrap();
+        let templates = crate::planning::benchmark_segments(
+            &job,
+            &rules,
+            &world,
+            &crate::planning::ReachMaps::default(),
+        )
+        .unwrap();
         let hints = q_hints(&job, &templates).unwrap();
         let mut pairs = 0;
         for k in 0..templates.len() {

@@ -8,6 +8,7 @@ use super::stage1::{Stage1, Stage1Block, VARS_PER_TASK};
 use crate::collision::CollisionWorld;
 use crate::job::Job;
 use crate::optimize::{InitialSolution, Problem};
+use crate::planning::reach::maps::ReachMaps;
 use crate::planning::{BlockingCheck, NoStop, map_stops};
 
 /// Map stops tried per task in the thesis' variables.
@@ -50,7 +51,12 @@ impl Stage1Block {
 /// The seed of `problem`'s run for `job` in `world`. A task whose map stops the thesis'
 /// variables cannot express (or not without losing the stop to their grid) has its
 /// variables anchored at those stops ([`Stage1::anchor_task`]) and starts at the best.
-pub fn stage1_seed(job: &Job, world: &CollisionWorld, problem: &mut Stage1<'_>) -> Stage1Seed {
+pub fn stage1_seed(
+    job: &Job,
+    world: &CollisionWorld,
+    maps: &ReachMaps,
+    problem: &mut Stage1<'_>,
+) -> Stage1Seed {
     let model = job.robot().as_ref();
     let specs = problem.variables().to_vec();
     let values =
@@ -65,7 +71,7 @@ pub fn stage1_seed(job: &Job, world: &CollisionWorld, problem: &mut Stage1<'_>) 
         if !initially[i].is_some_and(|b| b.is_at_stop()) {
             continue;
         }
-        let stops = match map_stops(job, world, &mut data, i, ANCHORS_PER_TASK) {
+        let stops = match map_stops(job, maps, world, &mut data, i, ANCHORS_PER_TASK) {
             Ok(stops) => stops,
             Err(e) => {
                 no_stop[i] = Some(e);
@@ -111,41 +117,18 @@ pub fn stage1_seed(job: &Job, world: &CollisionWorld, problem: &mut Stage1<'_>) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::job::JobLimits;
     use crate::planning::{PlanControl, plan};
-
-    /// A generated plant layout (tests/support/layouts.rs, seed 10) with its task 0.49 m
-    /// from the room's north-west corner, 0.83 m high: its stops keep the arm base closer to
-    /// the wrist than the thesis' arc (4.4) or reach back over the shoulder.
-    fn corner_task_job() -> Job {
-        let doc = serde_json::json!({
-            "workspace": {"x_min_m": 2.35, "x_max_m": 9.27, "y_min_m": 0.83, "y_max_m": 3.87,
-                          "wall_height_m": 0.249, "wall_thickness_m": 0.138},
-            "obstacles": [
-                {"center_m": [8.0206, 3.5782], "size_m": [1.496, 0.526, 1.270], "yaw_rad": 0.0},
-                {"center_m": [5.1359, 2.1823], "size_m": [0.3665, 0.3665, 1.430], "yaw_rad": 1.4664},
-                {"center_m": [7.3169, 1.5485], "size_m": [0.6668, 0.6436, 0.794], "yaw_rad": 2.9435},
-                {"center_m": [6.6856, 3.2992], "size_m": [0.3378, 0.3378, 1.323], "yaw_rad": 0.9863},
-                {"center_m": [5.6497, 3.3276], "size_m": [0.3614, 0.6639, 0.756], "yaw_rad": 1.6255},
-                {"center_m": [4.7799, 3.4229], "size_m": [0.5072, 0.4670, 0.243], "yaw_rad": 0.2595}
-            ],
-            "start": {"x_m": 6.3068, "y_m": 1.9727, "theta_rad": 4.4536},
-            "tasks": [{"position_m": [2.8353, 3.8936, 0.8325], "heading_rad": 1.6351,
-                       "approach_distance_m": 0.1454}],
-            "planner": {"kind": "optimized", "max_iterations": 30}
-        });
-        Job::from_json_str(&doc.to_string(), &JobLimits::default()).unwrap()
-    }
 
     #[test]
     fn a_task_whose_map_stops_the_thesis_variables_cannot_express_starts_at_the_best_of_them() {
-        let job = corner_task_job();
+        let job = crate::planning::test_jobs::corner_task_job();
         let world = job.collision_world();
         let mut problem = Stage1::new(&job, &world);
         let model = job.robot().as_ref();
         let mut data = model.create_data();
-        let stops = map_stops(&job, &world, &mut data, 0, ANCHORS_PER_TASK).unwrap();
-        let seed = stage1_seed(&job, &world, &mut problem);
+        let maps = ReachMaps::default();
+        let stops = map_stops(&job, &maps, &world, &mut data, 0, ANCHORS_PER_TASK).unwrap();
+        let seed = stage1_seed(&job, &world, &maps, &mut problem);
         let anchors = problem.anchors()[0].as_ref().expect("task 0 anchored");
         assert_eq!(anchors.stops(), &stops[..]);
         let InitialSolution::Given(idx) = seed.initial else {
@@ -169,7 +152,7 @@ mod tests {
 
     #[test]
     fn the_optimizer_plans_a_task_served_only_by_stops_off_the_thesis_arc() {
-        let job = corner_task_job();
+        let job = crate::planning::test_jobs::corner_task_job();
         let result = plan(&job, PlanControl::default()).unwrap();
         assert!(
             result.plan.feasible,

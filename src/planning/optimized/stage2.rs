@@ -305,6 +305,7 @@ mod tests {
             &job,
             &crate::planning::BenchmarkRules::default(),
             &world,
+            &crate::planning::ReachMaps::default(),
         )
         .unwrap();
         let hints = crate::planning::q_hints(&job, &segments).unwrap();

@@ -8,7 +8,7 @@
 //! origin, approach along +x) on a polar grid of arm-base positions around the wrist centre
 //! (radius up to the horizontal reach d_m of (4.3)) and a grid of relative headings.
 //! Heights and approach distances are binned; each bin (a [`ReachSlice`]) is built on first
-//! use and kept per model for the life of the process. The map is an index: every stop taken
+//! use and kept per model in the caller's [`super::maps::ReachMaps`]. The map is an index: every stop taken
 //! from it is verified exactly for the real task, with the job's margins and world.
 
 use super::stops::{LINE_LIMIT_MARGIN_RAD, check_task_line};

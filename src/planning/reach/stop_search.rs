@@ -3,7 +3,7 @@
 //! the platform at least the clearance away from the walls, obstacles, floor and platform.
 //! Where none exists, the reason names the check that blocks the task and by how much.
 
-use super::cache::reach_slices;
+use super::maps::ReachMaps;
 use super::stops::{TaskConfigurationError, TaskMargins, choose_task_configuration};
 use crate::collision::{Clearance, CollisionWorld, Object};
 use crate::job::Job;
@@ -81,6 +81,7 @@ impl NoStop {
 /// (ties in the map's grid order); or why there is none.
 pub fn map_stops(
     job: &Job,
+    maps: &ReachMaps,
     world: &CollisionWorld,
     data: &mut RobotData,
     task_index: usize,
@@ -90,7 +91,7 @@ pub fn map_stops(
     let task = &job.tasks()[task_index];
     let margins = TaskMargins::of(job);
     let required_m = margins.clearance_m + TIGHTNESS_M;
-    let slices = reach_slices(model, task);
+    let slices = maps.slices(model, task);
     let mut candidates = Vec::new();
     let mut best_sigma = f64::NEG_INFINITY;
     let mut any_cell = false;
@@ -182,7 +183,7 @@ fn milder(a: &TaskConfigurationError, b: &TaskConfigurationError) -> bool {
 mod tests {
     use super::*;
     use crate::job::JobLimits;
-    use crate::planning::{PlanControl, plan, reach_slices};
+    use crate::planning::{PlanControl, plan};
     use std::f64::consts::FRAC_PI_2;
 
     /// Thesis case 2's room and planner with the given tasks `[x, y, z, heading]` and walls.
@@ -209,7 +210,7 @@ mod tests {
     fn every_cell_of_a_slice_follows_its_line_at_the_slice_height() {
         let j = job(&[[0.0, 5.05, 0.7, FRAC_PI_2]], 0.5, 10);
         let model = j.robot().as_ref();
-        let slices = reach_slices(model, &j.tasks()[0]);
+        let slices = ReachMaps::default().slices(model, &j.tasks()[0]);
         assert_eq!(slices.len(), 1, "0.7 m lies on a bin");
         let slice = &slices[0];
         assert!(slice.cells.len() > 100, "{} cells", slice.cells.len());
@@ -244,7 +245,7 @@ mod tests {
     fn a_task_out_of_reach_has_no_cell() {
         let model = crate::robot::RobotModel::vincitech();
         let task = crate::job::Task::reference(1.5, 0.1);
-        let slices = reach_slices(&model, &task);
+        let slices = ReachMaps::default().slices(&model, &task);
         assert!(slices.iter().all(|s| s.cells.is_empty()));
     }
 
@@ -255,7 +256,7 @@ mod tests {
         let model = j.robot().as_ref();
         let world = j.collision_world();
         let mut data = model.create_data();
-        let stops = map_stops(&j, &world, &mut data, 0, 4).unwrap();
+        let stops = map_stops(&j, &ReachMaps::default(), &world, &mut data, 0, 4).unwrap();
         assert!(!stops.is_empty());
         for stop in &stops {
             forward_kinematics(model, &mut data, stop, &model.q_rest);
@@ -272,12 +273,8 @@ mod tests {
             (vec![[0.0, 5.05, 0.89, FRAC_PI_2]], 0.5),
         ] {
             let j = job(&tasks, wall, 30);
-            let control = PlanControl {
-                cancel: None,
-                progress: None,
-                clock: None,
-            };
-            let result = plan(&j, control).unwrap_or_else(|e| panic!("{tasks:?}: {e}"));
+            let result =
+                plan(&j, PlanControl::default()).unwrap_or_else(|e| panic!("{tasks:?}: {e}"));
             assert!(
                 result.plan.feasible,
                 "{tasks:?}: {}",

@@ -373,7 +373,15 @@ mod tests {
         let world = job.collision_world();
         let model = job.robot().as_ref().clone();
         let mut data = model.create_data();
-        let stop = crate::planning::map_stops(&job, &world, &mut data, 0, 1).unwrap()[0];
+        let stop = crate::planning::map_stops(
+            &job,
+            &crate::planning::ReachMaps::default(),
+            &world,
+            &mut data,
+            0,
+            1,
+        )
+        .unwrap()[0];
         let task = &job.tasks()[0];
         let margins = TaskMargins {
             singularity: 0.01,

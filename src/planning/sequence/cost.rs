@@ -22,6 +22,7 @@ use crate::math::wrap_pi;
 use crate::planning::check::continuous::TIGHTNESS_M;
 use crate::planning::estimate::{arm_moves_energy_j, platform_path_energy_j};
 use crate::planning::optimized::{TaskGeometry, platform_for};
+use crate::planning::reach::maps::ReachMaps;
 use crate::planning::reach::stop_search::map_stops;
 use crate::planning::reach::stops::{TaskMargins, choose_task_configuration};
 use crate::planning::route::pose_check::PoseCheck;
@@ -72,8 +73,9 @@ pub struct CostModel {
 }
 
 impl CostModel {
-    /// The model of `job` in `world`.
-    pub fn new(job: &Job, world: &CollisionWorld) -> CostModel {
+    /// The model of `job` in `world`, the stops the thesis' variables cannot place taken
+    /// from the slices of `maps`.
+    pub fn new(job: &Job, world: &CollisionWorld, maps: &ReachMaps) -> CostModel {
         let n = job.tasks().len();
         let mut nodes = vec![Node {
             task: None,
@@ -82,7 +84,7 @@ impl CostModel {
         }];
         let per_task: Vec<Vec<Node>> = (0..n)
             .into_par_iter()
-            .map(|i| task_candidates(job, world, i))
+            .map(|i| task_candidates(job, world, maps, i))
             .collect();
         let mut candidates = Vec::with_capacity(n);
         for list in per_task {
@@ -403,7 +405,7 @@ fn route_between(
 }
 
 /// Task `i`'s candidate stops and their visit costs.
-fn task_candidates(job: &Job, world: &CollisionWorld, i: usize) -> Vec<Node> {
+fn task_candidates(job: &Job, world: &CollisionWorld, maps: &ReachMaps, i: usize) -> Vec<Node> {
     let model = job.robot().as_ref();
     let task = &job.tasks()[i];
     let geometry = TaskGeometry::new(model, job.workspace(), task);
@@ -422,7 +424,7 @@ fn task_candidates(job: &Job, world: &CollisionWorld, i: usize) -> Vec<Node> {
         .filter_map(|pose| visit_at(job, world, model, i, pose, &mut data))
         .collect();
     if nodes.is_empty()
-        && let Ok(stops) = map_stops(job, world, &mut data, i, CANDIDATES_PER_TASK)
+        && let Ok(stops) = map_stops(job, maps, world, &mut data, i, CANDIDATES_PER_TASK)
     {
         nodes = stops
             .iter()

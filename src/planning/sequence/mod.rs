@@ -14,18 +14,20 @@ pub use cost::{ALL_PAIRS_TASKS, CANDIDATES_PER_TASK, CostModel, NEAR_TASKS, NO_R
 pub use exact::{EXACT_TASKS, best_order};
 pub use search::{KICKS, improved_order};
 
+use super::reach::maps::ReachMaps;
 use crate::job::{Job, TaskOrder};
 
 /// The order (document indices) in which `job`'s tasks are served: the document's with
 /// `planner.order` given, else the order of least [`CostModel::order_cost`] found that keeps
-/// the precedence — the document's order where no other costs less.
-pub fn execution_order(job: &Job) -> Vec<usize> {
+/// the precedence — the document's order where no other costs less. Stops the thesis'
+/// variables cannot place come from the slices of `maps`.
+pub fn execution_order(job: &Job, maps: &ReachMaps) -> Vec<usize> {
     let n = job.tasks().len();
     let given: Vec<usize> = (0..n).collect();
     if job.planner().order() == TaskOrder::Given || n < 2 {
         return given;
     }
-    let model = CostModel::new(job, &job.collision_world());
+    let model = CostModel::new(job, &job.collision_world(), maps);
     choose_order(&model, job.precedence(), job.planner().seed())
 }
 
