@@ -651,3 +651,29 @@ fn the_regression_seeds_are_planned() {
     let (_, _, failures) = property(REGRESSION_SEEDS);
     assert!(failures.is_empty(), "{failures:?}");
 }
+
+/// Seed 41 with the default planner options: its plan with durations allocated within the
+/// rule's cycle fails the arm-collision check (link 4 in a wall on an arm move); the plan of
+/// the rule's durations passes, and is the job's.
+#[test]
+fn a_plan_whose_allocated_durations_fail_its_checks_is_planned_with_the_rules_durations() {
+    // A budget no run of the test profile reaches: the iteration caps decide both plans.
+    let text = layout(41).json(serde_json::json!({"time_budget_s": 3600.0}));
+    let job = Job::from_json_str(&text, &JobLimits::default()).unwrap();
+    let result = plan(&job, crate::shared_maps::control()).unwrap();
+    assert!(
+        result.plan.feasible,
+        "{}",
+        result.plan.feasibility.describe()
+    );
+    let fallback = result
+        .plan
+        .optimization
+        .as_ref()
+        .and_then(|o| o.fallback.clone())
+        .unwrap_or_default();
+    assert!(
+        fallback.contains("planned with the rule's durations"),
+        "{fallback}"
+    );
+}

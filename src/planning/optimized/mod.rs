@@ -936,7 +936,68 @@ pub fn plan_optimized_against(
     document: Option<&Job>,
     control: PlanControl<'_>,
 ) -> Result<OptimizedPlan, PlanError> {
-    control.with_reach(|control, maps| optimize_against(job, document, maps, control))
+    control.with_reach(|control, maps| {
+        let started = Instant::now();
+        let allocated = optimize_against(job, document, maps, control)?;
+        let own = allocated.plan.feasible
+            && allocated
+                .plan
+                .optimization
+                .as_ref()
+                .is_none_or(|o| o.fallback.is_none());
+        if own || !allocates_within_rule_cycle(job) || control.is_cancelled() {
+            return Ok(allocated);
+        }
+        // Durations allocated within the rule's own cycle are an improvement on the rule,
+        // never a reason to have no plan or the benchmark's: where the optimizer's plan with
+        // them fails its checks, the rule's durations are planned instead, and kept when
+        // their plan passes and draws less than the plan there is.
+        let Some(rule_job) = with_rule_durations(job) else {
+            return Ok(allocated);
+        };
+        let rule_document = document.and_then(with_rule_durations);
+        match optimize_against(&rule_job, rule_document.as_ref(), maps, control) {
+            Ok(mut rule)
+                if rule.plan.feasible
+                    && (!allocated.plan.feasible
+                        || rule.plan.energy.total_j() < allocated.plan.energy.total_j()) =>
+            {
+                let why = match allocated
+                    .plan
+                    .optimization
+                    .as_ref()
+                    .and_then(|o| o.fallback.as_ref())
+                {
+                    Some(fallback) if allocated.plan.feasible => fallback.clone(),
+                    _ => allocated.plan.feasibility.describe(),
+                };
+                if let Some(report) = rule.plan.optimization.as_mut() {
+                    report.fallback = Some(format!(
+                        "the optimizer's plan with durations allocated within the rule's cycle \
+                         is not the job's ({why}); planned with the rule's durations"
+                    ));
+                    report.wall_time_s = started.elapsed().as_secs_f64();
+                }
+                Ok(rule)
+            }
+            _ => Ok(allocated),
+        }
+    })
+}
+
+/// Whether `job`'s durations are allocated within the cycle of the rule's (no takt time of
+/// its own, energy objective, `planner.durations` allocated).
+fn allocates_within_rule_cycle(job: &Job) -> bool {
+    let options = job.planner();
+    options.cycle_time_s().is_none()
+        && options.objective() == crate::job::Objective::Energy
+        && options.durations() == crate::job::Durations::Allocated
+}
+
+/// `job` with `planner.durations` rule.
+fn with_rule_durations(job: &Job) -> Option<Job> {
+    let options = job.planner().with_durations(crate::job::Durations::Rule);
+    job.clone().with_planner(options).ok()
 }
 
 fn optimize_against(

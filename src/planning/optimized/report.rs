@@ -79,9 +79,11 @@ pub struct OptimizationReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub benchmark_unavailable: Option<String>,
-    /// Why the plan is the benchmark's waypoints retimed as the job asks, not the optimizer's
-    /// own: the optimizer's plan failed the plan's checks (named here) and the benchmark's
-    /// passed them. Absent when the plan is the optimizer's.
+    /// Why the plan is not the optimizer's own as the job asks: the optimizer's plan failed
+    /// the plan's checks (named here) and the benchmark's waypoints, retimed as the job asks,
+    /// passed them; or the plan with durations allocated within the rule's cycle failed them
+    /// and the optimizer's plan with the rule's durations passed. Absent when the plan is the
+    /// optimizer's as asked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = String))]
     pub fallback: Option<String>,

@@ -521,4 +521,45 @@ mod tests {
             .unwrap();
         assert!(tf < 0.95 * k * 0.9, "{tf} vs {}", k * 0.9);
     }
+    /// The least wheel-edge force along `seg` at `instants + 1` instants uniform in time.
+    fn least_edge_force_n(job: &Job, seg: &Segment, instants: usize) -> f64 {
+        let model = job.robot().as_ref();
+        let mut data = model.create_data();
+        let tf = seg.time_law.duration_s();
+        (0..=instants)
+            .map(|k| {
+                let t = tf * k as f64 / instants as f64;
+                let (q, qd, qdd) = segment_state(model, &mut data, seg, t, &model.q_rest).unwrap();
+                rnea(model, &mut data, &q, &qd, &qdd);
+                let edges = edge_normal_forces(model, &data);
+                edges.iter().copied().fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_time_optimal_move_bound_by_tipping_keeps_the_margin_between_its_samples_too() {
+        // The margin at 60 % of the least edge force at rest: the platform's acceleration,
+        // its stated limit far above, is bound by tipping alone.
+        let free = job_with(MotionLimitsSpec::default(), 0.0);
+        let at_rest = least_edge_force_n(&free, &straight(&free, 0.0), 1);
+        let margin = 0.6 * at_rest;
+        let job = job_with(
+            MotionLimitsSpec {
+                platform_speed_m_s: Some(3.0),
+                platform_acceleration_m_s2: Some(50.0),
+                ..Default::default()
+            },
+            margin,
+        );
+        let mut data = job.robot().create_data();
+        let mut seg = straight(&job, 2.0);
+        seg.time_law = time_optimal_law(&job, &mut data, &seg, &job.robot().q_rest).unwrap();
+        let least = least_edge_force_n(&job, &seg, 20_000);
+        assert!(least >= margin, "{least} N below the margin {margin} N");
+        assert!(
+            least <= margin + 0.05 * (at_rest - margin),
+            "tipping binds: {least} N against the margin {margin} N"
+        );
+    }
 }
